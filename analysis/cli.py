@@ -1,0 +1,135 @@
+"""The ``hsa`` command line.  Each subcommand has ``--help``; most have ``--json``.
+
+Bad input ends with one line on stderr naming the problem and exit status 2, before anything is
+written.  Set ``HSA_DEBUG=1`` to see the traceback instead.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from typing import Callable
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are a single line."""
+
+    def error(self, message: str):  # noqa: D102 - argparse API
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _emit(result, as_json: bool, text: Callable[[object], str]) -> None:
+    if as_json:
+        print(json.dumps(result, indent=2, sort_keys=False, default=_json_default))
+    else:
+        print(text(result))
+
+
+def _json_default(o):
+    import numpy as np
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+# --------------------------------------------------------------------------------- theory commands
+def _cmd_counts(a) -> None:
+    from hsa_theory.counts import counts, format_counts
+    _emit(counts(a.m, a.n, method=a.method), a.json, format_counts)
+
+
+def _cmd_verify(a) -> None:
+    from hsa_theory.verify import format_verdict, verify
+    sensors = list(dict.fromkeys(a.sensor))
+    out = [verify(a.m, a.n, s, method=a.method) for s in sensors]
+    _emit(out[0] if len(out) == 1 else out, a.json,
+          lambda r: "\n\n".join(format_verdict(x) for x in (r if isinstance(r, list) else [r])))
+
+
+def _cmd_design(a) -> None:
+    from hsa_full.design import design, format_design, paper_examples
+    if a.paper:
+        _emit(paper_examples(), a.json, lambda rs: "\n\n".join(format_design(r) for r in rs))
+        return
+    r = design(workspace=a.workspace, precision=a.precision, samples=a.samples,
+               orientations=a.orientations, largest_object=a.largest_object)
+    _emit(r, a.json, format_design)
+
+
+def _floats(s: str) -> list[float]:
+    try:
+        v = [float(x) for x in s.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {s!r}") from None
+    return v
+
+
+def _ints(s: str) -> list[int]:
+    try:
+        v = [int(x) for x in s.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {s!r}") from None
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    c = sub.add_parser("counts", help="state and action counts: the paper's formulas next to exact counts")
+    c.add_argument("--m", type=int, default=16, help="grid side, a power of two (default 16)")
+    c.add_argument("--n", type=int, default=3, help="number of pegs and of disks (default 3)")
+    c.add_argument("--method", choices=["auto", "enumerate", "formula"], default="auto",
+                   help="exact counts by enumeration, by the orbit-counting method, or auto (default)")
+    c.add_argument("--json", action="store_true", help="machine-readable output")
+    c.set_defaults(func=_cmd_counts)
+
+    v = sub.add_parser("verify", help="decide Q*-, a*- and pi*-irrelevance of an HSA abstraction")
+    v.add_argument("--m", type=int, default=4, help="grid side, a power of two (default 4)")
+    v.add_argument("--n", type=int, default=2, help="number of pegs and of disks (default 2)")
+    v.add_argument("--sensor", action="append", required=True,
+                   choices=["full", "reduced", "faulty", "lookahead", "deictic"],
+                   help="abstraction to check; repeat to check several from one solve")
+    v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default="auto",
+                   help="enumerate every reachable state, reduce by symmetry, or auto (default)")
+    v.add_argument("--json", action="store_true", help="machine-readable output")
+    v.set_defaults(func=_cmd_verify)
+
+    d = sub.add_parser("design", help="HSA parameter calculator (levels, d_i, z_i, actions per decision)")
+    d.add_argument("--workspace", type=_floats, default=[0.36, 0.36, 0.36], help="workspace size x,y,z in m")
+    d.add_argument("--precision", type=_floats, default=[0.005625], help="e.e. precision per axis in m")
+    d.add_argument("--samples", type=_ints, default=[4],
+                   help="samples per axis: one value for every level, or one per level")
+    d.add_argument("--orientations", type=_ints, default=[],
+                   help="orientation samples per orientation level, e.g. 60")
+    d.add_argument("--largest-object", type=float, default=0.0, help="size of the largest object in m")
+    d.add_argument("--paper", action="store_true", help="reproduce the paper's action counts")
+    d.add_argument("--json", action="store_true", help="machine-readable output")
+    d.set_defaults(func=_cmd_design)
+
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.func(args)
+    except (ValueError, FileExistsError, FileNotFoundError) as e:
+        if os.environ.get("HSA_DEBUG"):
+            raise
+        print(f"hsa {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hsa {args.command}: interrupted; finished results are kept", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

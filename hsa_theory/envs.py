@@ -1,0 +1,127 @@
+"""Gymnasium faces of the tabular worlds; thin wrappers over the kernels in :mod:`hsa_theory.world`.
+
+>>> env = HSAEnv(m=4, n=1, sensor="reduced")
+>>> obs, info = env.reset(seed=3)
+>>> sorted(obs)
+['grids', 'holding', 'level', 't']
+>>> obs, reward, terminated, truncated, info = env.step(0)
+>>> int(obs["level"]), terminated   # 0-based: now at level 2
+(1, False)
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .grid import HAND, Grid
+from .sensors import CHANNELS, SENSORS, masks
+from .world import hsa_step, move_effect, sample_initial
+
+
+class GroundEnv(gym.Env):
+    """The ground MDP of tabular pegs on disks.
+
+    * Action: ``Discrete(m^3)``, the Morton index of the cell to move-effect at.
+    * Observation: ``{"pegs": MultiDiscrete, "disks": MultiDiscrete, "t": Discrete}``; a held peg
+      is reported as ``m^3``.
+    * Reward: +1 placing on an unoccupied disk, -1 removing a placed peg, 0 otherwise.
+    * Start: disks on distinct cells, then pegs on distinct cells holding no disk, ``t = 0``.
+    * End: ``terminated`` when ``t`` reaches ``tmax = 2 n``; never truncated.
+    """
+
+    metadata = {"render_modes": ["ansi"]}
+
+    def __init__(self, m: int = 16, n: int = 3, render_mode: str | None = None):
+        self.grid = Grid(m, n)
+        self.render_mode = render_mode
+        nc = self.grid.n_cells
+        self.action_space = spaces.Discrete(nc)
+        self.observation_space = spaces.Dict({
+            "pegs": spaces.MultiDiscrete(np.full(n, nc + 1)),
+            "disks": spaces.MultiDiscrete(np.full(n, nc)),
+            "t": spaces.Discrete(self.grid.tmax + 1),
+        })
+        self.pegs = np.zeros(n, np.int64)
+        self.disks = np.zeros(n, np.int64)
+        self.t = 0
+
+    def _obs(self) -> dict:
+        pegs = np.where(self.pegs == HAND, self.grid.n_cells, self.pegs)
+        return {"pegs": pegs.astype(np.int64), "disks": self.disks.copy(), "t": int(self.t)}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        sample_initial(self.np_random, self.grid.n_cells, self.pegs, self.disks)
+        self.t = 0
+        return self._obs(), {}
+
+    def step(self, action):
+        if self.t >= self.grid.tmax:
+            raise RuntimeError("episode is over; call reset()")
+        r = move_effect(self.pegs, self.disks, int(action))
+        self.t += 1
+        return self._obs(), float(r), self.t >= self.grid.tmax, False, {}
+
+    def render(self):
+        from .draw import draw_state
+        return draw_state(self.grid, self.pegs, self.disks)
+
+
+class HSAEnv(gym.Env):
+    """The sense-move-effect MDP with HSA constraints, observed through a sensor.
+
+    * Action: ``Discrete(8)``, an octant of the current focus (see :mod:`hsa_theory.grid`).
+    * Observation: ``level`` (0-based, ``l - 1``), ``t``, ``holding`` and ``grids``, a
+      ``(channels, 8)`` bit array of the sensor (``full``, ``reduced`` or ``faulty``).
+    * Reward: 0 at levels below ``L``; at level ``L`` the ground reward of the chosen cell.
+    * End: ``terminated`` when the ``tmax``-th overt stage is done.
+    * ``info`` carries the ground state (``pegs``, ``disks``) and the focus ``prefix``.
+    """
+
+    metadata = {"render_modes": ["ansi"]}
+
+    def __init__(self, m: int = 16, n: int = 3, sensor: str = "reduced", render_mode: str | None = None):
+        if sensor not in SENSORS:
+            raise ValueError(f"unknown sensor {sensor!r}; choose one of {', '.join(SENSORS)}")
+        self.grid = Grid(m, n)
+        self.sensor = sensor
+        self.render_mode = render_mode
+        self.action_space = spaces.Discrete(8)
+        self.observation_space = spaces.Dict({
+            "level": spaces.Discrete(self.grid.L),
+            "t": spaces.Discrete(self.grid.tmax + 1),
+            "holding": spaces.Discrete(2),
+            "grids": spaces.MultiBinary((len(CHANNELS[sensor]), 8)),
+        })
+        self.pegs = np.zeros(n, np.int64)
+        self.disks = np.zeros(n, np.int64)
+        self.t, self.level, self.prefix = 0, 1, 0
+
+    def _obs(self) -> dict:
+        ms = masks(self.sensor, self.pegs, self.disks, self.level, self.prefix, self.grid.L)
+        bits = np.array([[(mk >> a) & 1 for a in range(8)] for mk in ms], dtype=np.int8)
+        return {"level": self.level - 1, "t": int(self.t), "holding": int(bool((self.pegs == HAND).any())),
+                "grids": bits}
+
+    def _info(self) -> dict:
+        return {"pegs": self.pegs.copy(), "disks": self.disks.copy(), "prefix": self.prefix}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        sample_initial(self.np_random, self.grid.n_cells, self.pegs, self.disks)
+        self.t, self.level, self.prefix = 0, 1, 0
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.t >= self.grid.tmax:
+            raise RuntimeError("episode is over; call reset()")
+        r, self.t, self.level, self.prefix = hsa_step(self.pegs, self.disks, self.t, self.level, self.prefix,
+                                                      int(action), self.grid.L)
+        if self.t >= self.grid.tmax:  # the observation after the end is a fixed, valid one
+            self.level, self.prefix = 1, 0
+        return self._obs(), float(r), self.t >= self.grid.tmax, False, self._info()
+
+    def render(self):
+        from .draw import draw_state
+        return draw_state(self.grid, self.pegs, self.disks, level=self.level, prefix=self.prefix)
