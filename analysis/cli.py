@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 from typing import Callable
 
 
@@ -20,21 +21,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _emit(result, as_json: bool, text: Callable[[object], str]) -> None:
-    if as_json:
-        print(json.dumps(result, indent=2, sort_keys=False, default=_json_default))
-    else:
-        print(text(result))
-
-
-def _json_default(o):
-    import numpy as np
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+    from analysis.results import jsonable
+    print(json.dumps(result, indent=2, default=jsonable) if as_json else text(result))
 
 
 # --------------------------------------------------------------------------------- theory commands
@@ -44,9 +32,12 @@ def _cmd_counts(a) -> None:
 
 
 def _cmd_verify(a) -> None:
-    from hsa_theory.verify import format_verdict, verify
-    sensors = list(dict.fromkeys(a.sensor))
-    out = [verify(a.m, a.n, s, method=a.method) for s in sensors]
+    from hsa_theory.grid import Grid
+    from hsa_theory.verify import choose_method, decision_records, format_verdict, verify
+    grid = Grid(a.m, a.n)
+    method = choose_method(grid, a.method)
+    records = decision_records(grid, method)  # shared by every sensor asked for
+    out = [verify(a.m, a.n, s, method=method, records=records) for s in dict.fromkeys(a.sensor)]
     _emit(out[0] if len(out) == 1 else out, a.json,
           lambda r: "\n\n".join(format_verdict(x) for x in (r if isinstance(r, list) else [r])))
 
@@ -59,6 +50,14 @@ def _cmd_design(a) -> None:
     r = design(workspace=a.workspace, precision=a.precision, samples=a.samples,
                orientations=a.orientations, largest_object=a.largest_object)
     _emit(r, a.json, format_design)
+
+
+def _cmd_reproduce(a) -> None:
+    from analysis.reproduce import reproduce
+    preset = "paper" if a.paper else "quick"
+    m = reproduce(a.out, preset=preset, jobs=a.jobs)
+    _emit(m, a.json, lambda r: f"results in {a.out}/: " + ", ".join(
+        f for s in r["steps"].values() for f in s["files"]))
 
 
 def _floats(s: str) -> list[float]:
@@ -111,6 +110,15 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--paper", action="store_true", help="reproduce the paper's action counts")
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=_cmd_design)
+
+    r = sub.add_parser("reproduce", help="regenerate the paper's counts, verdicts and curves into a folder")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true", help="reduced protocols, a few minutes (default)")
+    g.add_argument("--paper", action="store_true", help="the published protocols (hours)")
+    r.add_argument("--out", type=Path, default=Path("results"), help="results folder (default results/)")
+    r.add_argument("--jobs", type=int, default=2, help="worker processes for realizations (default 2)")
+    r.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    r.set_defaults(func=_cmd_reproduce)
 
     return p
 

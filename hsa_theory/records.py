@@ -1,0 +1,471 @@
+"""Decision records: everything the abstraction checks need about the reachable augmented states.
+
+For a decision at focus ``(l, p)`` of ground state ``g`` at overt time ``t``, the record is
+
+    (h, j, t, l, S[0..7], Q[0..7])
+
+where ``S[a]`` is the set of cell types (bit ``1 << type``, types of :mod:`hsa_theory.solve`)
+present in octant ``a`` and ``Q[a] = Q*(state, a)``.  Every standard sensor's observation is a
+function of ``(h, t, l, S)`` (the ``full`` sensor *is* ``S``: its four bits per octant are the
+four types), and so are the lookahead encodings; ``j`` (pegs placed) is not observed and is
+kept to rebuild a concrete witness state.  Deictic Image Mapping decides over cells of the
+ground MDP; its record per ground state is ``(h, j, t, present types, min/max Q* per type)``.
+
+Two independent generators produce the same set of distinct records (a test checks this):
+
+* :func:`exhaustive_records` enumerates every reachable ground state explicitly (per disk set,
+  forward reachability and the explicit backward DP of :mod:`hsa_theory.solve`), and every focus.
+* :func:`symmetry_records` enumerates orbits.  The record of ``(g, l, p)`` does not change when
+  cells are permuted within each octant of the focus and outside it (the rules and ``V*`` only
+  see "peg here?" and "disk here?"), and moving focus ``p`` onto focus 0 is such a relabelling, so
+  a record is fixed by ``(h, j, t, l)`` and how many cells of each type each octant and the rest
+  of the grid hold.  Which octant type-sets ``S`` are possible is a transportation problem over
+  4 types, decided exactly by Hall's condition on the 15 non-empty sets of types.  This makes the
+  check exact at any grid size, the paper's ``m = 16, n = 3`` included.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .grid import HAND, Grid
+from .solve import (INVALID, binomials, explicit_q, explicit_successors, reachable_orbits, type_counts,
+                    type_q, unrank_set)
+
+_MARK = np.int64(1) << np.int64(62)
+
+
+@dataclass(frozen=True)
+class Records:
+    """Distinct decision records (see module docstring), one row each."""
+
+    h: np.ndarray
+    j: np.ndarray
+    t: np.ndarray
+    l: np.ndarray
+    S: np.ndarray
+    """``(rows, 8)`` type-set bits of each octant."""
+    Q: np.ndarray
+    """``(rows, 8)`` Q* of each octant."""
+
+    def __len__(self) -> int:
+        return int(self.h.shape[0])
+
+
+@dataclass(frozen=True)
+class CellRecords:
+    """Distinct deictic records: per ground state, the types present and Q* per type."""
+
+    h: np.ndarray
+    j: np.ndarray
+    t: np.ndarray
+    present: np.ndarray
+    """4-bit mask of the cell types on the grid."""
+    qmin: np.ndarray
+    """``(rows, 4)`` least Q* over the cells of each type (0 where absent)."""
+    qmax: np.ndarray
+    """``(rows, 4)`` greatest Q* over the cells of each type (0 where absent)."""
+
+    def __len__(self) -> int:
+        return int(self.h.shape[0])
+
+
+# ----------------------------------------------------------------------------- packing and hash sets
+@njit(cache=True)
+def _pack_key(h, j, t, l, low32):
+    return _MARK | (np.int64(j) << 44) | (np.int64(h) << 43) | (np.int64(t) << 37) | (np.int64(l) << 32) | low32
+
+
+@njit(cache=True)
+def _insert(k1s, k2s, count, k1, k2) -> None:
+    cap = k1s.shape[0]
+    x = k1 * np.int64(-7046029254386353131) ^ (k2 * np.int64(-4417276706812531889))
+    x ^= x >> 31
+    i = x & (cap - 1)
+    while True:
+        if k1s[i] == 0:
+            if 10 * count[0] >= 7 * cap:  # full: the caller retries with a larger table
+                count[1] = 1
+                return
+            k1s[i] = k1
+            k2s[i] = k2
+            count[0] += 1
+            return
+        if k1s[i] == k1 and k2s[i] == k2:
+            return
+        i = (i + 1) & (cap - 1)
+
+
+def _unpack(k1: np.ndarray, k2: np.ndarray, width: int):
+    h = (k1 >> 43) & 1
+    j = (k1 >> 44) & 127
+    t = (k1 >> 37) & 63
+    l = (k1 >> 32) & 31
+    low = k1 & 0xFFFFFFFF
+    u2 = k2.view(np.uint64)
+    q = np.stack([((u2 >> np.uint64(8 * a)) & np.uint64(255)).astype(np.int64) - 128 for a in range(8)], axis=1)
+    S = np.stack([(low >> (4 * a)) & 15 for a in range(width)], axis=1)
+    return h, j, t, l, S, q
+
+
+def _sort_rows(cols: list[np.ndarray]) -> np.ndarray:
+    return np.lexsort(cols[::-1])
+
+
+# ----------------------------------------------------------------------------- exhaustive generator
+@njit(cache=True)
+def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, k1s, k2s, cnt, dk1s, dk2s, dcnt):
+    """Insert the node records of every focus of one ground state, and its deictic record."""
+    N = ty.shape[0]
+    for c in range(N):
+        units_s[c] = 1 << ty[c]
+        units_q[c] = q[c]
+    size = N
+    last1 = np.int64(0)
+    last2 = np.int64(0)
+    for l in range(L, 0, -1):
+        for p in range(size // 8):
+            low = np.int64(0)
+            k2 = np.int64(0)
+            for a in range(8):
+                low |= np.int64(units_s[8 * p + a]) << np.int64(4 * a)
+                k2 |= np.int64(units_q[8 * p + a] + 128) << np.int64(8 * a)
+            k1 = _pack_key(h, j, t, l, low)
+            if k1 != last1 or k2 != last2:  # neighbouring foci often repeat (e.g. all empty)
+                _insert(k1s, k2s, cnt, k1, k2)
+                last1, last2 = k1, k2
+        for p in range(size // 8):
+            s_ = 0
+            q_ = -(2**30)
+            for a in range(8):
+                s_ |= units_s[8 * p + a]
+                q_ = max(q_, units_q[8 * p + a])
+            units_s[p] = s_
+            units_q[p] = q_
+        size //= 8
+    qmin = scratch[:4]
+    qmax = scratch[4:]
+    qmin[:] = 2**30
+    qmax[:] = -(2**30)
+    present = 0
+    for c in range(N):
+        present |= 1 << ty[c]
+        qmin[ty[c]] = min(qmin[ty[c]], q[c])
+        qmax[ty[c]] = max(qmax[ty[c]], q[c])
+    k2 = np.int64(0)
+    for typ in range(4):
+        lo = qmin[typ] if present & (1 << typ) else 0
+        hi = qmax[typ] if present & (1 << typ) else 0
+        k2 |= np.int64(lo + 128) << np.int64(8 * typ)
+        k2 |= np.int64(hi + 128) << np.int64(8 * (typ + 4))
+    _insert(dk1s, dk2s, dcnt, _pack_key(h, j, t, 0, np.int64(present)), k2)
+
+
+@njit(cache=True)
+def _exhaustive_disk_set(dr, N, n, L, tmax, B, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t):
+    """All reachable states with the ``dr``-th disk set: forward reachability, then backward
+    induction over the reachable states (their successors are reachable), emitting records."""
+    D = np.empty(n, np.int64)
+    unrank_set(dr, n, N, B, D)
+    disk = np.zeros(N, np.bool_)
+    for i in range(n):
+        disk[D[i]] = True
+    n0, n1 = B[N, n], B[N, n - 1]
+    r0 = np.zeros((tmax + 1, n0), np.bool_)
+    r1 = np.zeros((tmax + 1, n1), np.bool_)
+    W0 = np.zeros((tmax + 1, n0), np.int64)
+    W1 = np.zeros((tmax + 1, n1), np.int64)
+    P = np.empty(n + 1, np.int64)
+    tmp = np.empty(n + 1, np.int64)
+    nh = np.empty(N, np.int64)
+    nr = np.empty(N, np.int64)
+    rew = np.empty(N, np.int64)
+    ty = np.empty(N, np.int64)
+    q = np.empty(N, np.int64)
+    us = np.empty(N, np.int64)
+    uq = np.empty(N, np.int64)
+    scratch = np.empty(8, np.int64)
+    for r in range(n0):  # initial states: n pegs on distinct cells without a disk
+        unrank_set(r, n, N, B, P)
+        ok = True
+        for i in range(n):
+            if disk[P[i]]:
+                ok = False
+        r0[0, r] = ok
+    for t in range(tmax - 1):
+        for h in range(2):
+            k = n - h
+            reach = r0[t] if h == 0 else r1[t]
+            for r in range(reach.shape[0]):
+                if reach[r]:
+                    unrank_set(r, k, N, B, P)
+                    explicit_successors(P, k, h, disk, B, tmp, nh, nr, rew, ty)
+                    for c in range(N):
+                        if nh[c] == 0:
+                            r0[t + 1, nr[c]] = True
+                        else:
+                            r1[t + 1, nr[c]] = True
+    for t in range(tmax - 1, -1, -1):
+        for h in range(2):
+            k = n - h
+            reach = r0[t] if h == 0 else r1[t]
+            Wt = W0[t] if h == 0 else W1[t]
+            for r in range(reach.shape[0]):
+                if not reach[r]:
+                    continue
+                unrank_set(r, k, N, B, P)
+                explicit_successors(P, k, h, disk, B, tmp, nh, nr, rew, ty)
+                explicit_q(nh, nr, rew, W0[t + 1], W1[t + 1], q)
+                Wt[r] = q.max()
+                j = 0
+                for i in range(k):
+                    if disk[P[i]]:
+                        j += 1
+                per_t[t] += 1
+                _emit_state(h, j, t, L, ty, q, us, uq, scratch, k1s, k2s, cnt, dk1s, dk2s, dcnt)
+
+
+@njit(cache=True, parallel=True)
+def _exhaustive_kernel(N, n, L, tmax, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t):
+    B = binomials(N, n)
+    n_sets = B[N, n]
+    chunks = k1s.shape[0]
+    for ch in prange(chunks):
+        for dr in range(ch, n_sets, chunks):
+            if cnt[ch, 1] or dcnt[ch, 1]:
+                break
+            _exhaustive_disk_set(dr, N, n, L, tmax, B, k1s[ch], k2s[ch], cnt[ch], dk1s[ch], dk2s[ch], dcnt[ch],
+                                 per_t[ch])
+
+
+def exhaustive_cost(grid: Grid) -> float:
+    """Rough work of :func:`exhaustive_records`: reachable ground states times cells."""
+    from .counts import reachable_ground_states
+    return float(reachable_ground_states(grid)) * grid.n_cells
+
+
+def exhaustive_records(grid: Grid, chunks: int = 2) -> tuple[Records, CellRecords, np.ndarray]:
+    """Records of every reachable augmented state, by explicit enumeration.
+
+    Returns the standard records, the deictic records and the number of reachable ground states
+    at each overt time ``t = 0..tmax-1`` (counted, not computed).
+    """
+    N, n, L, T = grid.n_cells, grid.n, grid.L, grid.tmax
+    cap = 1 << 16
+    while True:
+        k1s = np.zeros((chunks, cap), np.int64)
+        k2s = np.zeros((chunks, cap), np.int64)
+        dk1s = np.zeros((chunks, cap), np.int64)
+        dk2s = np.zeros((chunks, cap), np.int64)
+        cnt = np.zeros((chunks, 2), np.int64)
+        dcnt = np.zeros((chunks, 2), np.int64)
+        per_t = np.zeros((chunks, T), np.int64)
+        _exhaustive_kernel(N, n, L, T, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t)
+        if not (cnt[:, 1].any() or dcnt[:, 1].any()):
+            break
+        cap *= 4
+    recs = _distinct(k1s, k2s, 8)
+    h, j, t, l, S, Q = recs
+    rows = Records(h=h, j=j, t=t, l=l, S=S, Q=Q)
+    h, j, t, l, pres, q = _distinct(dk1s, dk2s, 1)
+    cells = CellRecords(h=h, j=j, t=t, present=pres[:, 0], qmin=q[:, :4], qmax=q[:, 4:])
+    return rows, cells, per_t.sum(axis=0)
+
+
+def _distinct(k1s: np.ndarray, k2s: np.ndarray, width: int):
+    k1, k2 = k1s.ravel(), k2s.ravel()
+    keep = k1 != 0
+    pairs = np.unique(np.stack([k1[keep], k2[keep]], axis=1), axis=0)
+    return _unpack(pairs[:, 0], pairs[:, 1], width)
+
+
+# ----------------------------------------------------------------------------- symmetry generator
+@njit(cache=True)
+def _popcount4(x):
+    return (x & 1) + ((x >> 1) & 1) + ((x >> 2) & 1) + ((x >> 3) & 1)
+
+
+@njit(cache=True)
+def hall_feasible(S: np.ndarray, totals: np.ndarray, s: int, R: int) -> bool:
+    """Can 8 octants of ``s`` cells each hold exactly the type sets ``S`` (rest of grid: ``R`` cells)?
+
+    ``totals`` are the grid's cell counts per type; decided by Hall's condition on the transport
+    of the cells left after one cell of each required type per octant.
+    """
+    k = np.zeros(4, np.int64)
+    for a in range(8):
+        if _popcount4(S[a]) > s:
+            return False
+        for typ in range(4):
+            if S[a] & (1 << typ):
+                k[typ] += 1
+    for typ in range(4):
+        if k[typ] > totals[typ]:
+            return False
+    for A in range(1, 16):
+        supply = 0
+        for typ in range(4):
+            if A & (1 << typ):
+                supply += totals[typ] - k[typ]
+        demand = R
+        for a in range(8):
+            if S[a] & A:
+                demand += s - _popcount4(S[a])
+        if supply > demand:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _feasible_tuples(totals, s, R):
+    """All ordered 8-tuples of non-empty type sets realisable in one focus (odometer with pruning)."""
+    opts = np.zeros(15, np.int64)
+    n_opt = 0
+    for S in range(1, 16):
+        ok = _popcount4(S) <= s
+        for typ in range(4):
+            if S & (1 << typ) and totals[typ] == 0:
+                ok = False
+        if ok:
+            opts[n_opt] = S
+            n_opt += 1
+    cap = 1024
+    out = np.zeros((cap, 8), np.int64)
+    n_out = 0
+    if n_opt == 0:
+        return out[:0]
+    idx = np.zeros(8, np.int64)
+    used = np.zeros((9, 4), np.int64)
+    S = np.zeros(8, np.int64)
+    a = 0
+    while a >= 0:
+        if idx[a] >= n_opt:
+            idx[a] = 0
+            a -= 1
+            if a >= 0:
+                idx[a] += 1
+            continue
+        S[a] = opts[idx[a]]
+        ok = True
+        for typ in range(4):
+            used[a + 1, typ] = used[a, typ] + ((S[a] >> typ) & 1)
+            if used[a + 1, typ] > totals[typ]:
+                ok = False
+        if not ok:
+            idx[a] += 1
+            continue
+        if a < 7:
+            a += 1
+            idx[a] = 0
+            continue
+        if hall_feasible(S, totals, s, R):
+            if n_out == cap:
+                cap *= 2
+                bigger = np.zeros((cap, 8), np.int64)
+                bigger[:n_out] = out[:n_out]
+                out = bigger
+            out[n_out] = S
+            n_out += 1
+        idx[a] += 1
+    return out[:n_out]
+
+
+def symmetry_records(grid: Grid) -> tuple[Records, CellRecords, int]:
+    """The records of every reachable augmented state, by enumerating orbits.
+
+    Returns the standard records, the deictic records and the number of orbit representatives.
+    """
+    n, N, L, T = grid.n, grid.n_cells, grid.L, grid.tmax
+    reach = reachable_orbits(grid)
+    q = type_q(grid)
+    parts = {k: [] for k in ("h", "j", "t", "l", "S", "Q")}
+    dparts = {k: [] for k in ("h", "j", "t", "present", "qmin", "qmax")}
+    reps = 0
+    for h in (0, 1):
+        for j in range(n + 1 - h):
+            ts = [t for t in range(T) if reach[h, j, t]]
+            if not ts:
+                continue
+            totals = type_counts(grid, h, j)
+            present = int(sum(1 << typ for typ in range(4) if totals[typ] > 0))
+            for t in ts:
+                qt = q[h, j, t]
+                dparts["h"].append(h), dparts["j"].append(j), dparts["t"].append(t)
+                dparts["present"].append(present)
+                dparts["qmin"].append(np.where(totals > 0, qt, 0))
+                dparts["qmax"].append(np.where(totals > 0, qt, 0))
+            for l in range(1, L + 1):
+                s = 8 ** (L - l)
+                tup = _feasible_tuples(totals, s, N - 8 * s)
+                reps += len(tup) * len(ts)
+                # Q of an octant = best type it holds; a table over the 16 type sets
+                for t in ts:
+                    qt = q[h, j, t]
+                    best = np.array([max([qt[typ] for typ in range(4) if S >> typ & 1], default=INVALID)
+                                     for S in range(16)], np.int64)
+                    k = len(tup)
+                    for name, val in (("h", h), ("j", j), ("t", t), ("l", l)):
+                        parts[name].append(np.full(k, val, np.int64))
+                    parts["S"].append(tup)
+                    parts["Q"].append(best[tup])
+    rows = Records(**{k: np.concatenate(v) if v else np.zeros((0, 8) if k in "SQ" else 0, np.int64)
+                      for k, v in parts.items()})
+    cells = CellRecords(h=np.array(dparts["h"], np.int64), j=np.array(dparts["j"], np.int64),
+                        t=np.array(dparts["t"], np.int64), present=np.array(dparts["present"], np.int64),
+                        qmin=np.array(dparts["qmin"], np.int64).reshape(-1, 4),
+                        qmax=np.array(dparts["qmax"], np.int64).reshape(-1, 4))
+    return rows, cells, reps
+
+
+# ----------------------------------------------------------------------------- concrete witnesses
+def realize(grid: Grid, h: int, j: int, l: int, S, rng: np.random.Generator | None = None
+            ) -> tuple[np.ndarray, np.ndarray, int]:
+    """A ground state of orbit ``(h, j)`` whose level-``l`` focus 0 has octant type sets ``S``.
+
+    Returns ``(pegs, disks, prefix)``.  With ``rng``, cells are placed at random within each
+    octant and outside the focus (any such placement has the same record).
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import maximum_flow
+
+    S = np.asarray(S, np.int64)
+    N, L = grid.n_cells, grid.L
+    s = 8 ** (L - l)
+    R = N - 8 * s
+    totals = type_counts(grid, h, j)
+    if not hall_feasible(S, totals, s, R):
+        raise ValueError(f"no state of orbit (h={h}, j={j}) shows octant type sets {S.tolist()} at level {l}")
+    # flow: 0 source, 1..4 types, 5..12 octants, 13 outside, 14 sink (after the mandatory cells)
+    base = np.array([[(S[a] >> typ) & 1 for typ in range(4)] for a in range(8)], np.int64)
+    supply = totals - base.sum(axis=0)
+    cap = np.zeros((15, 15), np.int64)
+    cap[0, 1:5] = supply
+    for a in range(8):
+        for typ in range(4):
+            if base[a, typ]:
+                cap[1 + typ, 5 + a] = N
+        cap[5 + a, 14] = s - base[a].sum()
+    cap[1:5, 13] = N
+    cap[13, 14] = R
+    flow = maximum_flow(csr_matrix(cap.astype(np.int32)), 0, 14).flow.toarray()
+    counts = np.zeros((9, 4), np.int64)  # octants 0..7 then outside
+    counts[:8] = base + flow[1:5, 5:13].T
+    counts[8] = flow[1:5, 13]
+    ty = np.empty(N, np.int64)
+    for blk in range(9):
+        lo, hi = (blk * s, (blk + 1) * s) if blk < 8 else (8 * s, N)
+        block = np.repeat(np.arange(4), counts[blk])
+        if rng is not None:
+            block = rng.permutation(block)
+        ty[lo:hi] = block
+    pegs = list(np.flatnonzero((ty == 0) | (ty == 2)))
+    disks = np.flatnonzero((ty == 1) | (ty == 2))
+    if h:
+        pegs.append(HAND)
+    pegs = np.array(pegs, np.int64)
+    if rng is not None:
+        pegs = rng.permutation(pegs)
+        disks = rng.permutation(disks)
+    return pegs, disks, 0
