@@ -52,7 +52,7 @@ SIGMA = {
 
 # ----------------------------------------------------------------------------- generic class checks
 @njit(cache=True)
-def _pairwise(order, cls, opt, V, width):
+def _pairwise(order, cls, opt, width):
     """First pair (in preference order) of same-class rows with disjoint optimal sets, per class.
 
     Returns ``(i, j)`` rows of the violation whose later row is the most preferred, or ``(-1, -1)``.
@@ -97,7 +97,7 @@ def _class_checks(cls: np.ndarray, V: np.ndarray, opt: np.ndarray, pref: np.ndar
     both = np.bitwise_and.reduceat(opt[order], starts)
     vmin = np.minimum.reduceat(V[order], starts)
     vmax = np.maximum.reduceat(V[order], starts)
-    i, j = _pairwise(order, cls, opt, V, width)
+    i, j = _pairwise(order, cls, opt, width)
     out = {"pi_pair": i < 0, "pi_class": bool((both != 0).all()), "v_const": bool((vmin == vmax).all()),
            "pi_pair_rows": None if i < 0 else [int(i), int(j)], "pi_class_rows": None, "v_rows": None}
     if not out["v_const"]:
@@ -254,7 +254,7 @@ def _counterexample(grid: Grid, kind: str, prop: str, rows, i: int, j: int, e: i
             e = int(enc[i][int(np.argmax(q1))])
         o1 = np.flatnonzero(enc[i] == e)
         o2 = np.flatnonzero(enc[j] == e)
-        a1 = int(o1[np.argmax(q1[o1])]) if i == j else int(o1[np.argmax(q1[o1])])
+        a1 = int(o1[np.argmax(q1[o1])])
         a2 = int(o2[np.argmin(q2[o2])])
         return {"property": prop, "encoding": f"octant bits (G_p, G_d) = ({e & 1}, {e >> 1})",
                 "actions": [{"octant": a1}, {"octant": a2}], "states": [s1, s2],
