@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from .grid import HAND
+from .world import has_disk as has_object  # any of these cells (pegs or disks) is ``cell``
 
 SENSORS = ("full", "reduced", "faulty")
 """Standard-HSA observation functions."""
@@ -34,10 +35,14 @@ CHANNELS = {"full": ("G_p", "G_d", "G_pd", "G_e"), "reduced": ("G_p", "G_d"), "f
 
 @njit(cache=True)
 def full_masks(pegs: np.ndarray, disks: np.ndarray, level: int, prefix: int, L: int) -> tuple[int, int, int, int]:
-    """``(G_p, G_d, G_pd, G_e)`` of the focus ``(level, prefix)``."""
+    """``(G_p, G_d, G_pd, G_e)`` of the focus ``(level, prefix)``.
+
+    Allocation-free in the common cases, since the learners call it at every HSA decision: an
+    octant of one cell is empty iff no channel marks it, and an octant of more cells than there
+    are objects always holds empty space; only otherwise are nonempty cells counted.
+    """
     shift = 3 * (L - level)
     fshift = shift + 3
-    cnt = np.zeros(8, np.int64)
     gp = 0
     gpd = 0
     gd = 0
@@ -46,29 +51,28 @@ def full_masks(pegs: np.ndarray, disks: np.ndarray, level: int, prefix: int, L: 
         c = pegs[i]
         if c == HAND or (c >> fshift) != prefix:
             continue
-        a = (c >> shift) & 7
-        cnt[a] += 1
-        on = False
-        for k in range(n):
-            if disks[k] == c:
-                on = True
-        if on:
-            gpd |= 1 << a
+        if has_object(disks, c):
+            gpd |= 1 << ((c >> shift) & 7)
         else:
-            gp |= 1 << a
+            gp |= 1 << ((c >> shift) & 7)
     for k in range(n):
         c = disks[k]
-        if (c >> fshift) != prefix:
-            continue
-        a = (c >> shift) & 7
-        occupied = False
-        for i in range(n):
-            if pegs[i] == c:
-                occupied = True
-        if not occupied:
-            gd |= 1 << a
-            cnt[a] += 1
+        if (c >> fshift) == prefix and not has_object(pegs, c):
+            gd |= 1 << ((c >> shift) & 7)
     per = 1 << shift  # cells per octant, 8^(L - level)
+    if per == 1:
+        return gp, gd, gpd, 255 & ~(gp | gd | gpd)
+    if per > 2 * n:
+        return gp, gd, gpd, 255
+    cnt = np.zeros(8, np.int64)  # nonempty cells per octant: each peg's cell, each unoccupied disk's
+    for i in range(n):
+        c = pegs[i]
+        if c != HAND and (c >> fshift) == prefix:
+            cnt[(c >> shift) & 7] += 1
+    for k in range(n):
+        c = disks[k]
+        if (c >> fshift) == prefix and not has_object(pegs, c):
+            cnt[(c >> shift) & 7] += 1
     ge = 0
     for a in range(8):
         if cnt[a] < per:
@@ -77,15 +81,35 @@ def full_masks(pegs: np.ndarray, disks: np.ndarray, level: int, prefix: int, L: 
 
 
 @njit(cache=True)
+def channels(sensor: int, gp: int, gd: int, gpd: int, ge: int) -> tuple[int, int, int, int]:
+    """The masks sensor number ``sensor`` (its index in :data:`SENSORS`) shows, from the full masks.
+
+    Unused channels are 0.  Hot loops call :func:`full_masks` and then this (one call level
+    less than the named wrappers below, which matters at tens of nanoseconds per decision).
+    """
+    if sensor == 0:  # full
+        return gp, gd, gpd, ge
+    if sensor == 1:  # reduced
+        return gp, gd, 0, 0
+    return gp | gpd, gd | gpd, 0, 0  # faulty
+
+
+@njit(cache=True)
 def reduced_masks(pegs, disks, level, prefix, L):
-    gp, gd, gpd, ge = full_masks(pegs, disks, level, prefix, L)
-    return gp, gd
+    c = channels(1, *full_masks(pegs, disks, level, prefix, L))
+    return c[0], c[1]
 
 
 @njit(cache=True)
 def faulty_masks(pegs, disks, level, prefix, L):
-    gp, gd, gpd, ge = full_masks(pegs, disks, level, prefix, L)
-    return gp | gpd, gd | gpd
+    c = channels(2, *full_masks(pegs, disks, level, prefix, L))
+    return c[0], c[1]
+
+
+@njit(cache=True)
+def octant_code(gp: int, gd: int, a: int) -> int:
+    """Lookahead encoding of octant ``a`` from the reduced masks: ``2*(unplaced peg) + (unoccupied disk)``."""
+    return 2 * ((gp >> a) & 1) + ((gd >> a) & 1)
 
 
 @njit(cache=True)
