@@ -76,6 +76,66 @@ def _ints(s: str) -> list[int]:
     return v
 
 
+# ------------------------------------------------------------------ training commands (tabular learning)
+def _realizations(s: str) -> list[int]:
+    """``"0-29"``, ``"4"`` or ``"0,3,7-9"`` -> the realization indices."""
+    out: list[int] = []
+    try:
+        for part in s.split(","):
+            lo, _, hi = part.partition("-")
+            a, b = int(lo), int(hi) if hi else int(lo)
+            if a < 0 or b < a:
+                raise ValueError
+            out.extend(range(a, b + 1))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected realizations like 0-29 or 0,3,7-9, got {s!r}") from None
+    return list(dict.fromkeys(out))
+
+
+def _cmd_train_tabular(a) -> None:
+    from analysis.curves import final_performance, load_episodes
+    from analysis.runner import run_tasks
+    from analysis.tabular import tabular_tasks
+    from hsa_theory.learners import TabularConfig
+    cfg = TabularConfig(variant=a.variant, sensor=a.sensor, learner=a.learner, m=a.m, n=a.n, episodes=a.episodes,
+                        alpha=a.alpha, gamma=a.gamma, epsilon=a.epsilon)
+    report = run_tasks(tabular_tasks([cfg], a.realizations), a.out, jobs=a.jobs, scheduler=a.scheduler,
+                       resume=a.resume, seed=a.seed)
+    wide = load_episodes(a.out, cfg.name)
+    result = {"variant": cfg.name, "config": cfg.to_dict(), "seed": a.seed, "out": str(a.out), **report,
+              "final_placed": final_performance(wide, min(1000, max(1, len(wide) // 10)))}
+    f = result["final_placed"]
+    _emit(result, a.json, lambda r: (
+        f"{cfg.name}: {report['ran']} realizations run, {report['skipped']} already finished, in "
+        f"{report['seconds']:.1f} s; results in {a.out}/{cfg.name}/\n"
+        f"pegs placed over the last {f['episodes']} episodes of {f['realizations']} realizations: "
+        f"{f['mean']:.3f} +- {f['std']:.3f} (95% CI {f['ci'][0]:.3f}-{f['ci'][1]:.3f})"))
+
+
+def _add_train(sub) -> None:
+    t = sub.add_parser("train", help="train agents over seeded realizations").add_subparsers(
+        dest="what", required=True, parser_class=_Parser)
+    p = t.add_parser("tabular", help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
+    p.add_argument("--variant", default="standard", help="standard (default), lookahead, deictic or ground")
+    p.add_argument("--sensor", default=None, help="standard HSA only: reduced (default; the paper's), full or faulty")
+    p.add_argument("--learner", default="sarsa", help="sarsa (default), qlearning or mc")
+    p.add_argument("--m", type=int, default=16, help="grid side, a power of two (default 16)")
+    p.add_argument("--n", type=int, default=3, help="number of pegs and of disks (default 3)")
+    p.add_argument("--episodes", type=int, default=500_000, help="episodes per realization (default 500000)")
+    p.add_argument("--alpha", type=float, default=0.02, help="step size in (0, 1] (default 0.02)")
+    p.add_argument("--gamma", type=float, default=1.0, help="discount in [0, 1] (default 1)")
+    p.add_argument("--epsilon", type=float, default=0.0, help="random-action probability (default 0: greedy)")
+    p.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-29 (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
+    p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
+    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--resume", action="store_true", help="keep finished realizations, run the rest")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=_cmd_train_tabular)
+# ------------------------------------------------------------------ end of training commands
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -120,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print the manifest as JSON")
     r.set_defaults(func=_cmd_reproduce)
 
+    _add_train(sub)
     return p
 
 

@@ -112,3 +112,11 @@ def versions() -> dict:
         except metadata.PackageNotFoundError:
             out[pkg] = None
     return out
+
+
+def write_parquet(path: Path, frame) -> Path:
+    """Write a pandas DataFrame to ``path`` as parquet, atomically (no index column)."""
+    import io
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False)
+    return write_bytes(path, buf.getvalue())

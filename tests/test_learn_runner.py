@@ -1,0 +1,93 @@
+"""Realizations: seeds, atomic results, resume, refusals, and the same bits locally and on Dask."""
+import json
+import os
+
+import pytest
+
+from analysis.runner import FINISHED, Task, run_tasks, seed_for
+from analysis.tabular import tabular_tasks
+from hsa_theory.learners import TabularConfig
+
+SMALL = [TabularConfig(m=4, n=2, episodes=3000), TabularConfig(variant="lookahead", m=4, n=2, episodes=500)]
+
+
+def _bytes(out):
+    return {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("episodes.parquet"))}
+
+
+def test_same_bits_for_one_job_two_jobs_and_a_dask_cluster(tmp_path):
+    from distributed import LocalCluster
+    tasks = tabular_tasks(SMALL, range(3))
+    run_tasks(tasks, tmp_path / "one", jobs=1, progress=False)
+    run_tasks(tasks, tmp_path / "two", jobs=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        run_tasks(tasks, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    one = _bytes(tmp_path / "one")
+    assert len(one) == 6 and one == _bytes(tmp_path / "two") == _bytes(tmp_path / "dask")
+    run_tasks(tasks, tmp_path / "seed1", seed=1, progress=False)
+    assert _bytes(tmp_path / "seed1") != one
+
+
+def test_seeds_come_from_root_variant_and_realization_only():
+    state = lambda *a: seed_for(*a).generate_state(4).tolist()  # noqa: E731
+    assert state(0, "v", 3) == state(0, "v", 3)
+    assert len({str(state(0, "v", 3)), str(state(1, "v", 3)), str(state(0, "w", 3)), str(state(0, "v", 4))}) == 4
+
+
+def _demo(draws, realizations, variant="demo"):
+    return [Task("analysis.runner:example_task", {"draws": d}, variant, r, units=max(d, 0))
+            for r, d in zip(realizations, draws)]
+
+
+def test_finished_marker_records_the_run(tmp_path):
+    run_tasks(_demo([5], [0]), tmp_path, seed=7, progress=False)
+    rec = json.loads((tmp_path / "demo" / "r0000" / FINISHED).read_text())
+    assert rec["config"] == {"draws": 5} and rec["task"]["fn"] == "analysis.runner:example_task"
+    assert rec["seed"]["entropy"] == 7 and rec["seed"]["spawn_key"][1] == 0
+    assert {"numpy", "numba", "python"} <= set(rec["versions"]) and rec["wall_seconds"] >= 0
+    assert set(rec["summary"]) == {"mean"}
+    assert sorted(p.name for p in (tmp_path / "demo" / "r0000").iterdir()) == [FINISHED, "draws.parquet"]
+
+
+def test_a_failing_task_keeps_what_finished_and_resume_completes(tmp_path):
+    tasks = _demo([3, 3, -1, 3], range(4))          # a negative size makes realization 2 fail
+    with pytest.raises(RuntimeError, match="realization 2 of demo failed"):
+        run_tasks(tasks, tmp_path, progress=False)
+    d = tmp_path / "demo"
+    assert (d / "r0000" / FINISHED).exists() and (d / "r0001" / FINISHED).exists()
+    assert list((d / "r0002").iterdir()) == []      # nothing half-written
+    stamp = os.stat(d / "r0000" / FINISHED).st_mtime_ns
+    fixed = _demo([3, 3, 3, 3], range(4))
+    fixed[2:] = _demo([3, 3], [2, 3])
+    report = run_tasks(fixed, tmp_path, resume=True, progress=False)
+    assert (report["ran"], report["skipped"]) == (2, 2)
+    assert os.stat(d / "r0000" / FINISHED).st_mtime_ns == stamp
+    assert all((d / f"r{r:04d}" / FINISHED).exists() for r in range(4))
+
+
+def test_refusals_write_nothing(tmp_path):
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match="not written by hsa-toolkit"):
+        run_tasks(_demo([3], [0]), foreign, progress=False)
+    assert [p.name for p in foreign.iterdir()] == ["notes.txt"]
+
+    ours = tmp_path / "ours"
+    run_tasks(_demo([3], [0]), ours, progress=False)
+    before = sorted(str(p) for p in ours.rglob("*"))
+    with pytest.raises(ValueError, match="pass --resume"):
+        run_tasks(_demo([3, 3], [0, 1]), ours, progress=False)
+    with pytest.raises(ValueError, match=r"different draws \(3, not 4\)"):
+        run_tasks(_demo([4, 4], [0, 1]), ours, resume=True, progress=False)
+    with pytest.raises(ValueError, match="different seed"):
+        run_tasks(_demo([3, 3], [0, 1]), ours, resume=True, seed=1, progress=False)
+    with pytest.raises(ValueError, match="listed twice"):
+        run_tasks(_demo([3, 3], [1, 1]), ours, progress=False)
+    with pytest.raises(ValueError, match="folder name"):
+        run_tasks(_demo([3], [1], variant="../up"), ours, progress=False)
+    with pytest.raises(ValueError, match="jobs"):
+        run_tasks(_demo([3], [1]), ours, jobs=0, progress=False)
+    assert sorted(str(p) for p in ours.rglob("*")) == before
