@@ -75,7 +75,10 @@ def log_segment_stats(stats: pd.DataFrame, per_decade: int = 20) -> pd.DataFrame
     of 10; single episodes at first), for a log episode axis; ``episode`` is the block's 1-based start."""
     decades = np.log10(len(stats) + 1)
     edges = np.unique(np.floor(np.logspace(0, decades, int(np.ceil(per_decade * decades)) + 1)).astype(int))
-    starts = edges[edges <= len(stats)] - 1
+    edges = edges[edges <= len(stats)]                              # 1-based block starts
+    if len(edges) > 1 and len(stats) + 1 - edges[-1] < edges[-1] - edges[-2]:
+        edges = edges[:-1]                                          # no stub of a last block
+    starts = edges - 1
     seg = _segments(stats, starts)
     seg["episode"] += 1
     return seg

@@ -44,6 +44,7 @@ import importlib
 import json
 import multiprocessing
 import re
+import sys
 import time
 import zlib
 from concurrent import futures as cf
@@ -226,7 +227,7 @@ def run_tasks(tasks: list[Task], out: Path, *, jobs: int = 1, scheduler: str | N
     out = Path(out)
     todo = _check(tasks, out, seed, resume)
     t0 = time.perf_counter()
-    disable = None if progress else True
+    disable = not (progress and sys.stderr.isatty())
     bar_r = tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=disable)
     bar_u = tqdm(total=sum(t.units for t in todo), desc=unit, unit="", unit_scale=True, position=1,
                  disable=disable)

@@ -33,15 +33,55 @@ def train_realization(ctx: Context) -> dict:
     import pandas as pd
     cfg = TabularConfig(**ctx.config)
     learner = TabularLearner(cfg, ctx.seed)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     log = learner.run(progress=ctx.progress)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     frame = pd.DataFrame({"episode": np.arange(cfg.episodes, dtype=np.int32), **log.columns()})
     write_parquet(ctx.dir / "episodes.parquet", frame)
     last = log.placed[-min(1000, cfg.episodes):]
-    return {"learn_seconds": round(seconds, 3), "us_per_episode": round(seconds / cfg.episodes * 1e6, 3),
+    return {"learn_seconds": round(seconds, 3), "learn_cpu_seconds": round(cpu, 3), "us_per_episode": round(seconds / cfg.episodes * 1e6, 3),
             "final_placed": float(last.mean()), "states": learner.n_states, "table_bytes": learner.table_bytes,
             "entries_updated": int(log.entries_updated[-1]), "entries_inserted": int(log.entries_inserted[-1])}
+
+
+def approach_to_optimum(m: int, n: int, checkpoints: list[int], seed: int = 0, rollouts: int = 100,
+                        sensor: str = "full") -> list[dict]:
+    """How a standard-HSA Sarsa learner's greedy policy and values approach the exact Q*.
+
+    After training to each of ``checkpoints`` episodes, ``rollouts`` greedy episodes (ties broken at
+    random, no learning) visit states; per visited decision, the greedy actions are compared with
+    :func:`hsa_theory.solve.q_values`.  Returns per checkpoint the share of decisions whose greedy
+    actions are all optimal, and the mean and max of ``|Q - Q*|`` over greedy actions.
+
+    >>> r = approach_to_optimum(4, 1, [30_000], rollouts=20)[0]
+    >>> r["optimal_share"], r["max_abs_error"]
+    (1.0, 0.0)
+    """
+    from hsa_theory.grid import Grid
+    from hsa_theory.solve import q_values
+    from hsa_theory.world import hsa_step, sample_initial
+    g = Grid(m, n)
+    learner = TabularLearner(TabularConfig(sensor=sensor, m=m, n=n), seed)
+    out = []
+    for episodes in checkpoints:
+        learner.run(episodes - learner.episodes_done)
+        rng = np.random.default_rng(seed + 1)
+        pegs, disks = np.empty(n, np.int64), np.empty(n, np.int64)
+        optimal, errors = [], []
+        for _ in range(rollouts):
+            sample_initial(rng, g.n_cells, pegs, disks)
+            t, level, prefix = 0, 1, 0
+            while t < g.tmax:
+                v = learner.action_values(pegs, disks, t, level, prefix)
+                qs = q_values(g, pegs, disks, t, level, prefix)
+                greedy = np.flatnonzero(v == v.max())
+                optimal.append(bool((qs[greedy] == qs.max()).all()))
+                errors.append(float(np.abs(v[greedy] - qs[greedy]).max()))
+                _, t, level, prefix = hsa_step(pegs, disks, t, level, prefix, int(rng.choice(greedy)), g.L)
+        out.append({"episodes": episodes, "decisions": len(optimal), "optimal_share": float(np.mean(optimal)),
+                    "mean_abs_error": float(np.mean(errors)), "max_abs_error": float(np.max(errors)),
+                    "states": learner.n_states})
+    return out
 
 
 def tabular_tasks(configs: list[TabularConfig], realizations) -> list[Task]:

@@ -5,11 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from analysis.tabular import approach_to_optimum
 from hsa_theory.envs import GroundEnv, HSAEnv
 from hsa_theory.grid import HAND, Grid
 from hsa_theory.learners import TabularConfig, TabularLearner, initial_value
 from hsa_theory.sensors import cell_code, full_masks, octant_code, reduced_masks
-from hsa_theory.solve import q_values
 from hsa_theory.world import hsa_step, sample_initial
 
 CONFIGS = [dict(variant="standard", sensor="reduced"), dict(variant="standard", sensor="full"),
@@ -197,30 +197,11 @@ def test_coded_variants_score_actions_by_their_code(variant):
 @pytest.mark.parametrize("m,n", [(4, 1), (2, 2)])
 def test_learned_greedy_policy_is_optimal_on_the_states_it_visits(m, n):
     """Full sensor: after training, every greedy action of every state a greedy rollout visits is
-    optimal by the exact Q*, and the greedy actions' values equal Q*.  Early on they are not (the
-    check can fail)."""
-    g = Grid(m, n)
-    lr = TabularLearner(TabularConfig(sensor="full", m=m, n=n), seed=0)
-
-    def suboptimal_decisions():
-        rng = np.random.default_rng(1)
-        bad = 0
-        pegs, disks = np.empty(n, np.int64), np.empty(n, np.int64)
-        for _ in range(100):
-            sample_initial(rng, g.n_cells, pegs, disks)
-            t, level, prefix = 0, 1, 0
-            while t < g.tmax:
-                v = lr.action_values(pegs, disks, t, level, prefix)
-                qs = q_values(g, pegs, disks, t, level, prefix)
-                greedy = np.flatnonzero(v == v.max())
-                bad += bool((qs[greedy] < qs.max()).any() or (v[greedy] != qs[greedy]).any())
-                _, t, level, prefix = hsa_step(pegs, disks, t, level, prefix, int(rng.choice(greedy)), g.L)
-        return bad
-
-    lr.run(1000)
-    assert suboptimal_decisions() > 0
-    lr.run(29_000)
-    assert suboptimal_decisions() == 0
+    optimal by the exact Q*, with the value Q*.  Early on they are not (the check can fail)."""
+    early, late = approach_to_optimum(m, n, [1000, 30_000])
+    assert early["optimal_share"] < 0.9 and early["max_abs_error"] > 0
+    assert late["optimal_share"] == 1.0 and late["max_abs_error"] == 0.0
+    assert late["decisions"] == 100 * Grid(m, n).tmax * Grid(m, n).L
 
 
 @pytest.mark.parametrize("kw,msg", [(dict(variant="tabular"), "unknown variant"),
