@@ -370,4 +370,10 @@ def format_verdict(v: dict) -> str:
             qs = f" Q* per octant {s['q_star']}" if "q_star" in s else ""
             lines.append(f"    state {k}: V* = {s['v_star']}{qs}")
             lines += ["      " + x for x in s["picture"].splitlines()]
+    for prop, other in v["counterexamples"].items():
+        if other is not ce:
+            v1, v2 = (s["v_star"] for s in other["states"])
+            at = f"octant {other['action']}" if "action" in other else other["encoding"]
+            lines.append(f"  {prop} fails too: {at} has Q* {other['q_star_at_action'][0]} vs "
+                         f"{other['q_star_at_action'][1]} (V* {v1} vs {v2}); pictures in --json")
     return "\n".join(lines)
