@@ -77,6 +77,41 @@ def _ints(s: str) -> list[int]:
     return v
 
 
+# ------------------------------------------------------------ continuous world (hsa_full; issue 4)
+def _cmd_render(a) -> None:
+    from hsa_full.config import WorldConfig
+    from hsa_full.draw import render_levels_png
+    from hsa_full.levels import preset
+    levels = preset(a.preset, image_px=a.image_px)
+    world = WorldConfig.original() if a.original else WorldConfig()
+    info = render_levels_png(a.out, levels, seed=a.seed, world=world)
+    _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {r['preset']}, seed {r['seed']}, "
+                                  f"expert rewards grasp {r['rewards'][0]:+.0f}, place {r['rewards'][1]:+.0f}")
+
+
+def _cmd_levels(a) -> None:
+    from hsa_full.levels import describe, format_levels, preset
+    _emit(describe(preset(a.preset, image_px=a.image_px)), a.json, format_levels)
+
+
+def _add_full_commands(sub) -> None:
+    presets = "HSA level list (default L123): L1, L12, L123, small, ideal, large, lookahead or deictic"
+    r = sub.add_parser("render", help="picture of a scene and what each HSA level sees (PNG)")
+    r.add_argument("--preset", default="L123", help=presets)
+    r.add_argument("--seed", type=int, default=8, help="scene seed (default 8)")
+    r.add_argument("--image-px", type=int, default=64, help="pixels per image side (default 64)")
+    r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
+    r.add_argument("--out", default="results/levels.png", help="PNG to write (default results/levels.png)")
+    r.add_argument("--json", action="store_true", help="machine-readable output")
+    r.set_defaults(func=_cmd_render)
+    v = sub.add_parser("levels", help="an HSA level list: z, d, grids, outputs per decision, reach")
+    v.add_argument("--preset", default="L123", help=presets)
+    v.add_argument("--image-px", type=int, default=64, help="pixels per image side (default 64)")
+    v.add_argument("--json", action="store_true", help="machine-readable output")
+    v.set_defaults(func=_cmd_levels)
+# ----------------------------------------------------------------------- end of hsa_full section
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -112,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=_cmd_design)
 
+    _add_full_commands(sub)
     return p
 
 

@@ -1,0 +1,84 @@
+"""Gymnasium face of upright pegs on disks: one scene of :class:`hsa_full.world.Batch`.
+
+>>> env = UprightPegsEnv("L123")
+>>> obs, info = env.reset(seed=0)
+>>> sorted(obs), obs["image"].shape
+(['holding', 'image', 'level', 't'], (2, 64, 64))
+>>> obs, reward, terminated, truncated, info = env.step(21)
+>>> int(obs["level"]), reward, terminated
+(1, 0.0, False)
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .config import WorldConfig
+from .levels import HSALevels
+from .world import Batch
+
+
+class UprightPegsEnv(gym.Env):
+    """The sense-move-effect MDP of upright pegs on disks with HSA constraints (paper, "Upright Pegs on Disks").
+
+    * Action: ``Discrete(max_i n_i^3)``, the grid index of the current level's cell
+      (:mod:`hsa_full.levels`); at a level with fewer cells the index is taken modulo its count,
+      ``info["action_mask"]`` marks the valid ones.
+    * Observation: ``image`` float32 ``(2, P, P)`` in [0, 1] - channel 0 the current sense image,
+      channel 1 the hand-contents image of the last grasp (zeros when the hand is empty);
+      ``level`` (0-based), ``holding`` (e.e. status) and ``t`` (overt stages done).
+    * Reward: at the last level, +1 grasping an unplaced peg, -1 grasping a placed peg, +1 placing a
+      peg on an unoccupied disk, 0 otherwise; 0 at other levels.  The best return is 4.
+    * Start: 2 pegs then 2 disks drawn as in :mod:`hsa_full.scene` from ``self.np_random``.
+    * End: ``terminated`` when the ``tmax``-th (4th) overt stage is done; never truncated.
+    * ``info``: ``focus`` (crop centre), ``placed`` (pegs on disks) and ``action_mask``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, levels: HSALevels | str = "L123", world: WorldConfig | None = None,
+                 render_mode: str | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.batch = Batch(1, levels, world)
+        self.levels, self.world = self.batch.levels, self.batch.world
+        self.render_mode = render_mode
+        P = self.levels.image_px
+        self.action_space = spaces.Discrete(self.levels.max_cells)
+        self.observation_space = spaces.Dict({
+            "image": spaces.Box(0.0, 1.0, (2, P, P), np.float32),
+            "level": spaces.Discrete(self.levels.L),
+            "holding": spaces.Discrete(2),
+            "t": spaces.Discrete(self.world.tmax + 1),
+        })
+        self._act = np.zeros(1, np.int64)
+
+    def _obs(self) -> dict:
+        b = self.batch
+        return {"image": b.images[0].copy(), "level": int(b.level[0]), "holding": int(b.held[0] >= 0),
+                "t": int(b.t[0])}
+
+    def _info(self) -> dict:
+        b = self.batch
+        mask = np.zeros(self.levels.max_cells, np.int8)
+        mask[: self.levels.n_cells(int(b.level[0]))] = 1
+        return {"focus": b.focus[0].copy(), "placed": int(b.placed()[0]), "action_mask": mask}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.batch.reset(self.np_random)
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.batch.done[0]:
+            raise RuntimeError("episode is over; call reset()")
+        self._act[0] = int(action)
+        r = float(self.batch.step(self._act)[0])
+        return self._obs(), r, bool(self.batch.done[0]), False, self._info()
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from .draw import env_frame
+        return env_frame(self.batch, 0)

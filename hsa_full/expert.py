@@ -1,0 +1,86 @@
+"""A scripted expert for upright pegs on disks, reading the true scene (not the images).
+
+At each overt stage it picks a target e.e. position - grasp: the first unplaced peg (row order)
+with a collision-free hand height that puts its top-centre in the closing region; place: the first
+unoccupied disk accepting the held peg 5 mm above the disk top - checks the target at the lattice
+point that HSA can actually reach, and at each level chooses the cell nearest the target.  It gives
+an upper reference for learners, the pictures' selected cells, and an end-to-end test of the world.
+
+>>> import numpy as np
+>>> from hsa_full.world import Batch
+>>> w = Batch(8, "L123"); w.reset(np.random.default_rng(1))
+>>> while not w.done.all():
+...     _ = w.step(expert_actions(w))
+>>> w.placed().tolist()
+[1, 2, 2, 2, 2, 2, 2, 2]
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import shapes
+from .gripper import FINGER_DEPTH, collides, pegs_in_hand, place_target
+from .levels import HSALevels
+from .scene import DISK, KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
+from .world import Batch
+
+
+def descend(levels: HSALevels, target, start_level: int = 0, focus=None) -> tuple[list[int], np.ndarray]:
+    """Greedy nearest-cell indices from ``start_level`` and the e.e. position they reach."""
+    f = np.array(levels.centre if focus is None else focus, np.float64)
+    idx = []
+    for lv in range(start_level, levels.L):
+        a = levels.index_of(lv, np.asarray(target) - f)
+        idx.append(a)
+        f = f + levels.offsets(lv)[a]
+    return idx, f
+
+
+def _height(objs, o) -> float:
+    return float(shapes.height(int(objs[o, KIND]), objs[o, PRM:PRM + shapes.N_PARAMS]))
+
+
+def grasp_target(w: Batch, b: int) -> np.ndarray | None:
+    """A reachable hand centre that grasps an unplaced peg of scene ``b``, or ``None``."""
+    objs, table = w.objs[b], w.phys.table_z
+    for o in range(objs.shape[0]):
+        if objs[o, ROLE] != PEG or objs[o, PRESENT] <= 0 or objs[o, LINK] >= 0:
+            continue
+        top = objs[o, Z] + _height(objs, o)
+        lo, hi = max(top - FINGER_DEPTH, table + FINGER_DEPTH), top + FINGER_DEPTH
+        for z in np.linspace(lo + 0.003, hi - 0.003, 12):
+            _, p = descend(w.levels, (objs[o, X], objs[o, Y], z))
+            if not collides(objs, p[0], p[1], p[2], table) and pegs_in_hand(objs, p[0], p[1], p[2]) == o:
+                return p
+    return None
+
+
+def place_target_pose(w: Batch, b: int) -> np.ndarray | None:
+    """A reachable hand centre that places the held peg of scene ``b`` on a free disk, or ``None``."""
+    objs, k, g = w.objs[b], int(w.held[b]), w.grip[b]
+    for d in range(objs.shape[0]):
+        if objs[d, ROLE] != DISK or objs[d, PRESENT] <= 0 or objs[d, LINK] >= 0:
+            continue
+        base = objs[d, Z] + _height(objs, d) + 0.005
+        _, p = descend(w.levels, (objs[d, X] - g[0], objs[d, Y] - g[1], base - g[2]))
+        if place_target(objs, k, p[0] + g[0], p[1] + g[1], p[2] + g[2], w.phys.place_below,
+                        w.phys.place_above) == d:
+            return p
+    return None
+
+
+def target(w: Batch, b: int) -> np.ndarray:
+    """The expert's e.e. target for scene ``b``'s current overt stage (the workspace centre if none works)."""
+    p = grasp_target(w, b) if w.held[b] < 0 else place_target_pose(w, b)
+    return np.array(w.levels.centre) if p is None else p
+
+
+def expert_actions(w: Batch) -> np.ndarray:
+    """One action index per scene at its current level."""
+    out = np.zeros(w.n_scenes, np.int64)
+    for b in range(w.n_scenes):
+        if w.done[b]:
+            continue
+        lv = int(w.level[b])
+        out[b] = w.levels.index_of(lv, target(w, b) - w.focus[b])
+    return out

@@ -1,0 +1,59 @@
+"""The hsa_full commands: pictures written atomically, one-line errors with exit status 2, light imports."""
+import doctest
+import importlib
+import json
+import subprocess
+import sys
+
+import pytest
+
+from analysis.cli import main
+
+MODULES = ["shapes", "config", "scene", "sense", "levels", "gripper", "world", "env", "expert", "camera", "draw"]
+
+
+def test_render_writes_a_png(tmp_path, capsys):
+    out = tmp_path / "figs" / "levels.png"
+    assert main(["render", "--preset", "L12", "--seed", "3", "--out", str(out), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and info["levels"] == 2
+    assert [p.name for p in out.parent.iterdir()] == ["levels.png"]          # no temp file left behind
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["render", "--image-px", "0"], "image size must be >= 1 pixel"),
+    (["render", "--preset", "L4"], "unknown HSA preset"),
+    (["render", "--seed", "-1"], "seed must be a non-negative integer"),
+    (["render", "--out", "levels.jpg"], "must end in .png"),
+    (["levels", "--image-px", "0"], "image size"),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, msg, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    if "--out" not in argv:
+        argv = argv + (["--out", str(tmp_path / "x.png")] if argv[0] == "render" else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert msg in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []                                    # nothing written
+
+
+def test_levels_command(capsys):
+    assert main(["levels", "--preset", "L1", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["outputs_per_decision"] == 262144 and r["levels"][0]["samples_per_axis"] == 64
+    assert main(["levels", "--preset", "small"]) == 0
+    assert "largest hole 33.75 mm" in capsys.readouterr().out
+
+
+def test_hsa_full_imports_stay_light():
+    code = ("import sys, hsa_full, hsa_full.world, hsa_full.levels; "
+            "print(sorted(m for m in ('torch', 'matplotlib', 'gymnasium') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    mod = importlib.import_module(f"hsa_full.{name}")
+    res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+    assert res.failed == 0 and res.attempted > 0
