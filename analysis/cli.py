@@ -83,7 +83,7 @@ def _cmd_render(a) -> None:
     from hsa_full.draw import render_levels_png
     from hsa_full.levels import preset
     levels = preset(a.preset, image_px=a.image_px)
-    world = WorldConfig.original() if a.original else WorldConfig()
+    world = (WorldConfig.original() if a.original else WorldConfig()).with_settings(a.set)
     info = render_levels_png(a.out, levels, seed=a.seed, world=world)
     _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {r['preset']}, seed {r['seed']}, "
                                   f"expert rewards grasp {r['rewards'][0]:+.0f}, place {r['rewards'][1]:+.0f}")
@@ -101,6 +101,8 @@ def _add_full_commands(sub) -> None:
     r.add_argument("--seed", type=int, default=8, help="scene seed (default 8)")
     r.add_argument("--image-px", type=int, default=64, help="pixels per image side (default 64)")
     r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
+    r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="change a world setting, e.g. peg_height=0.05,0.08 (repeatable)")
     r.add_argument("--out", default="results/levels.png", help="PNG to write (default results/levels.png)")
     r.add_argument("--json", action="store_true", help="machine-readable output")
     r.set_defaults(func=_cmd_render)

@@ -25,7 +25,8 @@ from hsa_full.sense import heightmaps, pose, sense_many
 from hsa_full.world import Batch
 
 
-def per_call_us(fn, calls: int, repeats: int) -> float:
+def per_call_us(fn, calls: int, repeats: int) -> np.ndarray:
+    """``[median, min]`` microseconds per call over ``repeats`` batches of ``calls``."""
     fn()
     ts = []
     for _ in range(repeats):
@@ -33,7 +34,7 @@ def per_call_us(fn, calls: int, repeats: int) -> float:
         for _ in range(calls):
             fn()
         ts.append((time.perf_counter() - t0) / calls)
-    return float(np.median(ts) * 1e6)
+    return np.array([np.median(ts), np.min(ts)]) * 1e6
 
 
 def cloud_of(n_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -105,8 +106,10 @@ def main() -> None:
             per_call_us(expert_episode, 1, 3) / 64
 
     width = max(map(len, us))
+    print(f"{'what':<{width}}  {'median us':>10} {'min us':>10}")
     for k, v in us.items():
-        print(f"{k:<{width}}  {v:10.1f} us")
+        print(f"{k:<{width}}  {v[0]:10.1f} {v[1]:10.1f}")
+        us[k] = {"median_us": float(v[0]), "min_us": float(v[1])}
     if a.out:
         os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(a.out)), suffix=".tmp")

@@ -13,7 +13,7 @@ ValueError: peg_radius must be a range (lo, hi) with 0 < lo <= hi, got (0.02, 0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
 FOOTPRINTS = ("disc", "square")
@@ -94,6 +94,37 @@ class WorldConfig:
     def original(cls, **changes) -> "WorldConfig":
         """The authors' behaviour: square footprints, table drawn at 5 mm, floating objects, no settling."""
         return replace(cls(footprint="square", table_image_z=0.005, spawn_gap=0.0025, settle=False), **changes)
+
+    def with_settings(self, assignments) -> "WorldConfig":
+        """A copy with ``field=value`` strings applied (the CLI's ``--set``); ranges are written ``lo,hi``.
+
+        >>> WorldConfig().with_settings(["peg_height=0.05,0.08", "footprint=square"]).peg_height
+        (0.05, 0.08)
+        """
+        changes = {}
+        for a in assignments:
+            name, eq, text = a.partition("=")
+            name = name.strip().replace("-", "_")
+            if not eq or name not in {f.name for f in fields(self)}:
+                raise ValueError(f"world setting must be FIELD=VALUE with FIELD one of "
+                                 f"{', '.join(f.name for f in fields(self))}; got {a!r}")
+            old = getattr(self, name)
+            try:
+                if isinstance(old, bool):
+                    if text.lower() not in ("true", "false", "1", "0"):
+                        raise ValueError
+                    changes[name] = text.lower() in ("true", "1")
+                elif isinstance(old, int):
+                    changes[name] = int(text)
+                elif isinstance(old, tuple):
+                    changes[name] = tuple(float(x) for x in text.split(","))
+                elif isinstance(old, str):
+                    changes[name] = text
+                else:   # float, or None for table_image_z
+                    changes[name] = None if text.lower() == "none" else float(text)
+            except ValueError:
+                raise ValueError(f"world setting {name}: cannot read {text!r} as a {type(old).__name__}") from None
+        return replace(self, **changes)
 
     def physics(self) -> Physics:
         z_img = self.table_z if self.table_image_z is None else self.table_image_z

@@ -53,6 +53,11 @@ class UprightPegsEnv(gym.Env):
             "t": spaces.Discrete(self.world.tmax + 1),
         })
         self._act = np.zeros(1, np.int64)
+        self._masks = []
+        for lv in range(self.levels.L):
+            m = np.zeros(self.levels.max_cells, np.int8)
+            m[: self.levels.n_cells(lv)] = 1
+            self._masks.append(m)
 
     def _obs(self) -> dict:
         b = self.batch
@@ -61,9 +66,8 @@ class UprightPegsEnv(gym.Env):
 
     def _info(self) -> dict:
         b = self.batch
-        mask = np.zeros(self.levels.max_cells, np.int8)
-        mask[: self.levels.n_cells(int(b.level[0]))] = 1
-        return {"focus": b.focus[0].copy(), "placed": int(b.placed()[0]), "action_mask": mask}
+        return {"focus": b.focus[0].copy(), "placed": int(b.placed()[0]),
+                "action_mask": self._masks[int(b.level[0])].copy()}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

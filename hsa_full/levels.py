@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -140,9 +141,18 @@ class HSALevels:
         """Distinct e.e. choices per overt stage."""
         return math.prod(self.n_cells(i) for i in range(self.L)) * math.prod(o.samples for o in self.orientations)
 
+    @cached_property
+    def _offsets(self) -> tuple[np.ndarray, ...]:
+        out = []
+        for lv in self.levels:
+            o = lv.offsets()
+            o.flags.writeable = False
+            out.append(o)
+        return tuple(out)
+
     def offsets(self, level: int) -> np.ndarray:
-        """``(n^3, 3)`` offsets of ``level``'s cells from the focus centre, by action index."""
-        return self.levels[level].offsets()
+        """``(n^3, 3)`` offsets of ``level``'s cells from the focus centre, by action index (read-only)."""
+        return self._offsets[level]
 
     def cell_of(self, level: int, index: int) -> tuple[int, int, int]:
         """Action index -> grid cell ``(i, j, k)``.

@@ -26,6 +26,10 @@ def test_render_writes_a_png(tmp_path, capsys):
     (["render", "--seed", "-1"], "seed must be a non-negative integer"),
     (["render", "--out", "levels.jpg"], "must end in .png"),
     (["levels", "--image-px", "0"], "image size"),
+    (["render", "--set", "peg_radius=0,0.02"], "peg_radius must be a range"),
+    (["render", "--set", "disk_height=-0.01,0.02"], "disk_height must be a range"),
+    (["render", "--set", "n_pegs=two"], "cannot read 'two'"),
+    (["render", "--set", "colour=red"], "FIELD one of"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, msg, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)

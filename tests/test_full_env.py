@@ -154,3 +154,13 @@ def test_batch_render_of_many_crops_matches_the_observation():
         w.render([5], [[0, 0, 0]], w.crops[1])
     with pytest.raises(ValueError, match="crop size"):
         w.render([0], [[0, 0, 0]], (0.1, 0.0, 0.1))
+
+
+def test_rgb_array_render():
+    env = UprightPegsEnv("L1", render_mode="rgb_array")
+    env.reset(seed=1)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
+    assert UprightPegsEnv("L1").render() is None
+    with pytest.raises(ValueError, match="render_mode"):
+        UprightPegsEnv("L1", render_mode="human")

@@ -117,3 +117,38 @@ def test_box_overlap_touching_is_not_overlap():
 def test_bad_shape_parameters(kind, prm, msg):
     with pytest.raises(ValueError, match=msg):
         shapes.check_params(kind, prm)
+
+
+def test_bottles_coasters_and_blocks_pass_through_the_same_sensor_camera_and_checks():
+    """Other shapes need no change to the height map, the cloud sensor, the camera or the gripper."""
+    from hsa_full.camera import DepthCamera, capture
+    from hsa_full.gripper import collides, pegs_in_hand, place_target
+    from hsa_full.scene import object_row, scene, scene_cloud
+    from hsa_full.sense import heightmaps, pose, sense
+
+    bottle = [0.03, 0.15, 0.012, 0.08, 0.12]            # Rb, H, neck, shoulder from 8 to 12 cm
+    objs = scene([object_row("revolution", "peg", 0.0, 0.0, bottle),
+                  object_row("cylinder", "disk", 0.12, 0.0, [0.05, 0.01]),           # a coaster
+                  object_row("box", "clutter", -0.1, 0.08, [0.02, 0.01, 0.03], yaw=0.5)])
+    n, W, D, cz = 90, 0.09, 0.30, 0.10
+    hm = np.empty((1, n, n), np.float32)
+    heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
+    u = -W / 2 + (np.arange(n) + 0.5) * W / n
+    row = hm[0, :, n // 2]                               # a line through the bottle's axis
+    heights = (row - 0.5) * D + cz
+    rho = np.hypot(u, u[n // 2])
+    expect = np.array([shapes.column_top(shapes.REVOLUTION, np.array(bottle), x, u[n // 2]) for x in u])
+    assert np.allclose(heights[expect >= 0], expect[expect >= 0], atol=1e-6)       # the shoulder profile
+    assert heights[rho < 0.012].max() == pytest.approx(0.15, abs=1e-6)
+    pts, _, _ = scene_cloud(objs, 0.001, table_half=0.06)
+    img = sense(pts, pose(0, 0, cz), (W, W, D), (n, n))[0]
+    inner = rho < 0.011
+    assert np.allclose(img[inner, n // 2], row[inner], atol=1e-6)                  # cloud sees the cap too
+    cam, ids = capture(objs, DepthCamera(pixels=200))
+    assert cam[ids == 0, 2].max() == pytest.approx(0.15) and (ids == 2).any()       # camera hits bottle and block
+    assert pegs_in_hand(objs, 0.0, 0.0, 0.14) == 0 and not collides(objs, 0.0, 0.0, 0.14, 0.0)
+    assert collides(objs, 0.0, 0.0, 0.11, 0.0)                                      # the palm hits the neck
+    assert collides(objs, 0.0, 0.03 + 0.0425, 0.1, 0.0)                             # a finger in the body
+    assert collides(objs, -0.1, 0.08 - 0.0475, 0.05, 0.0)                           # a finger inside the block
+    objs[0, 2] = 0.0                                                                 # bottle in hand
+    assert place_target(objs, 0, 0.12, 0.0, 0.015, 0.02, 0.02) == 1                  # fits on the coaster
