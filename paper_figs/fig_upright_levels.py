@@ -1,0 +1,28 @@
+"""Paper figure "Upright pegs on disks" (right half): the images levels 1, 2 and 3 see, from our world.
+
+The paper's panels show one grasp; ours show a grasp stage and a place stage of the ideal (L123)
+level list, with the blue sampling region d and the red selected cell, chosen by the scripted expert.
+
+    .venv/bin/python paper_figs/fig_upright_levels.py            # writes paper_figs/upright_levels.png
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from hsa_full.draw import render_levels_png
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="L123")
+    ap.add_argument("--seed", type=int, default=8)
+    ap.add_argument("--out", default=str(Path(__file__).with_name("upright_levels.png")))
+    a = ap.parse_args(argv)
+    info = render_levels_png(a.out, a.preset, seed=a.seed)
+    print(f"wrote {info['path']} (preset {info['preset']}, seed {info['seed']}, expert rewards {info['rewards']})")
+    return info
+
+
+if __name__ == "__main__":
+    main()
