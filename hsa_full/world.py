@@ -141,6 +141,8 @@ class Batch:
 
     def reset(self, rng: np.random.Generator, rows=None) -> None:
         """New seeded scenes for ``rows`` (default all, drawn in row order) and their first images."""
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
         rows = np.arange(self.n_scenes, dtype=np.int64) if rows is None else np.asarray(rows, np.int64).ravel()
         if rows.size and (rows.min() < 0 or rows.max() >= self.n_scenes):
             raise ValueError(f"rows must lie in 0..{self.n_scenes - 1}, got {rows.tolist()}")
@@ -176,6 +178,21 @@ class Batch:
     def candidates(self, b: int) -> np.ndarray:
         """``(n_cells, 3)`` centres of scene ``b``'s candidate cells at its current level."""
         return self.focus[b] + self.levels.offsets(int(self.level[b]))
+
+    def render_candidates(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Lookahead: ``(B, n_cells, P, P)`` images of every scene's candidate cells at the current level.
+
+        Candidate ``a`` of scene ``b`` is a crop ``z_l`` centred at ``focus[b] + offsets(l)[a]``; all
+        scenes must be at the same level ``l`` (they are when stepped together).
+        """
+        lv = int(self.level[0])
+        if np.any(self.level != lv):
+            raise ValueError(f"scenes are at different levels {sorted(set(self.level.tolist()))}; step them together")
+        n, P = self.levels.n_cells(lv), self.levels.image_px
+        centres = self.focus[:, None, :] + self.levels.offsets(lv)[None]
+        flat = None if out is None else out.reshape(self.n_scenes * n, *out.shape[2:])
+        imgs = self.render(np.repeat(np.arange(self.n_scenes), n), centres.reshape(-1, 3), self.crops[lv], flat)
+        return imgs.reshape(self.n_scenes, n, P, P) if out is None else out
 
     def render(self, scene_of, centres, sizes, out: np.ndarray | None = None) -> np.ndarray:
         """Height maps of many crops ``(K, P, P)`` float32: crop ``k`` of scene ``scene_of[k]`` at ``centres[k]``.

@@ -96,6 +96,10 @@ def test_episode_end_and_action_checks():
     for bad in ([0, 64], [0.5, 1.0], [1, 2, 3]):
         with pytest.raises(ValueError, match="action"):
             w.step(np.array(bad))
+    with pytest.raises(ValueError, match="numpy Generator"):
+        w.reset(7)
+    with pytest.raises(ValueError, match="rows must lie"):
+        w.reset(np.random.default_rng(0), rows=[2])
     with pytest.raises(ValueError, match="number of scenes"):
         Batch(0)
 
@@ -150,6 +154,13 @@ def test_batch_render_of_many_crops_matches_the_observation():
     out = np.empty((64, 64, 64), np.float32)
     w.render(np.full(64, 2), cands, w.crops[1], out=out)
     assert not np.array_equal(out[0], out[63])
+    w.step(np.array([1, 2, 3]))                              # all at level 3 now
+    all_c = w.render_candidates()
+    assert all_c.shape == (3, 64, 64, 64)
+    for b in range(3):
+        assert np.array_equal(all_c[b], w.render(np.full(64, b), w.candidates(b), w.crops[2]))
+    buf = np.empty((3, 64, 64, 64), np.float32)
+    assert w.render_candidates(out=buf) is buf and np.array_equal(buf, all_c)
     with pytest.raises(ValueError, match="scene_of"):
         w.render([5], [[0, 0, 0]], w.crops[1])
     with pytest.raises(ValueError, match="crop size"):
