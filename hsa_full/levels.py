@@ -72,7 +72,13 @@ class OrientationLevel:
 
 @dataclass(frozen=True)
 class HSALevels:
-    """HSA constraints for standard or lookahead HSA (see the module doc for the conventions)."""
+    """HSA constraints for standard or lookahead HSA (see the module doc for the conventions).
+
+    Rejected: non-positive sizes, an image size below 1 pixel, a level-1 region ``d_1`` smaller than
+    the workspace, and (standard HSA) a crop ``z_i`` smaller than its region ``d_i``.  Holes in the
+    reachable lattice (``d_{i+1}`` smaller than a level-``i`` cell, as in the paper's "small"
+    setting) are allowed and reported by :meth:`coverage`.
+    """
 
     levels: tuple[PositionLevel, ...]
     """Position levels, coarse to fine."""
