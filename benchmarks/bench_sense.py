@@ -8,14 +8,14 @@ time is excluded); the machine and its load are part of the result, so compare r
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from analysis.results import write_json
 from hsa_full.camera import DepthCamera, capture
 from hsa_full.config import WorldConfig
 from hsa_full.env import UprightPegsEnv
@@ -111,11 +111,7 @@ def main() -> None:
         print(f"{k:<{width}}  {v[0]:10.1f} {v[1]:10.1f}")
         us[k] = {"median_us": float(v[0]), "min_us": float(v[1])}
     if a.out:
-        os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(a.out)), suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            json.dump(res, f, indent=2)
-        os.replace(tmp, a.out)
+        write_json(Path(a.out), res)
 
 
 if __name__ == "__main__":

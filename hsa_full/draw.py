@@ -1,21 +1,15 @@
-"""Pictures of scenes and of what each HSA level sees (matplotlib, headless Agg; PNG written atomically).
+"""Pictures of scenes and of what each HSA level sees (matplotlib figures, headless; no file writing here).
 
 :func:`levels_figure` is the paper's level figure: one overt stage of grasping and one of placing,
 driven by the scripted expert; each level's sense image with the sampling region ``d`` (blue) and
 the selected cell (red cross; its height in the title).  Images are drawn with world x to the right
 and world y up, values on a fixed 0..1 scale.
 
->>> import os, tempfile
->>> path = os.path.join(tempfile.mkdtemp(), "levels.png")
->>> info = render_levels_png(path, "L123", seed=0)
->>> os.path.getsize(path) > 10_000, info["rewards"]
+>>> fig, info = levels_figure("L123", seed=0)
+>>> len(fig.axes) > 8, info["rewards"]
 (True, [1.0, 1.0])
 """
 from __future__ import annotations
-
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -32,27 +26,6 @@ _PEG_COLOURS = ("#e6550d", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22"
 def _figure(w_in: float, h_in: float):
     from matplotlib.figure import Figure
     return Figure(figsize=(w_in, h_in), dpi=100, layout="constrained")
-
-
-def save_png(fig, path) -> Path:
-    """Write ``fig`` to ``path`` atomically (temp file in the same folder, then ``os.replace``)."""
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise ValueError(f"picture path must end in .png, got {str(path)!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format="png")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)          # mkstemp makes 0600; a picture is an ordinary file
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 def draw_scene(ax, objs: np.ndarray, workspace: float = 0.36, title: str = "") -> None:
@@ -111,7 +84,9 @@ def trace_stage(w: Batch, b: int = 0) -> tuple[list[dict], float]:
 
 def levels_figure(levels: HSALevels | str = "L123", seed: int = 0, world: WorldConfig | None = None):
     """The paper-style level figure of one grasp and one place stage; returns ``(figure, info)``."""
-    w = Batch(1, levels, world)
+    if not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    w = Batch(1, preset(levels) if isinstance(levels, str) else levels, world)
     w.reset(np.random.default_rng(seed))
     L, ws = w.levels.L, w.world.workspace_xy
     name = w.levels.name or "custom"
@@ -137,18 +112,6 @@ def levels_figure(levels: HSALevels | str = "L123", seed: int = 0, world: WorldC
     fig.colorbar(im, ax=axes[:, 1:L + 1].ravel().tolist(), shrink=0.6, label="image value")
     fig.suptitle(f"HSA preset {name}, seed {seed}: what each level sees (expert policy)", fontsize=10)
     return fig, {"preset": name, "seed": seed, "rewards": rewards, "levels": L}
-
-
-def render_levels_png(path, levels: HSALevels | str = "L123", seed: int = 0, world: WorldConfig | None = None) -> dict:
-    """:func:`levels_figure` written to ``path`` (PNG, atomically); returns what was drawn."""
-    if Path(path).suffix.lower() != ".png":
-        raise ValueError(f"picture path must end in .png, got {str(path)!r}")
-    if not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    lv = preset(levels) if isinstance(levels, str) else levels
-    fig, info = levels_figure(lv, seed, world)
-    info["path"] = str(save_png(fig, path))
-    return info
 
 
 def env_frame(w: Batch, b: int = 0) -> np.ndarray:

@@ -10,7 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hsa_full.draw import render_levels_png
+from analysis.results import write_figure
+from hsa_full.draw import levels_figure
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -19,7 +20,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seed", type=int, default=8)
     ap.add_argument("--out", default=str(Path(__file__).with_name("upright_levels.png")))
     a = ap.parse_args(argv)
-    info = render_levels_png(a.out, a.preset, seed=a.seed)
+    fig, info = levels_figure(a.preset, seed=a.seed)
+    info["path"] = str(write_figure(fig, Path(a.out)))
     print(f"wrote {info['path']} (preset {info['preset']}, seed {info['seed']}, expert rewards {info['rewards']})")
     return info
 
