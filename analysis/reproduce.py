@@ -92,7 +92,20 @@ def _design_step(p: Preset, out: Path) -> dict:
     return {"files": ["design.json", "design.md"]}
 
 
-STEPS = {"counts": _counts_step, "verdicts": _verdicts_step, "design": _design_step}
+def _world_step(p: Preset, out: Path) -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hsa_full.draw import levels_figure
+    from .results import write_figure
+    fig, info = levels_figure("L123", seed=8)
+    write_figure(fig, out / "upright_levels.png")
+    plt.close(fig)
+    return {"files": ["upright_levels.png"], "expert_rewards": info["rewards"]}
+
+
+STEPS = {"counts": _counts_step, "verdicts": _verdicts_step, "design": _design_step, "world": _world_step}
 
 
 def reproduce(out: Path, preset: str = "quick", jobs: int = 2) -> dict:

@@ -24,9 +24,9 @@ def _cells(c):
 
 
 @pytest.mark.parametrize("m,n", CROSS + [(4, 2)])
-def test_exhaustive_and_symmetry_records_are_the_same_set(m, n):
+def test_exhaustive_and_symmetry_records_are_the_same_set(m, n, request):
     g = Grid(m, n)
-    er, ec, _ = exhaustive_records(g)
+    er, ec, _ = request.getfixturevalue("records_4_2") if (m, n) == (4, 2) else exhaustive_records(g)
     sr, sc, _ = symmetry_records(g)
     assert len(er) == len(sr) > 0
     assert _rows(er) == _rows(sr)
@@ -79,8 +79,9 @@ def _check_counterexample(m, n, sensor, ce):
 
 @pytest.mark.parametrize("m,n,sensor", [(m, n, s) for m, n in [(2, 1), (2, 2), (2, 3), (4, 1)] for s in ABSTRACTIONS]
                          + [(4, 2, "faulty")])  # one (4, 2) exhaustive run here; the CLI test runs the others
-def test_verdicts_and_counterexamples(m, n, sensor):
-    v = verify(m, n, sensor, method="exhaustive")
+def test_verdicts_and_counterexamples(m, n, sensor, request):
+    records = request.getfixturevalue("records_4_2") if (m, n) == (4, 2) else None
+    v = verify(m, n, sensor, method="exhaustive", records=records)
     s = verify(m, n, sensor, method="symmetry")
     for key in ("q_star_irrelevant", "a_star_irrelevant", "pi_star_irrelevant", "observation_classes"):
         assert v[key] == s[key], key
