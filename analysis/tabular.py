@@ -113,7 +113,10 @@ def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:
     """Run the tabular protocol ``preset`` (``quick`` or ``paper``) into ``out_dir / "tabular"``
     (resuming what is there) and draw both tabular figures into ``out_dir``.
 
-    Returns what the figures plot, the files written and the seconds taken.
+    Returns what the figures plot, ``files`` (relative to ``out_dir``) and the seconds taken.
+
+    >>> PROTOCOLS["quick"].realizations, [c.episodes for c in PROTOCOLS["quick"].configs]
+    (8, [200000, 200000, 1000, 1000])
     """
     from paper_figs import tabular_faulty, tabular_variants
     if preset not in PROTOCOLS:
@@ -125,5 +128,7 @@ def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:
     report = run_tasks(tabular_tasks(list(p.configs), range(p.realizations)), runs, jobs=jobs, resume=True,
                        seed=p.seed)
     figures = {"faulty": tabular_faulty.make(runs, out_dir), "variants": tabular_variants.make(runs, out_dir)}
+    files = [f for fig in figures.values() for f in fig["files"]] + ["tabular/"]
     return {"preset": preset, "realizations": p.realizations, "configs": [c.to_dict() for c in p.configs],
-            "seed": p.seed, "runs": report, "figures": figures, "seconds": round(time.perf_counter() - t0, 2)}
+            "seed": p.seed, "runs": report, "figures": figures, "files": files,
+            "seconds": round(time.perf_counter() - t0, 2)}

@@ -13,6 +13,7 @@ process (on a machine shared with other work the CPU time is the steadier number
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -82,13 +83,16 @@ def main(argv: list[str] | None = None) -> None:
           f"placed over the last 1,000 episodes {log.placed[-1000:].mean():.3f}")
 
     if a.realizations:
-        from analysis.runner import run_tasks
+        from analysis.runner import FINISHED, run_tasks
         from analysis.tabular import tabular_tasks
         with tempfile.TemporaryDirectory() as out:
             t0 = time.perf_counter()
             run_tasks(tabular_tasks([cfg], range(a.realizations)), Path(out) / "runs", jobs=2, progress=False)
-            print(f"{a.realizations} such realizations, 2 local worker processes: {time.perf_counter() - t0:.1f} s wall "
-                  f"(process start, numba cache loads and parquet writes included)")
+            wall = time.perf_counter() - t0
+            cpu = sum(json.loads(f.read_text())["summary"]["learn_cpu_seconds"] for f in Path(out).rglob(FINISHED))
+            print(f"{a.realizations} such realizations, 2 local worker processes: {wall:.1f} s wall (process start, "
+                  f"numba cache loads and parquet writes included); the workers' learning took {cpu:.1f} s of CPU, "
+                  f"{cpu / 2:.1f} s per core")
 
 
 if __name__ == "__main__":

@@ -58,6 +58,8 @@ def test_reproduce_tabular_draws_both_figures_and_resumes(tmp_path, monkeypatch,
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000 and (tmp_path / f"{name}.pdf").exists()
         assert name in printed
     assert r["runs"]["ran"] == 12 and r["figures"]["faulty"]["optimum"] == 1
+    assert sorted(r["files"]) == ["tabular/", "tabular_faulty.pdf", "tabular_faulty.png", "tabular_variants.pdf",
+                                  "tabular_variants.png"]
     std = r["figures"]["faulty"]["curves"][0]
     wide = load_episodes(tmp_path / "tabular", "standard-reduced-sarsa")
     assert std["variant"] == "standard-reduced-sarsa" and f"{std['final']['mean']:.3f}" in printed
