@@ -103,8 +103,9 @@ class Context:
 def seed_for(root_seed: int, variant: str, realization: int) -> np.random.SeedSequence:
     """The seed of one realization: from the root seed, the variant's name and the realization only.
 
-    >>> int(seed_for(0, "demo", 1).generate_state(1)[0]) == int(seed_for(0, "demo", 1).generate_state(1)[0])
-    True
+    >>> s = lambda *a: seed_for(*a).generate_state(2).tolist()
+    >>> s(0, "demo", 1) == s(0, "demo", 1), s(0, "demo", 1) == s(0, "other", 1), s(0, "demo", 1) == s(1, "demo", 1)
+    (True, False, False)
     """
     return np.random.SeedSequence(int(root_seed), spawn_key=(zlib.crc32(variant.encode()), int(realization)))
 
@@ -219,29 +220,31 @@ def run_tasks(tasks: list[Task], out: Path, *, jobs: int = 1, scheduler: str | N
     """Run every task not yet finished; returns ``{"ran", "skipped", "seconds"}``.
 
     ``seed`` is the root seed; progress bars (realizations and ``unit``) go to stderr on a terminal.
-    A failing task stops the run (finished realizations stay) with a ``RuntimeError`` naming it.
+    Bad tasks, folders or an unreachable scheduler raise ``ValueError`` before anything is written;
+    a failing task stops the run (finished realizations stay) with a ``RuntimeError`` naming it.
     """
     from tqdm import tqdm
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     out = Path(out)
-    todo = _check(tasks, out, seed, resume)
     t0 = time.perf_counter()
-    disable = not (progress and sys.stderr.isatty())
-    bar_r = tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=disable)
-    bar_u = tqdm(total=sum(t.units for t in todo), desc=unit, unit="", unit_scale=True, position=1,
-                 disable=disable)
+    backend = _Dask(scheduler) if scheduler else _Local(jobs) if jobs > 1 else None
     try:
-        if scheduler is None and jobs == 1:
-            for t in todo:
-                with _naming(t):
-                    execute(t, str(out), seed, report=bar_u.update)
-                bar_r.update(1)
-        else:
-            _run_pool(todo, out, seed, jobs, scheduler, bar_r, bar_u)
+        todo = _check(tasks, out, seed, resume)
+        disable = not (progress and sys.stderr.isatty())
+        with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=disable) as bar_r, \
+                tqdm(total=sum(t.units for t in todo), desc=unit, unit="", unit_scale=True, position=1,
+                     disable=disable) as bar_u:
+            if backend is None:
+                for t in todo:
+                    with _naming(t):
+                        execute(t, str(out), seed, report=bar_u.update)
+                    bar_r.update(1)
+            else:
+                _run_pool(backend, todo, out, seed, bar_r, bar_u)
     finally:
-        bar_u.close()
-        bar_r.close()
+        if backend is not None:
+            backend.close()
     return {"ran": len(todo), "skipped": len(tasks) - len(todo), "seconds": round(time.perf_counter() - t0, 3)}
 
 
@@ -267,7 +270,10 @@ class _Dask:
 
     def __init__(self, address: str):
         import distributed
-        self.client = distributed.Client(address, timeout="10s")
+        try:
+            self.client = distributed.Client(address, timeout="10s")
+        except (OSError, ValueError, TypeError) as e:
+            raise ValueError(f"cannot reach a Dask scheduler at {address!r}: {e}") from None
 
     def submit(self, task: Task, out: Path, seed: int):
         return self.client.submit(execute, task, str(out), seed, pure=False,
@@ -285,21 +291,17 @@ class _Dask:
         self.client.close()
 
 
-def _run_pool(todo, out, seed, jobs, scheduler, bar_r, bar_u) -> None:
+def _run_pool(backend, todo, out, seed, bar_r, bar_u) -> None:
     """Submit every task, then poll: collect finished ones, read the running ones' progress files."""
-    backend = _Local(jobs) if scheduler is None else _Dask(scheduler)
-    try:
-        running = {backend.submit(t, out, seed): t for t in todo}
-        pending, finished_units = set(running), 0
-        while pending:
-            done, pending = backend.wait(pending)
-            for f in done:
-                t = running[f]
-                with _naming(t):
-                    f.result()
-                finished_units += t.units
-                bar_r.update(1)
-            live = sum(_read_progress(running[f].folder(out)) for f in pending)
-            bar_u.update(finished_units + live - bar_u.n)
-    finally:
-        backend.close()
+    running = {backend.submit(t, out, seed): t for t in todo}
+    pending, finished_units = set(running), 0
+    while pending:
+        done, pending = backend.wait(pending)
+        for f in done:
+            t = running[f]
+            with _naming(t):
+                f.result()
+            finished_units += t.units
+            bar_r.update(1)
+        live = sum(_read_progress(running[f].folder(out)) for f in pending)
+        bar_u.update(finished_units + live - bar_u.n)

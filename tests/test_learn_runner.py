@@ -21,7 +21,7 @@ def test_same_bits_for_one_job_two_jobs_and_a_dask_cluster(tmp_path):
     run_tasks(tasks, tmp_path / "one", jobs=1, progress=False)
     run_tasks(tasks, tmp_path / "two", jobs=2, progress=False)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
+                      dashboard_address=":0") as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         run_tasks(tasks, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
     one = _bytes(tmp_path / "one")
@@ -90,4 +90,7 @@ def test_refusals_write_nothing(tmp_path):
         run_tasks(_demo([3], [1], variant="../up"), ours, progress=False)
     with pytest.raises(ValueError, match="jobs"):
         run_tasks(_demo([3], [1]), ours, jobs=0, progress=False)
+    with pytest.raises(ValueError, match="cannot reach a Dask scheduler"):
+        run_tasks(_demo([3], [1]), tmp_path / "never", scheduler="no-port-here", progress=False)
+    assert not (tmp_path / "never").exists()
     assert sorted(str(p) for p in ours.rglob("*")) == before
