@@ -42,7 +42,7 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _counts_step(p: Preset, out: Path) -> dict:
+def _counts_step(p: Preset, out: Path, jobs: int) -> dict:
     from hsa_theory.counts import counts
     rows = [counts(m, n) for m, n in p.count_sizes]
     write_json(out / "counts.json", rows)
@@ -57,7 +57,7 @@ def _counts_step(p: Preset, out: Path) -> dict:
     return {"files": ["counts.json", "counts.csv", "counts.md"]}
 
 
-def _verdicts_step(p: Preset, out: Path) -> dict:
+def _verdicts_step(p: Preset, out: Path, jobs: int) -> dict:
     from hsa_theory.grid import Grid
     from hsa_theory.verify import choose_method, decision_records, format_verdict, verify
     results, text = [], []
@@ -84,7 +84,7 @@ def _verdicts_step(p: Preset, out: Path) -> dict:
     return {"files": ["verdicts.json", "verdicts.md"]}
 
 
-def _design_step(p: Preset, out: Path) -> dict:
+def _design_step(p: Preset, out: Path, jobs: int) -> dict:
     from hsa_full.design import format_design, paper_examples
     ex = paper_examples()
     write_json(out / "design.json", ex)
@@ -92,7 +92,7 @@ def _design_step(p: Preset, out: Path) -> dict:
     return {"files": ["design.json", "design.md"]}
 
 
-def _world_step(p: Preset, out: Path) -> dict:
+def _world_step(p: Preset, out: Path, jobs: int) -> dict:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -105,7 +105,37 @@ def _world_step(p: Preset, out: Path) -> dict:
     return {"files": ["upright_levels.png"], "expert_rewards": info["rewards"]}
 
 
-STEPS = {"counts": _counts_step, "verdicts": _verdicts_step, "design": _design_step, "world": _world_step}
+def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:
+    """Run the tabular protocol ``preset`` (``quick`` or ``paper``) into ``out_dir / "tabular"``
+    (resuming what is there) and draw both tabular figures into ``out_dir``.
+
+    Returns what the figures plot, ``files`` (relative to ``out_dir``) and the seconds taken.
+
+    >>> from analysis.tabular import PROTOCOLS
+    >>> PROTOCOLS["quick"].realizations, [c.episodes for c in PROTOCOLS["quick"].configs]
+    (8, [200000, 200000, 1000, 1000])
+    """
+    from paper_figs import tabular_faulty, tabular_variants
+
+    from .runner import run_tasks
+    from .tabular import PROTOCOLS, tabular_tasks
+    if preset not in PROTOCOLS:
+        raise ValueError(f"unknown preset {preset!r}; choose {', '.join(PROTOCOLS)}")
+    p = PROTOCOLS[preset]
+    out_dir = Path(out_dir)
+    runs = out_dir / "tabular"
+    t0 = time.perf_counter()
+    report = run_tasks(tabular_tasks(list(p.configs), range(p.realizations)), runs, jobs=jobs, resume=True,
+                       seed=p.seed)
+    figures = {"faulty": tabular_faulty.make(runs, out_dir), "variants": tabular_variants.make(runs, out_dir)}
+    files = [f for fig in figures.values() for f in fig["files"]] + ["tabular/"]
+    return {"preset": preset, "realizations": p.realizations, "configs": [c.to_dict() for c in p.configs],
+            "seed": p.seed, "runs": report, "figures": figures, "files": files,
+            "seconds": round(time.perf_counter() - t0, 2)}
+
+
+STEPS = {"counts": _counts_step, "verdicts": _verdicts_step, "design": _design_step, "world": _world_step,
+         "tabular": lambda p, out, jobs: reproduce_tabular(out, p.name, jobs)}
 
 
 def reproduce(out: Path, preset: str = "quick", jobs: int = 2) -> dict:
@@ -120,7 +150,7 @@ def reproduce(out: Path, preset: str = "quick", jobs: int = 2) -> dict:
     for name, step in STEPS.items():
         _log(f"[{name}]")
         t0 = time.perf_counter()
-        info = step(p, out)
+        info = step(p, out, jobs)
         info["seconds"] = round(time.perf_counter() - t0, 2)
         manifest["steps"][name] = info
         write_json(out / "manifest.json", manifest)

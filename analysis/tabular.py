@@ -1,4 +1,4 @@
-"""Tabular learning at paper scale: the runner task, the paper's protocol, and ``reproduce_tabular``.
+"""Tabular learning at paper scale: the runner task and the paper's protocol.
 
 A realization trains one :class:`~hsa_theory.learners.TabularLearner` from its seed and writes
 ``episodes.parquet`` (one row per episode: ``episode, return, placed, entries_updated,
@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
 from hsa_theory.learners import TabularConfig, TabularLearner
 
 from .results import write_parquet
-from .runner import Context, Task, run_tasks
+from .runner import Context, Task
 
 TASK_FN = "analysis.tabular:train_realization"
 """The runner's path to :func:`train_realization`."""
@@ -107,28 +106,3 @@ PROTOCOLS = {
     "paper": Protocol(_PAPER, realizations=30),
     "quick": Protocol(tuple(replace(c, episodes=min(c.episodes, 200_000)) for c in _PAPER), realizations=8),
 }
-
-
-def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:
-    """Run the tabular protocol ``preset`` (``quick`` or ``paper``) into ``out_dir / "tabular"``
-    (resuming what is there) and draw both tabular figures into ``out_dir``.
-
-    Returns what the figures plot, ``files`` (relative to ``out_dir``) and the seconds taken.
-
-    >>> PROTOCOLS["quick"].realizations, [c.episodes for c in PROTOCOLS["quick"].configs]
-    (8, [200000, 200000, 1000, 1000])
-    """
-    from paper_figs import tabular_faulty, tabular_variants
-    if preset not in PROTOCOLS:
-        raise ValueError(f"unknown preset {preset!r}; choose {', '.join(PROTOCOLS)}")
-    p = PROTOCOLS[preset]
-    out_dir = Path(out_dir)
-    runs = out_dir / "tabular"
-    t0 = time.perf_counter()
-    report = run_tasks(tabular_tasks(list(p.configs), range(p.realizations)), runs, jobs=jobs, resume=True,
-                       seed=p.seed)
-    figures = {"faulty": tabular_faulty.make(runs, out_dir), "variants": tabular_variants.make(runs, out_dir)}
-    files = [f for fig in figures.values() for f in fig["files"]] + ["tabular/"]
-    return {"preset": preset, "realizations": p.realizations, "configs": [c.to_dict() for c in p.configs],
-            "seed": p.seed, "runs": report, "figures": figures, "files": files,
-            "seconds": round(time.perf_counter() - t0, 2)}

@@ -15,3 +15,5 @@ Modules, in the order data flows (none imports torch; matplotlib and gymnasium l
 * ``env``     - :class:`~hsa_full.env.UprightPegsEnv`, the Gymnasium face of one scene;
 * ``expert``  - a scripted reference policy; ``draw`` - pictures.
 """
+
+import hsa_theory  # noqa: E402,F401  (keys numba's cache on the source of both halves)

@@ -5,7 +5,8 @@ import pytest
 
 from analysis.curves import episode_stats, final_performance, load_episodes, log_segment_stats, segment_stats
 from analysis.runner import run_tasks
-from analysis.tabular import PROTOCOLS, Protocol, reproduce_tabular, tabular_tasks
+from analysis.reproduce import reproduce_tabular
+from analysis.tabular import PROTOCOLS, Protocol, tabular_tasks
 from hsa_theory.learners import TabularConfig
 
 
