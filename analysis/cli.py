@@ -113,6 +113,87 @@ def _add_full_commands(sub) -> None:
 # ----------------------------------------------------------------------- end of hsa_full section
 
 
+# ------------------------------------------------ CNN agents on upright pegs (hsa_full.agents; issue 5)
+def _train_config(a):
+    """The TrainConfig of ``hsa train upright`` arguments (ValueError on anything bad)."""
+    import dataclasses
+    from hsa_full.agents.config import TrainConfig, preset
+    changes = {}
+    fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
+    for item in a.set:
+        name, eq, value = item.partition("=")
+        if not eq or name not in fields or name in ("variant", "levels", "grid"):
+            raise ValueError(f"--set takes FIELD=VALUE with FIELD one of "
+                             f"{', '.join(n for n in fields if n not in ('variant', 'levels', 'grid'))}; got {item!r}")
+        kind = type(getattr(TrainConfig, name))
+        try:
+            changes[name] = kind(value) if kind is not int else int(value)
+        except ValueError:
+            raise ValueError(f"--set {name} needs a {kind.__name__}, got {value!r}") from None
+    if a.levels:
+        changes["levels"] = a.levels
+    if a.grid:
+        changes["grid"] = tuple(a.grid)
+    return preset(a.preset, variant=a.variant, **changes)
+
+
+def _cmd_train_upright(a) -> None:
+    from analysis.upright import collect, tasks
+    from hsa_full.agents.nets import resolve_device
+    cfg = _train_config(a)
+    if a.realizations < 1 or a.first < 0:
+        raise ValueError(f"--realizations must be >= 1 and --first >= 0, got {a.realizations} and {a.first}")
+    if a.threads < 0 or a.jobs < 1:
+        raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
+    device = resolve_device(a.device).type
+    todo = tasks(cfg, a.preset, range(a.first, a.first + a.realizations), device=device, threads=a.threads)
+    if a.dry_run:
+        _emit({"variant": todo[0].variant, "config": cfg.to_dict(), "device": device,
+               "realizations": [t.realization for t in todo]}, a.json,
+              lambda r: f"{r['variant']}: {len(r['realizations'])} realization(s) on {r['device']}, config {r['config']}")
+        return
+    from analysis.runner import run_tasks
+    report = run_tasks(todo, a.out, jobs=a.jobs, scheduler=a.scheduler, resume=a.resume, seed=a.seed,
+                       progress=not a.json)
+    _emit({**report, "runs": collect(a.out, todo)}, a.json, _format_train)
+
+
+def _format_train(r: dict) -> str:
+    lines = [f"ran {r['ran']}, skipped {r['skipped']} finished realization(s) in {r['seconds']:.0f} s"]
+    for x in r["runs"]:
+        lines.append(f"  {x['folder']}: final return {x['final_return_mean']:.3f} over the last "
+                     f"{x['final_episodes']} episodes, wall {x['wall_s'] / 3600:.2f} h")
+    return "\n".join(lines)
+
+
+def _add_train_commands(sub) -> None:
+    t = sub.add_parser("train", help="train CNN HSA agents (continuous domains)")
+    dom = t.add_subparsers(dest="domain", required=True, parser_class=_Parser)
+    u = dom.add_parser("upright", help="upright pegs on disks: standard or lookahead HSA, deictic, L = 1, 2, 3")
+    u.add_argument("--preset", default="cpu",
+                   help="protocol: paper (published, for a GPU), cpu (budgeted, default) or tiny (tests)")
+    u.add_argument("--variant", choices=["standard", "lookahead"], default="standard", help="agent (default standard)")
+    u.add_argument("--levels", default=None,
+                   help="HSA level preset: L1, L12, L123, small, ideal, large, lookahead, deictic "
+                        "(default L123; lookahead for --variant lookahead)")
+    u.add_argument("--grid", type=_ints, default=None, help="samples per axis, one per level (e.g. 16 for deictic)")
+    u.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="change a protocol field, e.g. n_episodes=20000 (repeatable)")
+    u.add_argument("--realizations", type=int, default=1, help="number of realizations (default 1)")
+    u.add_argument("--first", type=int, default=0, help="index of the first realization (default 0)")
+    u.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    u.add_argument("--out", type=Path, default=Path("runs/upright"), help="results folder (default runs/upright)")
+    u.add_argument("--resume", action="store_true", help="keep finished realizations, continue from checkpoints")
+    u.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    u.add_argument("--scheduler", default=None, help="address of a running Dask scheduler instead of local workers")
+    u.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda (default auto)")
+    u.add_argument("--threads", type=int, default=1, help="torch threads per realization, 0 = torch's default (default 1)")
+    u.add_argument("--dry-run", action="store_true", help="check the config and print it; train nothing")
+    u.add_argument("--json", action="store_true", help="machine-readable output")
+    u.set_defaults(func=_cmd_train_upright)
+# ------------------------------------------------------------------------ end of hsa_full.agents section
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -158,6 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_reproduce)
 
     _add_full_commands(sub)
+    _add_train_commands(sub)
     return p
 
 

@@ -1,0 +1,167 @@
+"""Upright pegs on disks with CNN HSA agents: one realization per folder, checkpointed and resumable.
+
+:func:`train_realization` is one realization as a function of a config and a seed: it writes into
+its own folder only, atomically, and continues from the folder's checkpoint when there is one.
+:func:`realization` is the same thing in the shape the realizations runner
+(:mod:`analysis.runner`) calls; :func:`tasks` lists the runner tasks of a set of runs.
+
+Files of a realization folder:
+
+=================== =====================================================================
+``task.json``       config (protocol, device, torch threads) and seed; a folder holding another
+                    task is refused
+``checkpoint.npz``  everything to continue bit for bit (weights, Adam moments, experience lists,
+                    generator states, records), written every ``checkpoint_every`` rounds; removed
+                    when the run is complete
+``results.npz``     the records (:mod:`hsa_full.agents.train`), rewritten with each checkpoint
+``summary.json``    progress, final returns, wall time and where it went; ``complete`` at the end
+``weights.npz``     the final network weights
+=================== =====================================================================
+
+>>> import tempfile, pathlib
+>>> from hsa_full.agents.config import preset
+>>> d = pathlib.Path(tempfile.mkdtemp()) / "r0000"
+>>> s = train_realization(preset("tiny", n_episodes=8, greedy_from=8), 0, d)
+>>> s["complete"], s["episodes_done"], sorted(p.name for p in d.iterdir() if not p.name.startswith("."))
+(True, 8, ['results.npz', 'summary.json', 'task.json', 'weights.npz'])
+"""
+from __future__ import annotations
+
+import io
+import json
+import os
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .results import prepare_results_dir, versions, write_bytes, write_json
+
+TASK_FN = "analysis.upright:realization"
+FILES = ("task.json", "checkpoint.npz", "results.npz", "summary.json", "weights.npz")
+
+
+def _seed_record(seed) -> dict | int | list:
+    if isinstance(seed, np.random.SeedSequence):
+        return {"entropy": int(seed.entropy), "spawn_key": [int(k) for k in seed.spawn_key]}
+    return json.loads(json.dumps(seed, default=int))
+
+
+def _npz(arrays: dict[str, np.ndarray]) -> bytes:
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def _load_summary(d: Path) -> dict | None:
+    p = d / "summary.json"
+    return json.loads(p.read_text()) if p.exists() else None
+
+
+def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 0,
+                      progress: Callable[[int], None] | None = None, max_rounds: int | None = None) -> dict:
+    """Run (or continue) one realization of ``cfg`` (a :class:`~hsa_full.agents.config.TrainConfig`) into ``folder``.
+
+    ``seed`` is an int, a list of ints or a ``numpy.random.SeedSequence``.  A folder already
+    holding this task continues from its checkpoint (or returns the summary when complete); one
+    holding another task is refused with ``ValueError`` before anything is written.
+    ``max_rounds`` stops after that many more rounds (for tests and time slicing); ``progress(k)``
+    is told of every ``k`` episodes done.
+    """
+    import torch
+
+    from hsa_full.agents.nets import resolve_device
+    from hsa_full.agents.train import Trainer
+
+    dev = resolve_device(device)
+    if threads < 0:
+        raise ValueError(f"threads must be >= 0, got {threads}")
+    task = {"config": cfg.to_dict(), "device": dev.type, "threads": int(threads), "seed": _seed_record(seed)}
+    d = Path(folder)
+    if (d / "task.json").exists():
+        old = json.loads((d / "task.json").read_text())
+        old = {k: old.get(k) for k in task}
+        if old != task:
+            diff = ", ".join(k for k in task if old[k] != task[k])
+            raise ValueError(f"{d} holds a run with a different {diff}; choose another results folder")
+        done = _load_summary(d)
+        if done and done.get("complete"):
+            return done
+    d = prepare_results_dir(d)
+    write_json(d / "task.json", {**task, "versions": versions()})
+    if threads:
+        torch.set_num_threads(threads)
+    tr = Trainer(cfg, seed, device=dev.type)
+    ck = d / "checkpoint.npz"
+    if ck.exists():
+        with np.load(ck, allow_pickle=False) as z:
+            tr.load(z)
+    mark = time.perf_counter()
+    load = [os.getloadavg()[0]]
+    reported = tr.episode
+
+    def save(t) -> None:
+        nonlocal mark, reported
+        now = time.perf_counter()
+        t.timers["wall"] += now - mark
+        mark = now
+        load.append(os.getloadavg()[0])
+        if t.done:
+            write_bytes(d / "weights.npz", _npz({k: v for k, v in t.agent.state().items() if k.startswith("net/")}))
+        write_bytes(d / "results.npz", _npz(t.records))
+        if not t.done:
+            write_bytes(ck, _npz(t.state()))
+        s = {"complete": t.done, **t.summary(), "wall_s": round(t.timers["wall"], 1),
+             "levels": cfg.levels, "variant": cfg.variant, "device": dev.type,
+             "torch_threads": torch.get_num_threads(), "load_average_1min": [round(x, 2) for x in load]}
+        write_json(d / "summary.json", s)
+        if t.done:
+            ck.unlink(missing_ok=True)
+        t.timers["checkpoint"] += time.perf_counter() - now
+        if progress is not None:
+            progress(t.episode - reported)
+        reported = t.episode
+
+    def on_round(t) -> None:
+        if t.round % cfg.checkpoint_every == 0 and not t.done:
+            save(t)
+
+    tr.run(on_round=on_round, max_rounds=max_rounds)
+    save(tr)
+    return _load_summary(d)
+
+
+# ------------------------------------------------------------------------------ the runner's side
+def realization(ctx) -> dict:
+    """Runner entry point: ``ctx.config = {"train": TrainConfig dict, "device": ..., "threads": ...}``."""
+    from hsa_full.agents.config import TrainConfig
+    c = ctx.config
+    s = train_realization(TrainConfig.from_dict(c["train"]), ctx.seed, ctx.dir, device=c.get("device", "cpu"),
+                          threads=int(c.get("threads", 0)), progress=ctx.progress)
+    return {k: s[k] for k in ("final_return_mean", "final_return_std", "greedy_return_mean", "wall_s")}
+
+
+def variant_name(cfg, preset_name: str) -> str:
+    """Folder label of a run: ``<variant>-<levels>[-g<grid>]-<preset>``, e.g. ``standard-L123-cpu``."""
+    grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
+    world = "" if cfg.world == "default" else f"-{cfg.world}"
+    return f"{cfg.variant}-{cfg.levels}{grid}{world}-{preset_name}"
+
+
+def tasks(cfg, preset_name: str, realizations, *, device: str = "cpu", threads: int = 1) -> list:
+    """Runner tasks (:class:`analysis.runner.Task`) for realizations of one config, in ``OUT/<variant_name>/r....``."""
+    from .runner import Task
+    config = {"train": cfg.to_dict(), "device": device, "threads": int(threads)}
+    return [Task(TASK_FN, config, variant_name(cfg, preset_name), int(r), units=cfg.n_episodes)
+            for r in realizations]
+
+
+def collect(out, todo) -> list[dict]:
+    """The summaries of the tasks' folders that have one (finished or in progress)."""
+    rows = []
+    for t in todo:
+        s = _load_summary(t.folder(Path(out)))
+        if s is not None:
+            rows.append({"folder": str(t.folder(Path(out))), **s})
+    return rows

@@ -1,0 +1,285 @@
+"""Acting and learning of one realization's networks, over many scenes of a :class:`~hsa_full.world.Batch`.
+
+Networks are indexed ``[level][h]`` with ``h = 0`` grasp (hand empty, 1-channel input) and
+``h = 1`` place (holding, 2 channels: sense image and hand-contents image); each has its own
+experience list (:class:`~hsa_full.agents.replay.Replay`) and its own epsilon
+``max(eps_min, 1 - |list| / max_experiences)`` (the original's schedule, per network).
+
+* **Standard HSA**: the level's Q-map CNN scores all ``n^3`` cells from one sense image; greedy
+  = the first maximum.
+* **Lookahead HSA**: each candidate cell is encoded by the height map a crop ``z_l`` centred on it
+  would show; the level's scalar critic scores every candidate image in one batch.  Deictic Image
+  Mapping is lookahead with one level; candidates are scored in chunks, so any grid fits in memory.
+
+With probability epsilon a level takes a uniform random cell instead (one coin per scene and level).
+Learning is Monte Carlo with gamma = 0: every level's experience of an overt stage regresses the
+reward of that stage.
+"""
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+
+import numpy as np
+import torch
+
+from ..levels import HSALevels
+from .config import TrainConfig
+from .nets import adam, critic, l2_penalty, q_network
+from .replay import Replay
+
+GRASP, PLACE = 0, 1
+Q_RANGE = ((-1.0, 1.0), (0.0, 1.0))
+"""(Q_min, Q_max) per e.e. status for top-n sampling: a grasp earns -1..1, a place 0..1."""
+CHUNK = 4096
+"""Candidate images scored per critic call (bounds memory for deictic grids)."""
+
+
+class Timers(defaultdict):
+    """Seconds spent per activity (``sense``, ``act``, ``world``, ``replay``, ``train``, ...)."""
+
+    def __init__(self):
+        super().__init__(float)
+
+    def add(self, key: str, t0: float) -> float:
+        t = time.perf_counter()
+        self[key] += t - t0
+        return t
+
+
+class Agent:
+    """The networks, optimizers and experience lists of one realization (see the module doc)."""
+
+    def __init__(self, cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.device,
+                 generator: torch.Generator):
+        self.cfg, self.levels, self.device = cfg, levels, device
+        self.lookahead = cfg.variant == "lookahead"
+        P = levels.image_px
+        # the most a list can grow between prunes: every stage of every episode of a round
+        capacity = cfg.max_experiences + cfg.train_every * tmax
+        self.nets, self.opts, self.replay = [], [], []
+        for lv in range(levels.L):
+            n = levels.levels[lv].samples
+            nets = [critic(1 + h, P, cfg.width, generator) if self.lookahead
+                    else q_network(1 + h, n, P, cfg.width, generator) for h in (GRASP, PLACE)]
+            nets = [m.to(device) for m in nets]
+            self.nets.append(nets)
+            self.opts.append([adam(m, cfg.lr, cfg.weight_decay) for m in nets])
+            self.replay.append([Replay(capacity, cfg.max_experiences, 1 + h, P) for h in (GRASP, PLACE)])
+
+    # ------------------------------------------------------------------ acting
+    def epsilons(self) -> np.ndarray:
+        """``(L, 2)`` epsilon per network from the size of its own list."""
+        m = self.cfg.max_experiences
+        sizes = np.array([[len(r) for r in lv] for lv in self.replay], np.float64)
+        return np.maximum(self.cfg.eps_min, 1.0 - sizes / m)
+
+    def _tensor(self, a: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(np.ascontiguousarray(a, np.float32)).to(self.device)
+
+    @torch.inference_mode()
+    def q_values(self, level: int, h: int, images: np.ndarray) -> np.ndarray:
+        """Standard: ``(k, n^3)`` Q-values of ``images (k, 1 + h, P, P)``; lookahead: ``(k,)`` critic values."""
+        net = self.nets[level][h]
+        out = []
+        for i in range(0, images.shape[0], CHUNK):
+            y = net(self._tensor(images[i:i + CHUNK]))
+            out.append(y.reshape(y.shape[0], -1).squeeze(1) if self.lookahead else y.reshape(y.shape[0], -1))
+        return torch.cat(out).float().cpu().numpy()
+
+    def decide(self, world, explore: np.ndarray, random_actions: np.ndarray, timers: Timers
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """One level's actions for every scene of ``world`` and the observations they were chosen from.
+
+        ``explore (B,)`` marks the scenes that take ``random_actions`` instead of the greedy cell.
+        Returns ``actions (B,)`` and ``obs (B, 2, P, P)`` float32 (channel 1 is the hand-contents
+        image; grasp networks use channel 0 only).  The standard agent reads ``world.images``
+        (rendered by ``world.observe``); the lookahead agent renders candidate crops itself.
+        """
+        level = int(world.level[0])
+        hold = world.holding.astype(np.int64)
+        actions = random_actions.astype(np.int64, copy=True)
+        if not self.lookahead:
+            t0 = time.perf_counter()
+            for h in (GRASP, PLACE):
+                rows = np.flatnonzero(~explore & (hold == h))
+                if rows.size:
+                    q = self.q_values(level, h, world.images[rows, : 1 + h])
+                    actions[rows] = q.argmax(axis=1)
+            timers.add("act", t0)
+            return actions, world.images
+        return self._decide_lookahead(world, level, hold, explore, actions, timers)
+
+    def candidate_images(self, world, rows: np.ndarray, level: int, foci: np.ndarray | None = None) -> np.ndarray:
+        """``(len(rows), n^3, P, P)`` height maps of every candidate crop of ``level`` around each row's focus."""
+        off = self.levels.offsets(level)
+        foci = world.focus[rows] if foci is None else foci
+        centres = (foci[:, None, :] + off[None, :, :]).reshape(-1, 3)
+        imgs = world.render(np.repeat(rows, off.shape[0]), centres, self.levels.levels[level].z)
+        return imgs.reshape(rows.size, off.shape[0], *imgs.shape[1:])
+
+    def _score_candidates(self, world, rows: np.ndarray, level: int, h: int, timers: Timers,
+                          foci: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Critic values ``(k, n^3)`` of every candidate of ``rows`` and their images, chunked over candidates."""
+        off = self.levels.offsets(level)
+        n, P = off.shape[0], self.levels.image_px
+        foci = world.focus[rows] if foci is None else foci
+        values = np.empty((rows.size, n), np.float32)
+        keep = np.empty((rows.size, n, P, P), np.float32) if rows.size * n <= 4 * CHUNK else None
+        per = max(1, CHUNK // n)
+        x = np.empty((min(CHUNK, rows.size * n), 1 + h, P, P), np.float32)
+        for i0 in range(0, rows.size, per):
+            rs = rows[i0:i0 + per]
+            for c0 in range(0, n, CHUNK):
+                c1 = min(n, c0 + CHUNK)
+                k = rs.size * (c1 - c0)
+                t0 = time.perf_counter()
+                centres = (foci[i0:i0 + rs.size, None, :] + off[None, c0:c1, :]).reshape(-1, 3)
+                xs = x[:k]
+                xs[:, 0] = world.render(np.repeat(rs, c1 - c0), centres, self.levels.levels[level].z)
+                if h == PLACE:
+                    xs[:, 1] = np.repeat(world.images[rs, 1], c1 - c0, axis=0)
+                t0 = timers.add("sense", t0)
+                values[i0:i0 + rs.size, c0:c1] = self.q_values(level, h, xs).reshape(rs.size, c1 - c0)
+                timers.add("act", t0)
+                if keep is not None:
+                    keep[i0:i0 + rs.size, c0:c1] = xs[:, 0].reshape(rs.size, c1 - c0, P, P)
+        return values, keep
+
+    def _decide_lookahead(self, world, level, hold, explore, actions, timers):
+        P = self.levels.image_px
+        obs = np.empty((world.n_scenes, 2, P, P), np.float32)
+        obs[:, 1] = world.images[:, 1]
+        chosen = np.zeros(world.n_scenes, bool)
+        for h in (GRASP, PLACE):
+            rows = np.flatnonzero(~explore & (hold == h))
+            if not rows.size:
+                continue
+            values, imgs = self._score_candidates(world, rows, level, h, timers)
+            actions[rows] = values.argmax(axis=1)
+            if imgs is not None:
+                obs[rows, 0] = imgs[np.arange(rows.size), actions[rows]]
+                chosen[rows] = True
+        rest = np.flatnonzero(~chosen)
+        if rest.size:  # explorers, and greedy rows of grids too large to keep every image
+            t0 = time.perf_counter()
+            centres = world.focus[rest] + self.levels.offsets(level)[actions[rest] % self.levels.n_cells(level)]
+            obs[rest, 0] = world.render(rest, centres, self.levels.levels[level].z)
+            timers.add("sense", t0)
+        return actions, obs
+
+    # ------------------------------------------------------------------ experiences
+    def store(self, level: int, hold: np.ndarray, obs: np.ndarray, actions: np.ndarray) -> list[np.ndarray]:
+        """Append each scene's ``(obs, action)`` to its network's list; returns the slots per e.e. status."""
+        slots = []
+        for h in (GRASP, PLACE):
+            rows = np.flatnonzero(hold == h)
+            a = np.full(rows.size, -1, np.int64) if self.lookahead else actions[rows]
+            slots.append(self.replay[level][h].add(obs[rows, : 1 + h], a) if rows.size else rows)
+        return slots
+
+    # ------------------------------------------------------------------ learning
+    def train_round(self, rng: np.random.Generator, timers: Timers) -> np.ndarray:
+        """Prune, shuffle and fit every network (level by level, grasp then place).
+
+        Returns ``(L, 2, 3)``: per network the mean minibatch MSE, the L2 term after the round and
+        the number of minibatches.
+        """
+        out = np.zeros((self.levels.L, 2, 3))
+        bs, cap = self.cfg.batch_size, self.cfg.steps_per_round
+        for lv in range(self.levels.L):
+            for h in (GRASP, PLACE):
+                t0 = time.perf_counter()
+                r, net, opt = self.replay[lv][h], self.nets[lv][h], self.opts[lv][h]
+                n = r.prune()
+                if n == 0:
+                    continue
+                order = r.slots(rng.permutation(n))
+                batches = -(-n // bs)
+                if cap:
+                    batches = min(batches, cap)
+                total = 0.0
+                for i in range(batches):
+                    s = order[i * bs:(i + 1) * bs]
+                    x = torch.from_numpy(r.images[s]).to(self.device).float()
+                    g = torch.from_numpy(r.targets[s]).to(self.device)
+                    y = net(x)
+                    if not self.lookahead:
+                        y = y.reshape(y.shape[0], -1).gather(1, torch.from_numpy(r.actions[s]).to(self.device)[:, None])
+                    loss = torch.mean((y.reshape(-1) - g) ** 2)
+                    opt.zero_grad(set_to_none=True)
+                    loss.backward()
+                    opt.step()
+                    total += loss.item()
+                out[lv, h] = total / batches, l2_penalty(net, self.cfg.weight_decay), batches
+                timers.add(f"train_l{lv + 1}_{'grasp' if h == GRASP else 'place'}", t0)
+        return out
+
+    # ------------------------------------------------------------------ top-n sampling
+    @torch.inference_mode()
+    def top_n(self, world, scene: int, n: int) -> list[tuple[np.ndarray, float, tuple[int, ...]]]:
+        """The ``n`` best e.e. positions of ``scene``'s current overt stage by the paper's p_L.
+
+        ``p_0 = 1`` and ``p_l = p_{l-1} (Q_l - Q_min) / (Q_max - Q_min)`` (clipped to [0, 1]; grasp
+        Q in [-1, 1], place Q in [0, 1]).  Level 1 keeps its ``n`` best cells; each later level
+        evaluates the ``n`` kept foci as one batch and keeps the ``n`` best (parent, cell) pairs.
+        Returns ``[(position (3,), p_L, action indices), ...]``, best first.
+        """
+        if n < 1:
+            raise ValueError(f"n must be >= 1, got {n}")
+        h = int(world.holding[scene])
+        q_min, q_max = Q_RANGE[h]
+        foci = np.array([world.centre], np.float64)
+        p = np.ones(1)
+        paths: list[tuple[int, ...]] = [()]
+        timers = Timers()
+        for lv in range(self.levels.L):
+            rows = np.full(foci.shape[0], scene, np.int64)
+            if self.lookahead:
+                q, _ = self._score_candidates(world, rows, lv, h, timers, foci=foci)
+            else:
+                imgs = world.render(rows, foci, self.levels.levels[lv].z)
+                x = np.stack([imgs] + ([np.repeat(world.images[scene, 1][None], rows.size, 0)] if h else []), 1)
+                q = self.q_values(lv, h, x)
+            score = p[:, None] * np.clip((q - q_min) / (q_max - q_min), 0.0, 1.0)
+            flat = np.argsort(-score, axis=None, kind="stable")[:n]
+            parent, cell = np.unravel_index(flat, score.shape)
+            p = score.reshape(-1)[flat]
+            foci = foci[parent] + self.levels.offsets(lv)[cell]
+            paths = [paths[a] + (int(c),) for a, c in zip(parent, cell)]
+        return [(foci[i], float(p[i]), paths[i]) for i in range(foci.shape[0])]
+
+    # ------------------------------------------------------------------ checkpoints
+    def state(self) -> dict[str, np.ndarray]:
+        """Weights, Adam moments and experience lists as named numpy arrays (exact copies)."""
+        out: dict[str, np.ndarray] = {}
+        for lv in range(self.levels.L):
+            for h in (GRASP, PLACE):
+                key = f"l{lv}h{h}"
+                for name, t in self.nets[lv][h].state_dict().items():
+                    out[f"net/{key}/{name}"] = t.detach().cpu().numpy()
+                for i, st in self.opts[lv][h].state_dict()["state"].items():
+                    for name, t in st.items():
+                        out[f"opt/{key}/{i}/{name}"] = t.detach().cpu().numpy()
+                for name, a in self.replay[lv][h].state().items():
+                    out[f"replay/{key}/{name}"] = a
+        return out
+
+    def load(self, state: dict[str, np.ndarray]) -> None:
+        for lv in range(self.levels.L):
+            for h in (GRASP, PLACE):
+                key = f"l{lv}h{h}"
+                net, opt = self.nets[lv][h], self.opts[lv][h]
+                net.load_state_dict({name: torch.from_numpy(np.array(state[f"net/{key}/{name}"]))
+                                     for name in net.state_dict()})
+                sd = opt.state_dict()
+                prefix = f"opt/{key}/"
+                st: dict = {}
+                for k, a in state.items():
+                    if k.startswith(prefix):
+                        i, name = k[len(prefix):].split("/")
+                        st.setdefault(int(i), {})[name] = torch.from_numpy(np.array(a))
+                sd["state"] = st
+                opt.load_state_dict(sd)
+                self.replay[lv][h].load({name: state[f"replay/{key}/{name}"]
+                                         for name in ("images", "actions", "targets")})

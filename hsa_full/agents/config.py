@@ -1,0 +1,194 @@
+"""The training protocol of one realization (frozen) and its presets ``paper``, ``cpu`` and ``tiny``.
+
+``paper`` is the authors' published protocol (reference notes, sections 5 and 6): 80,000 episodes,
+greedy from episode 75,000, a round every 1,000 episodes of one full epoch of minibatches of 64
+over each network's FIFO list of at most 50,000 experiences, Adam at 1e-4, L2 1e-4 (1.5e-4 for the
+lookahead critics), epsilon_min 0.04, one scene at a time.  ``cpu`` is the budgeted protocol for
+two CPU cores; every field it changes, and why, is listed in :data:`CPU_CHANGES`.
+
+>>> c = preset("cpu", levels="L12")
+>>> c.levels, c.variant, c.rounds
+('L12', 'standard', 60)
+>>> preset("gpu")
+Traceback (most recent call last):
+...
+ValueError: unknown preset 'gpu'; choose one of paper, cpu, tiny
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from ..levels import PRESETS as LEVEL_PRESETS
+from ..levels import HSALevels
+from ..levels import preset as level_preset
+
+VARIANTS = ("standard", "lookahead")
+WORLDS = ("default", "original")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One realization's agent and protocol (defaults: the published protocol, standard L = 3)."""
+
+    variant: str = "standard"
+    """``standard``: a Q-map CNN per level and e.e. status; ``lookahead``: a scalar critic scoring candidate images."""
+    levels: str = "L123"
+    """HSA level preset of :mod:`hsa_full.levels` (``L1``, ``L12``, ``L123``, ``small``, ``ideal``, ``large``, ...)."""
+    grid: tuple[int, ...] = ()
+    """Samples per axis, one per level, replacing the preset's (``()`` keeps them); e.g. ``(16,)`` for deictic."""
+    world: str = "default"
+    """World rules: ``default`` (hsa_full.config.WorldConfig) or ``original`` (the authors' geometry quirks)."""
+    n_episodes: int = 80_000
+    """Episodes per realization (original ``nEpisodes``)."""
+    greedy_from: int = 75_000
+    """Episodes from this index on act greedily, epsilon = 0 (original ``unbiasOnEpisode``); training goes on."""
+    train_every: int = 1_000
+    """A training round follows every ``train_every`` episodes (original ``trainEvery``)."""
+    max_experiences: int = 50_000
+    """FIFO length of each network's experience list, pruned at each round (original ``maxExperiences``)."""
+    batch_size: int = 64
+    """Minibatch size."""
+    steps_per_round: int = 0
+    """Minibatches per network per round; 0 = one full epoch over its list (the original)."""
+    lr: float = 1e-4
+    """Adam learning rate (betas 0.9, 0.999; eps 1e-7, the Keras default)."""
+    weight_decay: float = 1e-4
+    """Keras ``l2(lambda)`` on conv kernels: ``lambda * sum(w^2)`` added to the loss (biases exempt)."""
+    eps_min: float = 0.04
+    """Floor of each network's epsilon = max(eps_min, 1 - |own list| / max_experiences)."""
+    width: float = 1.0
+    """Multiplier of the paper's channel counts (32, 64, 32, 32); 1 = the paper's network."""
+    n_scenes: int = 1
+    """Scenes acted in lockstep (one network call per level for all of them); epsilon is refreshed per batch."""
+    checkpoint_every: int = 1
+    """Rounds between checkpoints (weights, optimizer, replay, RNG states, records)."""
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}")
+        if self.levels not in LEVEL_PRESETS:
+            raise ValueError(f"unknown HSA level preset {self.levels!r}; choose one of {', '.join(LEVEL_PRESETS)}")
+        if self.world not in WORLDS:
+            raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
+        object.__setattr__(self, "grid", tuple(self.grid))
+        for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        for name in ("steps_per_round", "greedy_from"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+        for name, lo in (("lr", 0.0), ("width", 0.0)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+        if not (math.isfinite(self.weight_decay) and self.weight_decay >= 0):
+            raise ValueError(f"weight_decay must be >= 0, got {self.weight_decay!r}")
+        if not (0.0 <= self.eps_min <= 1.0):
+            raise ValueError(f"eps_min must lie in [0, 1], got {self.eps_min!r}")
+        for name in ("train_every", "greedy_from", "n_episodes"):
+            if getattr(self, name) % self.n_scenes:
+                raise ValueError(f"{name} = {getattr(self, name)} must be a multiple of n_scenes = {self.n_scenes}")
+        if self.greedy_from > self.n_episodes:
+            raise ValueError(f"greedy_from = {self.greedy_from} lies beyond n_episodes = {self.n_episodes}")
+        lv = self.hsa_levels()  # raises on a grid that does not match the levels
+        for i, level in enumerate(lv.levels):
+            if self.variant == "standard":
+                q_map_halvings(lv.image_px, level.samples, i)
+            elif lv.image_px % 32:
+                raise ValueError(f"the lookahead critic needs images of a multiple of 32 pixels, got {lv.image_px}")
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def rounds(self) -> int:
+        """Training rounds in a realization."""
+        return self.n_episodes // self.train_every
+
+    def hsa_levels(self) -> HSALevels:
+        """The level list the agent acts on (the preset, its grid replaced, the variant set)."""
+        lv = level_preset(self.levels)
+        if self.grid:
+            if len(self.grid) != lv.L:
+                raise ValueError(f"grid has {len(self.grid)} entries for the {lv.L} levels of preset {self.levels}")
+            if any(not isinstance(n, int) or isinstance(n, bool) or n < 1 for n in self.grid):
+                raise ValueError(f"grid entries must be integers >= 1, got {list(self.grid)}")
+            lv = dataclasses.replace(lv, levels=tuple(dataclasses.replace(x, samples=n)
+                                                      for x, n in zip(lv.levels, self.grid)))
+        if lv.variant != self.variant:
+            lv = dataclasses.replace(lv, variant=self.variant)
+        return lv
+
+    def world_config(self):
+        from ..config import WorldConfig
+        return WorldConfig.original() if self.world == "original" else WorldConfig()
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["grid"] = list(self.grid)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrainConfig":
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f"unknown config fields: {', '.join(sorted(unknown))}")
+        return cls(**{**d, "grid": tuple(d.get("grid", ()))})
+
+
+def q_map_halvings(image_px: int, samples: int, level: int = 0) -> int:
+    """Stride-2 layers (of the four before the last) that turn the image into the level's ``samples^2`` map.
+
+    The Q-map CNN's output is ``samples x samples`` spatially with ``samples`` channels (z), so
+    ``image_px / samples`` must be 1, 2, 4, 8 or 16; anything else is a levels/outputs mismatch.
+
+    >>> q_map_halvings(64, 4), q_map_halvings(64, 16), q_map_halvings(64, 64)
+    (4, 2, 0)
+    """
+    ratio = image_px / samples
+    k = round(math.log2(ratio)) if ratio >= 1 else -1
+    if not (0 <= k <= 4 and 2**k * samples == image_px):
+        raise ValueError(f"level {level + 1}: {samples} samples per axis do not match the Q-map CNN's outputs; "
+                         f"with {image_px}-pixel images the output grid is one of "
+                         f"{', '.join(str(image_px >> j) for j in range(5) if image_px >> j << j == image_px)}")
+    return k
+
+
+PRESET_NAMES = ("paper", "cpu", "tiny")
+
+CPU_CHANGES = {
+    "n_episodes": "30,000 instead of 80,000: the budgeted agents reach their plateau well before (see README curves)",
+    "greedy_from": "28,000: the last 2,000 episodes greedy (paper: 5,000); the reported number is the last 1,000",
+    "train_every": "500 instead of 1,000: twice as many, shorter rounds so that learning starts early",
+    "max_experiences": "10,000 instead of 50,000: epsilon = 1 - |list|/max decays 5x sooner, and replay stays in RAM",
+    "steps_per_round": "capped minibatches per network per round instead of a full epoch (the dominant cost on CPU)",
+    "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
+}
+"""Every field in which the ``cpu`` preset differs from ``paper``, with the reason (README has the measurements)."""
+
+
+def preset(name: str, **changes) -> TrainConfig:
+    """A named protocol; ``changes`` replace fields (``levels``, ``variant``, ...).
+
+    For ``variant="lookahead"`` the defaults follow the original's lookahead files: the
+    ``lookahead`` level preset and L2 1.5e-4.
+
+    >>> preset("paper", variant="lookahead").weight_decay
+    0.00015
+    """
+    if name not in PRESET_NAMES:
+        raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESET_NAMES)}")
+    base: dict = {}
+    if changes.get("variant") == "lookahead":
+        base.update(levels="lookahead", weight_decay=1.5e-4)
+    if name == "cpu":
+        base.update(n_episodes=30_000, greedy_from=28_000, train_every=500, max_experiences=10_000,
+                    steps_per_round=100, n_scenes=50)
+    elif name == "tiny":
+        base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
+                    batch_size=16, width=0.25, n_scenes=4)
+    base.update(changes)
+    return TrainConfig(**base)

@@ -1,0 +1,83 @@
+"""One network's experience list: FIFO, pruned to the newest ``max_experiences`` at each round.
+
+An experience is ``(image, action, target)``: the observation the network saw (float16,
+1 or 2 channels), the action index it took (-1 for a lookahead critic, whose image already encodes
+the action) and the Monte Carlo target (the reward of the overt stage).  Storage is a ring of
+``capacity >= max_experiences + additions between rounds`` slots, so adding never moves images;
+:meth:`Replay.prune` only advances the start.  Logical index 0 is the oldest kept experience.
+
+>>> import numpy as np
+>>> r = Replay(capacity=4, max_experiences=2, channels=1, image_px=2)
+>>> s = r.add(np.ones((3, 1, 2, 2), np.float32), np.array([5, 6, 7]))
+>>> r.set_targets(s, 1.0); len(r), r.prune(), r.actions_in_order().tolist()
+(3, 2, [6, 7])
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Replay:
+    """A FIFO experience list in a ring buffer (see the module doc)."""
+
+    def __init__(self, capacity: int, max_experiences: int, channels: int, image_px: int):
+        if capacity < max_experiences:
+            raise ValueError(f"replay capacity {capacity} is below max_experiences {max_experiences}")
+        self.max_experiences = int(max_experiences)
+        self.images = np.zeros((capacity, channels, image_px, image_px), np.float16)
+        self.actions = np.zeros(capacity, np.int64)
+        self.targets = np.zeros(capacity, np.float32)
+        self.start = 0
+        self.count = 0
+
+    @property
+    def capacity(self) -> int:
+        return self.images.shape[0]
+
+    def __len__(self) -> int:
+        return self.count
+
+    def slots(self, logical: np.ndarray) -> np.ndarray:
+        """Ring slots of logical indices (0 = oldest)."""
+        return (self.start + np.asarray(logical, np.int64)) % self.capacity
+
+    def add(self, images: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Append experiences (targets set later by :meth:`set_targets`); returns their slots."""
+        k = images.shape[0]
+        if self.count + k > self.capacity:
+            raise RuntimeError(f"replay overflow: {self.count} + {k} > capacity {self.capacity}")
+        s = self.slots(np.arange(self.count, self.count + k))
+        self.images[s] = images
+        self.actions[s] = actions
+        self.targets[s] = 0.0
+        self.count += k
+        return s
+
+    def set_targets(self, slots: np.ndarray, targets) -> None:
+        self.targets[slots] = targets
+
+    def prune(self) -> int:
+        """Drop the oldest experiences beyond ``max_experiences``; returns the new length."""
+        extra = self.count - self.max_experiences
+        if extra > 0:
+            self.start = (self.start + extra) % self.capacity
+            self.count = self.max_experiences
+        return self.count
+
+    def actions_in_order(self) -> np.ndarray:
+        return self.actions[self.slots(np.arange(self.count))]
+
+    # ------------------------------------------------------------------ checkpoints
+    def state(self) -> dict[str, np.ndarray]:
+        """The kept experiences in logical order (compact; the ring layout is not part of the state)."""
+        s = self.slots(np.arange(self.count))
+        return {"images": self.images[s], "actions": self.actions[s], "targets": self.targets[s]}
+
+    def load(self, state: dict[str, np.ndarray]) -> None:
+        k = state["images"].shape[0]
+        if k > self.capacity or state["images"].shape[1:] != self.images.shape[1:]:
+            raise ValueError(f"checkpointed replay of shape {state['images'].shape} does not fit {self.images.shape}")
+        self.start, self.count = 0, k
+        self.images[:k] = state["images"]
+        self.actions[:k] = state["actions"]
+        self.targets[:k] = state["targets"]

@@ -1,0 +1,184 @@
+"""One realization of HSA training on upright pegs on disks, as a resumable state machine.
+
+:class:`Trainer` follows the paper's Algorithm 1 with the original's choices (reference notes 5):
+episodes of ``tmax`` overt stages, ``L`` sense decisions each; every level's experience of a stage
+gets the stage's reward as its Monte Carlo target (gamma = 0); a training round after every
+``train_every`` episodes; epsilon per network from the size of its list, 0 from ``greedy_from`` on.
+``n_scenes`` episodes run in lockstep (the batch refreshes epsilon once per ``n_scenes`` episodes;
+the original refreshed it per episode, a difference of at most ``n_scenes * tmax`` list entries).
+
+All randomness comes from one seed: ``SeedSequence(seed)`` spawns the scene stream, the
+exploration stream, the shuffling stream and the weight initialisation.  :meth:`Trainer.state`
+captures everything (weights, Adam moments, experience lists, generator states, records) as numpy
+arrays at a round boundary; :meth:`Trainer.load` continues from it bit for bit.
+
+Records (per episode unless noted; the original's ``results-<seed>.mat`` fields, snake_case):
+``episode_return``, ``episode_placed`` (pegs on disks at the end), ``episode_time`` (s, the
+batch's time / ``n_scenes``), ``step_epsilon (N, tmax)`` (epsilon of the last level's network at
+each stage), ``database_size`` (all lists, before pruning), and per round ``loss (R, L, 2)``
+(mean minibatch MSE, grasp and place), ``l2 (R, L, 2)``, ``batches (R, L, 2)``, ``round_time (R,)``.
+
+>>> from hsa_full.agents.config import preset
+>>> tr = Trainer(preset("tiny", n_episodes=8, greedy_from=8), seed=0)
+>>> tr.run(); tr.episode, tr.round, tr.records["episode_return"].shape
+(8, 1, (8,))
+"""
+from __future__ import annotations
+
+import json
+import time
+from typing import Callable
+
+import numpy as np
+import torch
+
+from ..world import Batch
+from .agent import GRASP, PLACE, Agent, Timers
+from .config import TrainConfig
+from .nets import resolve_device
+
+SEED_STREAMS = ("scenes", "explore", "shuffle", "init")
+
+
+class Trainer:
+    """One realization: world, agent, generators and records (see the module doc)."""
+
+    def __init__(self, cfg: TrainConfig, seed, device: str = "cpu"):
+        """``seed``: an int, a list of ints or a ``numpy.random.SeedSequence`` (the runner's)."""
+        self.cfg = cfg
+        self.levels = cfg.hsa_levels()
+        self.world = Batch(cfg.n_scenes, self.levels, cfg.world_config())
+        self.tmax = self.world.world.tmax
+        self.device = resolve_device(device)
+        root = (np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key)  # a copy: spawn() counts children
+                if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed))
+        streams = root.spawn(len(SEED_STREAMS))
+        self.rng = {name: np.random.default_rng(s) for name, s in zip(SEED_STREAMS[:3], streams[:3])}
+        g = torch.Generator().manual_seed(int(streams[3].generate_state(1, np.uint64)[0] >> 1))
+        self.agent = Agent(cfg, self.levels, self.tmax, self.device, g)
+        N, R, L = cfg.n_episodes, cfg.rounds, self.levels.L
+        self.records = {
+            "episode_return": np.zeros(N, np.float32),
+            "episode_placed": np.zeros(N, np.int8),
+            "episode_time": np.zeros(N, np.float32),
+            "step_epsilon": np.zeros((N, self.tmax), np.float32),
+            "database_size": np.zeros(N, np.int64),
+            "loss": np.zeros((R, L, 2), np.float64),
+            "l2": np.zeros((R, L, 2), np.float64),
+            "batches": np.zeros((R, L, 2), np.int64),
+            "round_time": np.zeros(R, np.float64),
+        }
+        self.episode = 0
+        self.round = 0
+        self.timers = Timers()
+
+    @property
+    def done(self) -> bool:
+        return self.episode >= self.cfg.n_episodes
+
+    # ------------------------------------------------------------------ the loop
+    def run(self, on_round: Callable[["Trainer"], None] | None = None, max_rounds: int | None = None) -> None:
+        """Play and train until the end (or until ``max_rounds`` more rounds are done); ``on_round`` after each."""
+        target = None if max_rounds is None else self.round + max_rounds
+        while not self.done and (target is None or self.round < target):
+            self._episodes()
+            if self.episode % self.cfg.train_every == 0:
+                self._train_round()
+                if on_round is not None:
+                    on_round(self)
+
+    def _episodes(self) -> None:
+        """``n_scenes`` episodes in lockstep; their experiences join the lists as they happen."""
+        cfg, w, ag, tm = self.cfg, self.world, self.agent, self.timers
+        B, L, e0 = cfg.n_scenes, self.levels.L, self.episode
+        start = time.perf_counter()
+        eps = np.zeros((L, 2)) if e0 >= cfg.greedy_from else ag.epsilons()
+        db_before = sum(len(r) for lv in ag.replay for r in lv)
+        t0 = time.perf_counter()
+        w.reset(self.rng["scenes"])
+        t0 = tm.add("world", t0)
+        ret = np.zeros(B)
+        step_eps = np.zeros((B, self.tmax), np.float32)
+        rng = self.rng["explore"]
+        for t in range(self.tmax):
+            hold = w.holding.astype(np.int64)
+            stage = []
+            for lv in range(L):
+                t0 = time.perf_counter()
+                u = rng.random(B)
+                random_actions = rng.integers(0, self.levels.n_cells(lv), B)
+                explore = u < eps[lv, hold]
+                actions, obs = ag.decide(w, explore, random_actions, tm)
+                t0 = time.perf_counter()
+                stage.append(ag.store(lv, hold, obs, actions))
+                t0 = tm.add("replay", t0)
+                w.advance(actions)
+                t0 = tm.add("world", t0)
+                if not ag.lookahead:
+                    w.observe()
+                    tm.add("sense", t0)
+            step_eps[:, t] = eps[L - 1, hold]
+            r = w.rewards.copy()
+            ret += r
+            for lv, slots in enumerate(stage):
+                for h in (GRASP, PLACE):
+                    ag.replay[lv][h].set_targets(slots[h], r[hold == h])
+        rec = self.records
+        sl = slice(e0, e0 + B)
+        rec["episode_return"][sl] = ret
+        rec["episode_placed"][sl] = w.placed()
+        rec["step_epsilon"][sl] = step_eps
+        rec["database_size"][sl] = db_before + self.tmax * L * np.arange(1, B + 1)
+        rec["episode_time"][sl] = (time.perf_counter() - start) / B
+        self.episode += B
+
+    def _train_round(self) -> None:
+        t0 = time.perf_counter()
+        out = self.agent.train_round(self.rng["shuffle"], self.timers)
+        r = self.round
+        self.records["loss"][r] = out[..., 0]
+        self.records["l2"][r] = out[..., 1]
+        self.records["batches"][r] = out[..., 2]
+        self.records["round_time"][r] = time.perf_counter() - t0
+        self.timers["train"] += float(self.records["round_time"][r])
+        self.round += 1
+
+    # ------------------------------------------------------------------ checkpoints
+    def state(self) -> dict[str, np.ndarray]:
+        """Everything needed to continue bit for bit, as named numpy arrays (no pickles)."""
+        out = {f"agent/{k}": v for k, v in self.agent.state().items()}
+        out.update({f"records/{k}": v for k, v in self.records.items()})
+        meta = {"episode": self.episode, "round": self.round, "timers": dict(self.timers),
+                "rng": {k: g.bit_generator.state for k, g in self.rng.items()}}
+        out["meta"] = np.array(json.dumps(meta))
+        return out
+
+    def load(self, state) -> None:
+        """Continue from :meth:`state` (a dict or an open ``np.load`` archive)."""
+        meta = json.loads(str(state["meta"]))
+        for k, g in self.rng.items():
+            g.bit_generator.state = meta["rng"][k]
+        self.episode, self.round = int(meta["episode"]), int(meta["round"])
+        self.timers.clear()
+        self.timers.update(meta["timers"])
+        for k in self.records:
+            a = np.asarray(state[f"records/{k}"])
+            if a.shape != self.records[k].shape:
+                raise ValueError(f"checkpoint record {k} has shape {a.shape}, this config needs {self.records[k].shape}")
+            self.records[k][...] = a
+        n = len("agent/")
+        self.agent.load({k[n:]: np.asarray(state[k]) for k in state.keys() if k.startswith("agent/")})
+
+    def summary(self, last: int = 1000) -> dict:
+        """Return statistics over the final ``last`` episodes done (greedy ones when the run has them)."""
+        e = self.episode
+        ret = self.records["episode_return"][max(0, e - last):e]
+        greedy = self.records["episode_return"][self.cfg.greedy_from:e]
+        return {
+            "episodes_done": e, "rounds_done": self.round,
+            "final_episodes": int(ret.size),
+            "final_return_mean": float(ret.mean()) if ret.size else None,
+            "final_return_std": float(ret.std(ddof=1)) if ret.size > 1 else None,
+            "greedy_return_mean": float(greedy.mean()) if greedy.size else None,
+            "timers_s": {k: round(v, 3) for k, v in sorted(self.timers.items())},
+        }

@@ -1,0 +1,175 @@
+"""Training: targets, epsilon, records, seeds, bit-for-bit resume (also after a real kill), learning."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from analysis.upright import train_realization
+from hsa_full.agents.agent import Timers
+from hsa_full.agents.config import preset
+from hsa_full.agents.train import Trainer
+
+TINY = preset("tiny")
+
+
+def _same_records(a: dict, b: dict) -> None:
+    for k in a:
+        if k in ("episode_time", "round_time"):
+            continue
+        assert np.array_equal(a[k], b[k]), k
+
+
+def _same_weights(a: Trainer, b: Trainer) -> None:
+    sa, sb = a.agent.state(), b.agent.state()
+    assert sa.keys() == sb.keys()
+    for k in sa:
+        assert np.array_equal(sa[k], sb[k]), k
+
+
+def test_same_seed_same_numbers_other_seed_other_numbers():
+    a, b, c = Trainer(TINY, 5), Trainer(TINY, 5), Trainer(TINY, 6)
+    for t in (a, b, c):
+        t.run()
+    _same_records(a.records, b.records)
+    _same_weights(a, b)
+    assert not np.array_equal(a.records["loss"], c.records["loss"])
+
+
+def test_records_targets_and_epsilon_follow_the_original():
+    tr = Trainer(TINY, 1)
+    tr.run(max_rounds=1)
+    rec, ag = tr.records, tr.agent
+    n = tr.episode
+    L, tmax = tr.levels.L, tr.tmax
+    # every level and stage adds one experience: lists total n * tmax * L before pruning
+    assert rec["database_size"][n - 1] == n * tmax * L
+    assert rec["database_size"][:n].tolist() == list(range(tmax * L, n * tmax * L + 1, tmax * L))
+    # pruned to max_experiences at the round
+    assert all(len(r) <= TINY.max_experiences for lv in ag.replay for r in lv)
+    # epsilon = max(eps_min, 1 - |own list| / max), per network
+    sizes = np.array([[len(r) for r in lv] for lv in ag.replay])
+    np.testing.assert_allclose(ag.epsilons(), np.maximum(TINY.eps_min, 1 - sizes / TINY.max_experiences))
+    assert rec["step_epsilon"][0].tolist() == [1.0] * tmax  # empty lists: always explore
+    # MC target with gamma = 0: each stage's reward; returns sum them; targets are rewards in {-1, 0, 1}
+    targets = np.concatenate([r.state()["targets"] for lv in ag.replay for r in lv])
+    assert set(np.unique(targets)) <= {-1.0, 0.0, 1.0}
+    assert rec["episode_return"].min() >= -2 and rec["episode_return"].max() <= 4
+
+
+def test_each_level_of_a_stage_regresses_that_stages_reward():
+    cfg = preset("tiny", n_episodes=4, greedy_from=4, train_every=4, max_experiences=10_000)
+    tr = Trainer(cfg, 2)
+    tr._episodes()  # one batch of 4 episodes, no round yet: lists hold everything in order
+    ag = tr.agent
+    g = [[ag.replay[lv][h].state()["targets"] for h in (0, 1)] for lv in range(tr.levels.L)]
+    for h in (0, 1):  # the same stage rows reach every level's list in the same order
+        assert all(np.array_equal(g[0][h], g[lv][h]) for lv in range(tr.levels.L))
+    total = sum(g[0][h].sum() for h in (0, 1))
+    assert total == pytest.approx(tr.records["episode_return"][:4].sum())
+
+
+def test_greedy_episodes_have_zero_epsilon():
+    tr = Trainer(TINY, 0)
+    tr.run()
+    eps = tr.records["step_epsilon"]
+    assert np.all(eps[TINY.greedy_from:] == 0) and np.all(eps[: TINY.greedy_from] > 0)
+
+
+def test_resume_from_a_checkpoint_is_bit_for_bit():
+    full = Trainer(TINY, 3)
+    full.run()
+    part = Trainer(TINY, 3)
+    part.run(max_rounds=2)
+    state = {k: np.array(v, copy=True) for k, v in part.state().items()}
+    cont = Trainer(TINY, 3)
+    cont.load(state)
+    assert (cont.episode, cont.round) == (16, 2)
+    cont.run()
+    _same_records(full.records, cont.records)
+    _same_weights(full, cont)
+
+
+def test_lookahead_resume_is_bit_for_bit():
+    cfg = preset("tiny", variant="lookahead", n_episodes=16, greedy_from=12)
+    full = Trainer(cfg, 4)
+    full.run()
+    part = Trainer(cfg, 4)
+    part.run(max_rounds=1)
+    cont = Trainer(cfg, 4)
+    cont.load(part.state())
+    cont.run()
+    _same_records(full.records, cont.records)
+    _same_weights(full, cont)
+
+
+def test_realization_folder_resume_and_refusals(tmp_path):
+    a = train_realization(TINY, [7, 0], tmp_path / "a")
+    s = train_realization(TINY, [7, 0], tmp_path / "b", max_rounds=2)
+    assert not s["complete"] and (tmp_path / "b" / "checkpoint.npz").exists()
+    b = train_realization(TINY, [7, 0], tmp_path / "b")
+    assert b["complete"] and not (tmp_path / "b" / "checkpoint.npz").exists()
+    ra, rb = (np.load(tmp_path / x / "results.npz") for x in "ab")
+    _same_records(dict(ra), dict(rb))
+    wa, wb = (np.load(tmp_path / x / "weights.npz") for x in "ab")
+    assert all(np.array_equal(wa[k], wb[k]) for k in wa.files)
+    assert a["final_return_mean"] == b["final_return_mean"]
+    # a complete folder returns its summary without work; another config or seed is refused untouched
+    before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "b").iterdir()}
+    assert train_realization(TINY, [7, 0], tmp_path / "b") == b
+    for cfg, seed, needle in ((preset("tiny", lr=1e-3), [7, 0], "different config"),
+                              (TINY, [8, 0], "different seed")):
+        with pytest.raises(ValueError, match=needle):
+            train_realization(cfg, seed, tmp_path / "b")
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "b").iterdir()} == before
+
+
+_KILLED_RUN = """
+import sys
+from analysis.upright import train_realization
+from hsa_full.agents.config import preset
+train_realization(preset("tiny", n_episodes=400, greedy_from=320, checkpoint_every=2), [9, 1], sys.argv[1], threads=1)
+"""
+
+
+@pytest.mark.slow
+def test_killed_run_continues_to_the_same_numbers(tmp_path):
+    """A process killed with SIGKILL mid-run continues from its last checkpoint to identical numbers."""
+    cfg = preset("tiny", n_episodes=400, greedy_from=320, checkpoint_every=2)
+    d = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    p = subprocess.Popen([sys.executable, "-c", _KILLED_RUN, str(d)], env=env)
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 120:
+            s = d / "summary.json"
+            if s.exists() and json.loads(s.read_text())["rounds_done"] >= 4:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("the run wrote no checkpoint in 120 s")
+    finally:
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+    killed_at = json.loads((d / "summary.json").read_text())
+    assert not killed_at["complete"] and killed_at["episodes_done"] < cfg.n_episodes
+    torch.set_num_threads(1)
+    resumed = train_realization(cfg, [9, 1], d, threads=1)
+    clean = train_realization(cfg, [9, 1], tmp_path / "clean", threads=1)
+    assert resumed["complete"] and resumed["final_return_mean"] == clean["final_return_mean"]
+    _same_records(dict(np.load(d / "results.npz")), dict(np.load(tmp_path / "clean" / "results.npz")))
+    wa, wb = np.load(d / "weights.npz"), np.load(tmp_path / "clean" / "weights.npz")
+    assert all(np.array_equal(wa[k], wb[k]) for k in wa.files)
+
+
+def test_timers_accumulate():
+    t = Timers()
+    t0 = time.perf_counter()
+    t.add("x", t0 - 1.0)
+    assert t["x"] >= 1.0
