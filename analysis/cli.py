@@ -78,12 +78,17 @@ def _ints(s: str) -> list[int]:
 
 # ------------------------------------------------------------ continuous world (hsa_full; issue 4)
 def _cmd_render(a) -> None:
+    from analysis.results import prepare_results_dir, write_figure
     from hsa_full.config import WorldConfig
-    from hsa_full.draw import render_levels_png
+    from hsa_full.draw import levels_figure
     from hsa_full.levels import preset
+    if a.out.suffix.lower() != ".png":
+        raise ValueError(f"picture path must end in .png, got {str(a.out)!r}")
     levels = preset(a.preset, image_px=a.image_px)
     world = (WorldConfig.original() if a.original else WorldConfig()).with_settings(a.set)
-    info = render_levels_png(a.out, levels, seed=a.seed, world=world)
+    fig, info = levels_figure(levels, seed=a.seed, world=world)
+    prepare_results_dir(a.out.parent)
+    info["path"] = str(write_figure(fig, a.out))
     _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {r['preset']}, seed {r['seed']}, "
                                   f"expert rewards grasp {r['rewards'][0]:+.0f}, place {r['rewards'][1]:+.0f}")
 
@@ -102,7 +107,8 @@ def _add_full_commands(sub) -> None:
     r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a world setting, e.g. peg_height=0.05,0.08 (repeatable)")
-    r.add_argument("--out", default="results/levels.png", help="PNG to write (default results/levels.png)")
+    r.add_argument("--out", type=Path, default=Path("results/levels.png"),
+                   help="PNG to write (default results/levels.png; its folder becomes a results folder)")
     r.add_argument("--json", action="store_true", help="machine-readable output")
     r.set_defaults(func=_cmd_render)
     v = sub.add_parser("levels", help="an HSA level list: z, d, grids, outputs per decision, reach")

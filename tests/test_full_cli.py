@@ -17,7 +17,7 @@ def test_render_writes_a_png(tmp_path, capsys):
     assert main(["render", "--preset", "L12", "--seed", "3", "--out", str(out), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and info["levels"] == 2
-    assert [p.name for p in out.parent.iterdir()] == ["levels.png"]          # no temp file left behind
+    assert sorted(p.name for p in out.parent.iterdir()) == [".hsa-toolkit", "levels.png"]   # no temp file left
 
 
 @pytest.mark.parametrize("argv,msg", [
