@@ -112,7 +112,7 @@ def _cmd_train_tabular(a) -> None:
         f"{f['mean']:.3f} +- {f['std']:.3f} (95% CI {f['ci'][0]:.3f}-{f['ci'][1]:.3f})"))
 
 
-def _add_train(sub) -> None:
+def _add_train(sub):
     t = sub.add_parser("train", help="train agents over seeded realizations").add_subparsers(
         dest="what", required=True, parser_class=_Parser)
     p = t.add_parser("tabular", help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
@@ -133,6 +133,7 @@ def _add_train(sub) -> None:
     p.add_argument("--resume", action="store_true", help="keep finished realizations, run the rest")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_train_tabular)
+    return t
 # ------------------------------------------------------------------ end of training commands
 
 
@@ -207,35 +208,33 @@ def _cmd_train_upright(a) -> None:
     from analysis.upright import collect, tasks
     from hsa_full.agents.nets import resolve_device
     cfg = _train_config(a)
-    if a.realizations < 1 or a.first < 0:
-        raise ValueError(f"--realizations must be >= 1 and --first >= 0, got {a.realizations} and {a.first}")
     if a.threads < 0 or a.jobs < 1:
         raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
     device = resolve_device(a.device).type
-    todo = tasks(cfg, a.preset, range(a.first, a.first + a.realizations), device=device, threads=a.threads)
+    todo = tasks(cfg, a.preset, a.realizations, device=device, threads=a.threads)
     if a.dry_run:
         _emit({"variant": todo[0].variant, "config": cfg.to_dict(), "device": device,
                "realizations": [t.realization for t in todo]}, a.json,
-              lambda r: f"{r['variant']}: {len(r['realizations'])} realization(s) on {r['device']}, config {r['config']}")
+              lambda r: f"{r['variant']}: realizations {r['realizations']} on {r['device']}, config {r['config']}")
         return
     from analysis.runner import run_tasks
     report = run_tasks(todo, a.out, jobs=a.jobs, scheduler=a.scheduler, resume=a.resume, seed=a.seed,
                        progress=not a.json)
-    _emit({**report, "runs": collect(a.out, todo)}, a.json, _format_train)
+    _emit({"variant": todo[0].variant, "out": str(a.out), **report, "runs": collect(a.out, todo)}, a.json,
+          _format_train)
 
 
 def _format_train(r: dict) -> str:
-    lines = [f"ran {r['ran']}, skipped {r['skipped']} finished realization(s) in {r['seconds']:.0f} s"]
+    lines = [f"{r['variant']}: {r['ran']} realization(s) run, {r['skipped']} already finished, in "
+             f"{r['seconds']:.0f} s; results in {r['out']}/{r['variant']}/"]
     for x in r["runs"]:
-        lines.append(f"  {x['folder']}: final return {x['final_return_mean']:.3f} over the last "
-                     f"{x['final_episodes']} episodes, wall {x['wall_s'] / 3600:.2f} h")
+        lines.append(f"  {Path(x['folder']).name}: return {x['final_return_mean']:.3f} +- {x['final_return_std']:.3f} "
+                     f"over the last {x['final_episodes']} episodes, wall {x['wall_s'] / 3600:.2f} h")
     return "\n".join(lines)
 
 
-def _add_train_commands(sub) -> None:
-    t = sub.add_parser("train", help="train CNN HSA agents (continuous domains)")
-    dom = t.add_subparsers(dest="domain", required=True, parser_class=_Parser)
-    u = dom.add_parser("upright", help="upright pegs on disks: standard or lookahead HSA, deictic, L = 1, 2, 3")
+def _add_train_upright(train) -> None:
+    u = train.add_parser("upright", help="CNN HSA agents on upright pegs on disks (standard, lookahead, deictic)")
     u.add_argument("--preset", default="cpu",
                    help="protocol: paper (published, for a GPU), cpu (budgeted, default) or tiny (tests)")
     u.add_argument("--variant", choices=["standard", "lookahead"], default="standard", help="agent (default standard)")
@@ -245,13 +244,12 @@ def _add_train_commands(sub) -> None:
     u.add_argument("--grid", type=_ints, default=None, help="samples per axis, one per level (e.g. 16 for deictic)")
     u.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a protocol field, e.g. n_episodes=20000 (repeatable)")
-    u.add_argument("--realizations", type=int, default=1, help="number of realizations (default 1)")
-    u.add_argument("--first", type=int, default=0, help="index of the first realization (default 0)")
+    u.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-2 (default 0)")
     u.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    u.add_argument("--out", type=Path, default=Path("runs/upright"), help="results folder (default runs/upright)")
-    u.add_argument("--resume", action="store_true", help="keep finished realizations, continue from checkpoints")
-    u.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    u.add_argument("--scheduler", default=None, help="address of a running Dask scheduler instead of local workers")
+    u.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
+    u.add_argument("--resume", action="store_true", help="keep finished realizations, continue the rest from checkpoints")
+    u.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
+    u.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
     u.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda (default auto)")
     u.add_argument("--threads", type=int, default=1, help="torch threads per realization, 0 = torch's default (default 1)")
     u.add_argument("--dry-run", action="store_true", help="check the config and print it; train nothing")
@@ -304,9 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print the manifest as JSON")
     r.set_defaults(func=_cmd_reproduce)
 
-    _add_train(sub)
+    _add_train_upright(_add_train(sub))
     _add_full_commands(sub)
-    _add_train_commands(sub)
     return p
 
 

@@ -13,7 +13,10 @@ Files of a realization folder:
 ``checkpoint.npz``  everything to continue bit for bit (weights, Adam moments, experience lists,
                     generator states, records), written every ``checkpoint_every`` rounds; removed
                     when the run is complete
-``results.npz``     the records (:mod:`hsa_full.agents.train`), rewritten with each checkpoint
+``episodes.parquet`` one row per episode done: ``episode, return, placed, seconds, database_size,
+                    epsilon_t0 .. epsilon_t3`` (:mod:`hsa_full.agents.train`), rewritten with each checkpoint
+``rounds.parquet``  one row per training round: ``round, episode, seconds`` and per network
+                    (``l1_grasp`` ...) ``loss_*`` (mean minibatch MSE), ``l2_*``, ``batches_*``
 ``summary.json``    progress, final returns, wall time and where it went; ``complete`` at the end
 ``weights.npz``     the final network weights
 =================== =====================================================================
@@ -23,7 +26,7 @@ Files of a realization folder:
 >>> d = pathlib.Path(tempfile.mkdtemp()) / "r0000"
 >>> s = train_realization(preset("tiny", n_episodes=8, greedy_from=8), 0, d)
 >>> s["complete"], s["episodes_done"], sorted(p.name for p in d.iterdir() if not p.name.startswith("."))
-(True, 8, ['results.npz', 'summary.json', 'task.json', 'weights.npz'])
+(True, 8, ['episodes.parquet', 'rounds.parquet', 'summary.json', 'task.json', 'weights.npz'])
 """
 from __future__ import annotations
 
@@ -36,10 +39,10 @@ from typing import Callable
 
 import numpy as np
 
-from .results import prepare_results_dir, versions, write_bytes, write_json
+from .results import prepare_results_dir, versions, write_bytes, write_json, write_parquet
 
 TASK_FN = "analysis.upright:realization"
-FILES = ("task.json", "checkpoint.npz", "results.npz", "summary.json", "weights.npz")
+FILES = ("task.json", "checkpoint.npz", "episodes.parquet", "rounds.parquet", "summary.json", "weights.npz")
 
 
 def _seed_record(seed) -> dict | int | list:
@@ -52,6 +55,24 @@ def _npz(arrays: dict[str, np.ndarray]) -> bytes:
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return buf.getvalue()
+
+
+def tables(records: dict, episodes: int, rounds: int, train_every: int):
+    """The records of the first ``episodes`` episodes and ``rounds`` rounds as two tidy frames."""
+    import pandas as pd
+    r = records
+    ep = pd.DataFrame({"episode": np.arange(episodes, dtype=np.int64), "return": r["episode_return"][:episodes],
+                       "placed": r["episode_placed"][:episodes], "seconds": r["episode_time"][:episodes],
+                       "database_size": r["database_size"][:episodes]})
+    for t in range(r["step_epsilon"].shape[1]):
+        ep[f"epsilon_t{t}"] = r["step_epsilon"][:episodes, t]
+    rd = {"round": np.arange(rounds, dtype=np.int64), "episode": train_every * np.arange(1, rounds + 1),
+          "seconds": r["round_time"][:rounds]}
+    for lv in range(r["loss"].shape[1]):
+        for h, role in enumerate(("grasp", "place")):
+            for key, name in (("loss", "loss"), ("l2", "l2"), ("batches", "batches")):
+                rd[f"{name}_l{lv + 1}_{role}"] = r[key][:rounds, lv, h]
+    return ep, pd.DataFrame(rd)
 
 
 def _load_summary(d: Path) -> dict | None:
@@ -109,7 +130,9 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
         load.append(os.getloadavg()[0])
         if t.done:
             write_bytes(d / "weights.npz", _npz({k: v for k, v in t.agent.state().items() if k.startswith("net/")}))
-        write_bytes(d / "results.npz", _npz(t.records))
+        ep, rd = tables(t.records, t.episode, t.round, cfg.train_every)
+        write_parquet(d / "episodes.parquet", ep)
+        write_parquet(d / "rounds.parquet", rd)
         if not t.done:
             write_bytes(ck, _npz(t.state()))
         s = {"complete": t.done, **t.summary(), "wall_s": round(t.timers["wall"], 1),

@@ -65,7 +65,7 @@ def test_glorot_init_and_zero_biases():
     fan_in, fan_out = 1 * 49, 32 * 49
     limit = np.sqrt(6 / (fan_in + fan_out))
     assert float(conv.weight.detach().abs().max()) <= limit and float(conv.weight.detach().abs().max()) > 0.9 * limit
-    assert float(conv.bias.abs().max()) == 0.0
+    assert float(conv.bias.detach().abs().max()) == 0.0
 
 
 def test_keras_l2_is_adam_weight_decay_two_lambda_on_kernels_only():

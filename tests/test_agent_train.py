@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 
@@ -16,6 +17,7 @@ from hsa_full.agents.agent import Timers
 from hsa_full.agents.config import preset
 from hsa_full.agents.train import Trainer
 
+torch.set_num_threads(1)
 TINY = preset("tiny")
 
 
@@ -24,6 +26,13 @@ def _same_records(a: dict, b: dict) -> None:
         if k in ("episode_time", "round_time"):
             continue
         assert np.array_equal(a[k], b[k]), k
+
+
+def _same_tables(a: Path, b: Path) -> None:
+    for name in ("episodes.parquet", "rounds.parquet"):
+        fa, fb = pd.read_parquet(a / name), pd.read_parquet(b / name)
+        fa, fb = (f.drop(columns="seconds") for f in (fa, fb))  # wall times differ, nothing else may
+        pd.testing.assert_frame_equal(fa, fb, check_exact=True)
 
 
 def _same_weights(a: Trainer, b: Trainer) -> None:
@@ -115,8 +124,7 @@ def test_realization_folder_resume_and_refusals(tmp_path):
     assert not s["complete"] and (tmp_path / "b" / "checkpoint.npz").exists()
     b = train_realization(TINY, [7, 0], tmp_path / "b")
     assert b["complete"] and not (tmp_path / "b" / "checkpoint.npz").exists()
-    ra, rb = (np.load(tmp_path / x / "results.npz") for x in "ab")
-    _same_records(dict(ra), dict(rb))
+    _same_tables(tmp_path / "a", tmp_path / "b")
     wa, wb = (np.load(tmp_path / x / "weights.npz") for x in "ab")
     assert all(np.array_equal(wa[k], wb[k]) for k in wa.files)
     assert a["final_return_mean"] == b["final_return_mean"]
@@ -163,7 +171,7 @@ def test_killed_run_continues_to_the_same_numbers(tmp_path):
     resumed = train_realization(cfg, [9, 1], d, threads=1)
     clean = train_realization(cfg, [9, 1], tmp_path / "clean", threads=1)
     assert resumed["complete"] and resumed["final_return_mean"] == clean["final_return_mean"]
-    _same_records(dict(np.load(d / "results.npz")), dict(np.load(tmp_path / "clean" / "results.npz")))
+    _same_tables(d, tmp_path / "clean")
     wa, wb = np.load(d / "weights.npz"), np.load(tmp_path / "clean" / "weights.npz")
     assert all(np.array_equal(wa[k], wb[k]) for k in wa.files)
 

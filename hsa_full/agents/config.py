@@ -38,6 +38,8 @@ class TrainConfig:
     """HSA level preset of :mod:`hsa_full.levels` (``L1``, ``L12``, ``L123``, ``small``, ``ideal``, ``large``, ...)."""
     grid: tuple[int, ...] = ()
     """Samples per axis, one per level, replacing the preset's (``()`` keeps them); e.g. ``(16,)`` for deictic."""
+    image_px: int = 64
+    """Pixels per sense-image side (the paper: 64)."""
     world: str = "default"
     """World rules: ``default`` (hsa_full.config.WorldConfig) or ``original`` (the authors' geometry quirks)."""
     n_episodes: int = 80_000
@@ -73,7 +75,8 @@ class TrainConfig:
         if self.world not in WORLDS:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))
-        for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every"):
+        for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every",
+                     "image_px"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
@@ -109,7 +112,7 @@ class TrainConfig:
 
     def hsa_levels(self) -> HSALevels:
         """The level list the agent acts on (the preset, its grid replaced, the variant set)."""
-        lv = level_preset(self.levels)
+        lv = level_preset(self.levels, image_px=self.image_px)
         if self.grid:
             if len(self.grid) != lv.L:
                 raise ValueError(f"grid has {len(self.grid)} entries for the {lv.L} levels of preset {self.levels}")
