@@ -75,7 +75,7 @@ def test_records_targets_and_epsilon_follow_the_original():
 def test_each_level_of_a_stage_regresses_that_stages_reward():
     cfg = preset("tiny", n_episodes=4, greedy_from=4, train_every=4, max_experiences=10_000)
     tr = Trainer(cfg, 2)
-    tr._episodes()  # one batch of 4 episodes, no round yet: lists hold everything in order
+    tr.play()  # one batch of 4 episodes, no round yet: lists hold everything in order
     ag = tr.agent
     g = [[ag.replay[lv][h].state()["targets"] for h in (0, 1)] for lv in range(tr.levels.L)]
     for h in (0, 1):  # the same stage rows reach every level's list in the same order
@@ -181,3 +181,22 @@ def test_timers_accumulate():
     t0 = time.perf_counter()
     t.add("x", t0 - 1.0)
     assert t["x"] >= 1.0
+
+
+def test_learning_beats_the_random_policy_on_a_fixed_seed():
+    """A short run (small images, quarter-width networks, lr 1e-3, a crowded scene so that random
+    grasps succeed now and then) must end far above the random policy of the same world and seed."""
+    world = ("workspace_xy=0.18", "n_pegs=4", "n_disks=1")
+    cfg = preset("tiny", n_episodes=1200, greedy_from=1000, train_every=100, n_scenes=50, max_experiences=1500,
+                 steps_per_round=20, batch_size=32, image_px=32, lr=1e-3, world_settings=world)
+    trained = Trainer(cfg, 0)
+    trained.run()
+    greedy = trained.records["episode_return"][cfg.greedy_from:].mean()
+    rnd = Trainer(preset("tiny", n_episodes=200, greedy_from=200, train_every=200, n_scenes=50, eps_min=1.0,
+                         image_px=32, world_settings=world), 0)
+    for _ in range(4):
+        rnd.play()
+    random_return = rnd.records["episode_return"][:200].mean()
+    assert rnd.records["step_epsilon"][:200].min() == 1.0
+    print(f"greedy {greedy:.3f}, random {random_return:.3f}")
+    assert greedy >= 3 * random_return and greedy >= random_return + 0.15, (greedy, random_return)

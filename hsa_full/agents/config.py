@@ -42,6 +42,8 @@ class TrainConfig:
     """Pixels per sense-image side (the paper: 64)."""
     world: str = "default"
     """World rules: ``default`` (hsa_full.config.WorldConfig) or ``original`` (the authors' geometry quirks)."""
+    world_settings: tuple[str, ...] = ()
+    """World fields changed by ``FIELD=VALUE`` strings (:meth:`hsa_full.config.WorldConfig.with_settings`)."""
     n_episodes: int = 80_000
     """Episodes per realization (original ``nEpisodes``)."""
     greedy_from: int = 75_000
@@ -75,6 +77,7 @@ class TrainConfig:
         if self.world not in WORLDS:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))
+        object.__setattr__(self, "world_settings", tuple(self.world_settings))
         for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every",
                      "image_px"):
             v = getattr(self, name)
@@ -97,6 +100,7 @@ class TrainConfig:
                 raise ValueError(f"{name} = {getattr(self, name)} must be a multiple of n_scenes = {self.n_scenes}")
         if self.greedy_from > self.n_episodes:
             raise ValueError(f"greedy_from = {self.greedy_from} lies beyond n_episodes = {self.n_episodes}")
+        self.world_config()  # raises on a bad world setting
         lv = self.hsa_levels()  # raises on a grid that does not match the levels
         for i, level in enumerate(lv.levels):
             if self.variant == "standard":
@@ -126,11 +130,13 @@ class TrainConfig:
 
     def world_config(self):
         from ..config import WorldConfig
-        return WorldConfig.original() if self.world == "original" else WorldConfig()
+        base = WorldConfig.original() if self.world == "original" else WorldConfig()
+        return base.with_settings(self.world_settings)
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["grid"] = list(self.grid)
+        d["world_settings"] = list(self.world_settings)
         return d
 
     @classmethod
@@ -139,7 +145,7 @@ class TrainConfig:
         unknown = set(d) - names
         if unknown:
             raise ValueError(f"unknown config fields: {', '.join(sorted(unknown))}")
-        return cls(**{**d, "grid": tuple(d.get("grid", ()))})
+        return cls(**{**d, "grid": tuple(d.get("grid", ())), "world_settings": tuple(d.get("world_settings", ()))})
 
 
 def q_map_halvings(image_px: int, samples: int, level: int = 0) -> int:

@@ -81,14 +81,14 @@ class Trainer:
         """Play and train until the end (or until ``max_rounds`` more rounds are done); ``on_round`` after each."""
         target = None if max_rounds is None else self.round + max_rounds
         while not self.done and (target is None or self.round < target):
-            self._episodes()
+            self.play()
             if self.episode % self.cfg.train_every == 0:
                 self._train_round()
                 if on_round is not None:
                     on_round(self)
 
-    def _episodes(self) -> None:
-        """``n_scenes`` episodes in lockstep; their experiences join the lists as they happen."""
+    def play(self) -> None:
+        """Play ``n_scenes`` episodes in lockstep (no training round); their experiences join the lists."""
         cfg, w, ag, tm = self.cfg, self.world, self.agent, self.timers
         B, L, e0 = cfg.n_scenes, self.levels.L, self.episode
         start = time.perf_counter()
