@@ -48,6 +48,8 @@ def test_levels_and_outputs(levels, grid, outputs):
     (dict(train_every=75), "multiple of n_scenes"),
     (dict(greedy_from=10**6), "beyond n_episodes"),
     (dict(world="mars"), "world must be one of"),
+    (dict(precision="fp8"), "precision must be one of"),
+    (dict(world_settings=("n_pegs=0",)), "n_pegs must be an integer >= 1"),
 ])
 def test_bad_configs_raise_one_line_value_errors(changes, needle):
     with pytest.raises(ValueError, match=needle) as e:

@@ -88,7 +88,7 @@ def test_keras_l2_is_adam_weight_decay_two_lambda_on_kernels_only():
     opt_b.zero_grad(); loss.backward(); opt_b.step()
     for pa, pb in zip(a.parameters(), b.parameters()):
         torch.testing.assert_close(pa, pb)
-    assert l2_penalty(b, lam) == pytest.approx(lam * float(sum((w ** 2).sum() for w in kernels)))
+    assert l2_penalty(b, lam) == pytest.approx(lam * float(sum((w.detach() ** 2).sum() for w in kernels)))
 
 
 def test_lookahead_critic_is_scalar_and_halves_to_one_pixel():
@@ -102,3 +102,14 @@ def test_lookahead_critic_is_scalar_and_halves_to_one_pixel():
 def test_grids_the_cnn_cannot_output_are_refused(px, n):
     with pytest.raises(ValueError, match="do not match"):
         q_map_halvings(px, n)
+
+
+def test_output_layer_stays_float32_under_bfloat16_autocast():
+    q, c = q_network(2, 4), critic(1)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        y, v = q(torch.rand(3, 2, 64, 64)), c(torch.rand(3, 1, 64, 64))
+        hidden = q[:-2](torch.rand(3, 2, 64, 64))
+    assert y.dtype == torch.float32 and v.dtype == torch.float32 and hidden.dtype == torch.bfloat16
+    with torch.no_grad():
+        full = q(torch.rand(3, 2, 64, 64) * 0)  # the float32 path is unchanged
+    assert full.dtype == torch.float32

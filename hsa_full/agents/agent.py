@@ -62,7 +62,7 @@ class Agent:
             n = levels.levels[lv].samples
             nets = [critic(1 + h, P, cfg.width, generator) if self.lookahead
                     else q_network(1 + h, n, P, cfg.width, generator) for h in (GRASP, PLACE)]
-            nets = [m.to(device) for m in nets]
+            nets = [m.to(device, memory_format=torch.channels_last) for m in nets]
             self.nets.append(nets)
             self.opts.append([adam(m, cfg.lr, cfg.weight_decay) for m in nets])
             self.replay.append([Replay(capacity, cfg.max_experiences, 1 + h, P) for h in (GRASP, PLACE)])
@@ -75,7 +75,12 @@ class Agent:
         return np.maximum(self.cfg.eps_min, 1.0 - sizes / m)
 
     def _tensor(self, a: np.ndarray) -> torch.Tensor:
-        return torch.from_numpy(np.ascontiguousarray(a, np.float32)).to(self.device)
+        """Images as a float32 NCHW tensor in channels-last memory (the fast layout for oneDNN and cuDNN)."""
+        x = torch.from_numpy(np.ascontiguousarray(a)).to(self.device).float()
+        return x.contiguous(memory_format=torch.channels_last)
+
+    def _autocast(self):
+        return torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.cfg.precision == "bfloat16")
 
     @torch.inference_mode()
     def q_values(self, level: int, h: int, images: np.ndarray) -> np.ndarray:
@@ -83,7 +88,8 @@ class Agent:
         net = self.nets[level][h]
         out = []
         for i in range(0, images.shape[0], CHUNK):
-            y = net(self._tensor(images[i:i + CHUNK]))
+            with self._autocast():
+                y = net(self._tensor(images[i:i + CHUNK]))
             out.append(y.reshape(y.shape[0], -1).squeeze(1) if self.lookahead else y.reshape(y.shape[0], -1))
         return torch.cat(out).float().cpu().numpy()
 
@@ -201,9 +207,9 @@ class Agent:
                 total = 0.0
                 for i in range(batches):
                     s = order[i * bs:(i + 1) * bs]
-                    x = torch.from_numpy(r.images[s]).to(self.device).float()
                     g = torch.from_numpy(r.targets[s]).to(self.device)
-                    y = net(x)
+                    with self._autocast():
+                        y = net(self._tensor(r.images[s]))
                     if not self.lookahead:
                         y = y.reshape(y.shape[0], -1).gather(1, torch.from_numpy(r.actions[s]).to(self.device)[:, None])
                     loss = torch.mean((y.reshape(-1) - g) ** 2)

@@ -25,6 +25,7 @@ from ..levels import HSALevels
 from ..levels import preset as level_preset
 
 VARIANTS = ("standard", "lookahead")
+PRECISIONS = ("float32", "bfloat16")
 WORLDS = ("default", "original")
 
 
@@ -64,6 +65,9 @@ class TrainConfig:
     """Floor of each network's epsilon = max(eps_min, 1 - |own list| / max_experiences)."""
     width: float = 1.0
     """Multiplier of the paper's channel counts (32, 64, 32, 32); 1 = the paper's network."""
+    precision: str = "float32"
+    """``float32``, or ``bfloat16``: convolutions under bfloat16 autocast (AMX / AVX-512 BF16 on CPUs, tensor
+    cores on GPUs); weights, Adam state, the output layer and the loss stay float32."""
     n_scenes: int = 1
     """Scenes acted in lockstep (one network call per level for all of them); epsilon is refreshed per batch."""
     checkpoint_every: int = 1
@@ -74,6 +78,8 @@ class TrainConfig:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}")
         if self.levels not in LEVEL_PRESETS:
             raise ValueError(f"unknown HSA level preset {self.levels!r}; choose one of {', '.join(LEVEL_PRESETS)}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.world not in WORLDS:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))

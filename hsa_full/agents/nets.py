@@ -60,6 +60,15 @@ class SameConv2d(nn.Conv2d):
         return F.conv2d(F.pad(x, (left, right, top, bottom)), self.weight, self.bias, s)
 
 
+class OutputConv2d(SameConv2d):
+    """The last layer, always in float32 (outside any autocast): action values keep full precision, so
+    bfloat16 training does not turn near-equal values into ties."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        with torch.autocast(device_type=x.device.type, enabled=False):
+            return super().forward(x.float())
+
+
 def _widths(width: float) -> list[int]:
     return [max(1, round(c * width)) for c in CHANNELS]
 
@@ -76,7 +85,7 @@ def q_network(in_channels: int, samples: int, image_px: int = 64, width: float =
         if i < 3:
             layers.append(nn.ReLU())
         c = o
-    layers.append(SameConv2d(c, samples, KERNEL, 1, generator))
+    layers.append(OutputConv2d(c, samples, KERNEL, 1, generator))
     layers.append(_ChannelsLast())
     return nn.Sequential(*layers)
 
@@ -106,7 +115,7 @@ def critic(in_channels: int, image_px: int = 64, width: float = 1.0,
             layers.append(nn.ReLU())
         c = o
     last = image_px // 32
-    layers += [SameConv2d(c, 1, last, last, generator), _Flatten()]
+    layers += [OutputConv2d(c, 1, last, last, generator), _Flatten()]
     return nn.Sequential(*layers)
 
 

@@ -1,0 +1,86 @@
+"""What the upright-pegs figures share: the runs they read, the paper's numbers, curve summaries, the CLI.
+
+Runs are the runner's folders ``RUNS/<variant>/r0000/`` written by ``hsa train upright`` (variant
+names like ``standard-L123-cpu``, :func:`analysis.upright.variant_name`); only finished
+realizations are read.  Curves follow the paper's method (:mod:`analysis.curves`): per episode
+the mean and sample std across realizations, then both averaged over segments.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from analysis.curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
+
+from ._tabular import draw, save
+
+PAPER_HOURS = {"L123": 1.29, "L1": 2.55, "lookahead": 3.67}
+"""Wall time per realization in the paper (GTX 1080 + Core i7): standard L = 3, L = 1 (DQN), lookahead."""
+PAPER_ZD = {"small": (2.69, 1.32), "ideal": (3.91, 0.01), "large": (2.83, 1.75)}
+"""The paper's z-d table: mean and std of the return over the last 1,000 episodes of 10 sessions."""
+
+
+def curve(runs: Path, variant: str, segment: int, last: int = 1000) -> tuple:
+    """Segment curve of ``variant`` and its numbers: final return (per-realization means, and pooled per
+    episode), wall hours per realization."""
+    wide = load_episodes(runs, variant, column="return")
+    seg = segment_stats(episode_stats(wide), segment)
+    last = min(last, len(wide))
+    tail = wide.iloc[-last:].to_numpy(np.float64)
+    hours = [json.loads((d / "summary.json").read_text())["wall_s"] / 3600 for d in finished_realizations(runs, variant)]
+    row = {"variant": variant, "realizations": wide.shape[1], "episodes": len(wide),
+           "final": final_performance(wide, last), "pooled_std": float(tail.std(ddof=1)),
+           "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}
+    return seg, row
+
+
+def describe(row: dict, paper_hours: float | None = None) -> str:
+    f = row["final"]
+    s = (f"  {row['variant']:24s} {row['realizations']} realization(s) x {row['episodes']} episodes: last "
+         f"{f['episodes']} episodes {f['mean']:.3f} +- {f['std']:.3f} across realizations (95% CI {f['ci'][0]:.3f}-"
+         f"{f['ci'][1]:.3f}; per-episode std {row['pooled_std']:.3f}); wall {row['hours_mean']:.2f} +- "
+         f"{row['hours_std']:.2f} h per realization")
+    if paper_hours is not None:
+        s += f" (paper: {paper_hours} h on a GTX 1080)"
+    return s
+
+
+def curves_figure(runs: Path, out: Path, stem: str, curves: list[tuple], segment: int, title: str) -> dict:
+    """Draw ``curves = [(variant, label, color, paper_hours), ...]``; save ``stem.png/.pdf``, print the numbers."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    rows, lines, end = [], [title], 0.0
+    for variant, label, color, hours in curves:
+        seg, row = curve(runs, variant, segment)
+        draw(ax, seg, label, color)
+        rows.append(row)
+        lines.append(describe(row, hours))
+        end = max(end, float(seg["episode"].iloc[-1]))
+    ax.set(xlabel="episode", ylabel="return (sum of rewards)", ylim=(0, 4), xlim=(0, end))
+    ax.legend(loc="lower right", fontsize=8)
+    files = save(fig, out, stem)
+    plt.close(fig)
+    print("\n".join(lines))
+    return {"curves": rows, "files": files}
+
+
+def main(make, module: str, doc: str, argv: list[str] | None) -> int:
+    """``RUNS [--out DIR] [--preset cpu] [--segment 1000]``; bad input -> one line, exit 2."""
+    p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
+    p.add_argument("runs", type=Path, help="results folder of hsa train upright")
+    p.add_argument("--out", type=Path, default=None, help="where to write the figure (default: RUNS)")
+    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
+    p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
+    a = p.parse_args(argv)
+    try:
+        make(a.runs, a.out or a.runs, a.preset, a.segment)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"{p.prog}: error: {e}", file=sys.stderr)
+        return 2
+    return 0

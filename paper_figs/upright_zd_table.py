@@ -1,0 +1,67 @@
+"""Paper table "Varying standard HSA parameters z_xy and d_xy" (upright pegs on disks, L = 3):
+small / ideal / large level sizes, and the mean and std of the return over the last 1,000
+episodes of each realization, ours beside the paper's.
+
+The paper's sigma (0.01 for "ideal", whose mean is 3.91) can only be a spread of per-session
+means: returns are integers, so a per-episode std at a mean of 3.91 is at least 0.29.  The table
+gives both: sigma across realizations (the paper's reading) and the pooled per-episode std.
+"ideal" is the L123 level list; its runs are ``standard-ideal-<preset>``, or ``standard-L123-<preset>``
+when those do not exist.
+
+Run: ``python -m paper_figs.upright_zd_table RUNS [--out DIR] [--preset cpu]``.
+Writes ``upright_zd_table.md`` and ``.json``.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from analysis.results import markdown_table, write_json, write_text
+from hsa_full.levels import preset as level_preset
+
+from ._upright import PAPER_ZD, curve
+from ._upright import main as figure_main
+
+COLUMNS = ("small", "ideal", "large")
+
+
+def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dict:
+    rows, found = [], {}
+    for name in COLUMNS:
+        variant = f"standard-{name}-{preset}"
+        if name == "ideal" and not (Path(runs) / variant).is_dir():
+            variant = f"standard-L123-{preset}"
+        found[name] = curve(runs, variant, segment)[1]
+    for lv in range(3):
+        for what in ("z", "d"):
+            r = {"": f"level-{lv + 1}, {what}_xy (cm)"}
+            for name in COLUMNS:
+                size = getattr(level_preset(name).levels[lv], what)
+                r[name] = f"{size[0] * 100:.2f}"
+            rows.append(r)
+    fmt = "{:.2f}".format
+    rows.append({"": "mu return, ours", **{n: fmt(found[n]["final"]["mean"]) for n in COLUMNS}})
+    rows.append({"": "mu return, paper", **{n: fmt(PAPER_ZD[n][0]) for n in COLUMNS}})
+    rows.append({"": "sigma across realizations, ours", **{n: fmt(found[n]["final"]["std"]) for n in COLUMNS}})
+    rows.append({"": "sigma, paper", **{n: fmt(PAPER_ZD[n][1]) for n in COLUMNS}})
+    rows.append({"": "sigma per episode (pooled), ours", **{n: fmt(found[n]["pooled_std"]) for n in COLUMNS}})
+    rows.append({"": "realizations x last episodes, ours",
+                 **{n: f"{found[n]['realizations']} x {found[n]['final']['episodes']}" for n in COLUMNS}})
+    rows.append({"": "wall time per realization (h), ours", **{n: fmt(found[n]["hours_mean"]) for n in COLUMNS}})
+    table = markdown_table(rows, [""] + list(COLUMNS))
+    out = Path(out)
+    write_text(out / "upright_zd_table.md", "Varying z_xy and d_xy, standard HSA, L = 3 (upright pegs on disks)\n\n"
+               + table + "\n")
+    result = {"columns": {n: found[n] for n in COLUMNS}, "paper": PAPER_ZD,
+              "files": ["upright_zd_table.md", "upright_zd_table.json"]}
+    write_json(out / "upright_zd_table.json", result)
+    print(table)
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    return figure_main(make, "paper_figs.upright_zd_table", __doc__, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""The upright figure scripts regenerate their figures and table from saved runs only."""
+import json
+
+import pytest
+import torch
+
+from analysis.runner import run_tasks
+from analysis.upright import tasks
+from hsa_full.agents.config import preset
+from paper_figs import upright_levels, upright_lookahead, upright_zd_table
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    short = dict(n_episodes=8, greedy_from=4, train_every=8)
+    todo = []
+    for levels in ("L123", "L12", "L1", "small", "large"):
+        todo += tasks(preset("tiny", levels=levels, **short), "tiny", range(2))
+    todo += tasks(preset("tiny", variant="lookahead", **short), "tiny", range(2))
+    run_tasks(todo, out, progress=False)
+    return out
+
+
+def test_level_and_lookahead_figures(runs, tmp_path, capsys):
+    r = upright_levels.make(runs, tmp_path, "tiny", segment=4)
+    assert [c["variant"] for c in r["curves"]] == ["standard-L123-tiny", "standard-L12-tiny", "standard-L1-tiny"]
+    assert all(c["realizations"] == 2 and c["episodes"] == 8 for c in r["curves"])
+    r2 = upright_lookahead.make(runs, tmp_path, "tiny", segment=4)
+    assert r2["curves"][1]["variant"] == "lookahead-lookahead-tiny"
+    for f in r["files"] + r2["files"]:
+        assert (tmp_path / f).stat().st_size > 1000
+    out = capsys.readouterr().out
+    assert "paper: 1.29 h" in out and "paper: 2.55 h" in out and "paper: 3.67 h" in out
+
+
+def test_zd_table_prints_the_papers_numbers_beside_ours(runs, tmp_path, capsys):
+    r = upright_zd_table.make(runs, tmp_path, "tiny", segment=4)
+    md = (tmp_path / "upright_zd_table.md").read_text()
+    assert "| mu return, paper | 2.69 | 3.91 | 2.83 |" in md and "| sigma, paper | 1.32 | 0.01 | 1.75 |" in md
+    assert "| level-3, d_xy (cm) | 1.50 | 2.25 | 3.00 |" in md and "| level-2, z_xy (cm) | 6.00 | 9.00 | 12.00 |" in md
+    assert r["columns"]["ideal"]["variant"] == "standard-L123-tiny"  # ideal = L123 when no ideal runs exist
+    saved = json.loads((tmp_path / "upright_zd_table.json").read_text())
+    assert saved["paper"]["ideal"] == [3.91, 0.01]
+    assert "mu return, ours" in capsys.readouterr().out
+
+
+def test_missing_runs_exit_2(tmp_path, capsys):
+    assert upright_levels.main([str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no realizations" in err
