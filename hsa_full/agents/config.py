@@ -70,8 +70,8 @@ class TrainConfig:
     cores on GPUs); weights, Adam state, the output layer and the loss stay float32."""
     n_scenes: int = 1
     """Scenes acted in lockstep (one network call per level for all of them); epsilon is refreshed per batch."""
-    checkpoint_every: int = 1
-    """Rounds between checkpoints (weights, optimizer, replay, RNG states, records)."""
+    checkpoint_every: int = 5
+    """Rounds between checkpoints (weights, Adam, replay, generator states, records); ~4 GB with full 50k lists."""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -185,7 +185,7 @@ CPU_CHANGES = {
           "(return under epsilon at 10,000 episodes: 3.26 vs 2.80 at 1e-4)",
     "precision": "bfloat16 autocast (AMX on this CPU): 3-6x faster training steps, float32 output layer and Adam",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
-    "checkpoint_every": "10 rounds (2,500 episodes) instead of every round: a checkpoint is ~0.4 GB of replay",
+    "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds ~0.4 GB of replay",
 }
 """Every field in which the ``cpu`` preset differs from ``paper``, with the reason (README has the measurements)."""
 
@@ -209,6 +209,6 @@ def preset(name: str, **changes) -> TrainConfig:
                     precision="bfloat16", n_scenes=50, checkpoint_every=10)
     elif name == "tiny":
         base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
-                    batch_size=16, width=0.25, n_scenes=4)
+                    batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1)
     base.update(changes)
     return TrainConfig(**base)
