@@ -51,3 +51,10 @@ def test_missing_runs_exit_2(tmp_path, capsys):
     assert upright_levels.main([str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no realizations" in err
+
+
+def test_runs_table_lists_every_run_with_its_time(runs, tmp_path):
+    from paper_figs import upright_runs
+    table = upright_runs.make(runs, tmp_path)
+    assert table.count("| yes |") == 12 and "standard-L1-tiny | r0001" in table
+    assert (tmp_path / "upright_runs.md").exists()

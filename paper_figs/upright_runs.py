@@ -1,0 +1,63 @@
+"""Table of every upright run in a results folder: finished or not, return, wall time and where it went.
+
+Reads each realization's ``summary.json`` (written at every checkpoint, so unfinished runs show
+their progress).  Time columns: ``act`` = network forward passes while acting, ``sense`` = rendering
+sense images (standard: world.observe; lookahead: candidate crops), ``world`` = scene sampling and
+move-effect, ``replay`` = storing experiences, ``train`` = training rounds, ``ckpt`` = checkpoints and
+results files.
+
+Run: ``python -m paper_figs.upright_runs RUNS [--out DIR]``; writes ``upright_runs.md``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from analysis.results import markdown_table, write_text
+from analysis.runner import FINISHED
+
+
+def rows(runs: Path) -> list[dict]:
+    out = []
+    for s in sorted(Path(runs).glob("*/r*/summary.json")):
+        d, sm = s.parent, json.loads(s.read_text())
+        t = sm["timers_s"]
+        out.append({"variant": d.parent.name, "run": d.name,
+                    "finished": "yes" if (d / FINISHED).exists() else f"no ({sm['episodes_done']:,} episodes)",
+                    "return": f"{sm['final_return_mean']:.3f} +- {sm['final_return_std']:.3f}",
+                    "wall_h": f"{sm['wall_s'] / 3600:.2f}",
+                    **{k: f"{t.get(k, 0.0):.0f}" for k in ("act", "sense", "world", "replay", "train", "checkpoint")},
+                    "load": f"{min(sm['load_average_1min']):.1f}-{max(sm['load_average_1min']):.1f}"})
+    if not out:
+        raise FileNotFoundError(f"no upright runs (*/r*/summary.json) in {runs}")
+    return out
+
+
+def make(runs: Path, out: Path) -> str:
+    cols = ["variant", "run", "finished", "return", "wall_h", "act", "sense", "world", "replay", "train",
+            "checkpoint", "load"]
+    table = markdown_table(rows(runs), cols)
+    write_text(Path(out) / "upright_runs.md", "Upright runs: return over the last 1,000 episodes done (mean +- "
+               "per-episode std), wall hours, seconds per activity, 1-minute load average at checkpoints\n\n"
+               + table + "\n")
+    print(table)
+    return table
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_figs.upright_runs", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path)
+    p.add_argument("--out", type=Path, default=None, help="where to write upright_runs.md (default: RUNS)")
+    a = p.parse_args(argv)
+    try:
+        make(a.runs, a.out or a.runs)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"{p.prog}: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
