@@ -175,19 +175,23 @@ def q_map_halvings(image_px: int, samples: int, level: int = 0) -> int:
 PRESET_NAMES = ("paper", "cpu", "tiny")
 
 CPU_CHANGES = {
-    "n_episodes": "25,000 instead of 80,000: a 15,000-episode trial already ended at a greedy return of 3.79",
-    "greedy_from": "23,000: the last 2,000 episodes greedy (paper: 5,000); the reported number is the last 1,000",
-    "train_every": "250 instead of 1,000: rounds 4x as often; return under epsilon at 14,000 episodes 3.41 vs "
-                   "2.95 with 500, greedy at 15,000 3.79 vs 3.27",
+    "n_episodes": "30,000 instead of 80,000: a 15,000-episode trial ended at a greedy return of 3.51",
+    "greedy_from": "28,000: the last 2,000 episodes greedy (paper: 5,000); the reported number is the last 1,000",
+    "train_every": "250 instead of 1,000: rounds 4x as often; in trials at lr 3e-4 the return under epsilon at "
+                   "14,000 episodes was 3.41 vs 2.95 with 500, the greedy return at 15,000 3.79 vs 3.27",
     "max_experiences": "5,000 instead of 50,000: epsilon = 1 - |list| / max decays 10x sooner and a round's "
                        "full epoch is 94 minibatches instead of 782",
-    "lr": "3e-4 instead of 1e-4: with 10x fewer minibatches per network, 3x larger Adam steps "
-          "(return under epsilon at 10,000 episodes: 3.26 vs 2.80 at 1e-4)",
     "precision": "bfloat16 autocast (AMX on this CPU): 3-6x faster training steps, float32 output layer and Adam",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds ~0.4 GB of replay",
 }
-"""Every field in which the ``cpu`` preset differs from ``paper``, with the reason (README has the measurements)."""
+"""Every field in which the ``cpu`` preset differs from ``paper``, with the reason (README has the measurements).
+
+The learning rate and L2 stay the paper's: at lr 3e-4 (greedy 3.79 vs 3.51 after 15,000 episodes on
+one seed) Adam normalises the L2 gradient of a network whose data gradient is still tiny, every
+kernel shrinks by about lr per step, and on another seed the level-1 grasp network lost all
+dependence on its image by episode 1,500 and never recovered; lr 1e-4, or no L2, kept it alive.
+"""
 
 
 def preset(name: str, **changes) -> TrainConfig:
@@ -205,7 +209,7 @@ def preset(name: str, **changes) -> TrainConfig:
     if changes.get("variant") == "lookahead":
         base.update(levels="lookahead", weight_decay=1.5e-4)
     if name == "cpu":
-        base.update(n_episodes=25_000, greedy_from=23_000, train_every=250, max_experiences=5_000, lr=3e-4,
+        base.update(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=5_000,
                     precision="bfloat16", n_scenes=50, checkpoint_every=10)
     elif name == "tiny":
         base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
