@@ -8,7 +8,7 @@ two CPU cores; every field it changes, and why, is listed in :data:`CPU_CHANGES`
 
 >>> c = preset("cpu", levels="L12")
 >>> c.levels, c.variant, c.rounds
-('L12', 'standard', 100)
+('L12', 'standard', 120)
 >>> preset("gpu")
 Traceback (most recent call last):
 ...
