@@ -2,8 +2,10 @@
 
 Run on demand: ``python benchmarks/bench_agent.py [--threads 1] [--deictic 4,8,16,32,64] [--json FILE]``.
 
-* Per network (grasp = 1 channel, place = 2): forward of 1 image, forward of a batch of 50 images
-  (the ``cpu`` preset's acting batch) and one Adam step on a minibatch of 64, median of repeats.
+* Per network (grasp = 1 channel, place = 2), in float32 (the ``paper`` preset) and under bfloat16
+  autocast (the ``cpu`` preset), channels-last as in the agent: forward of 1 image, forward of a
+  batch of 50 images (the ``cpu`` preset's acting batch) and one Adam step on a minibatch of 64,
+  median of repeats.
 * Per decision, one scene, greedy (no exploration), everything an overt stage costs before the
   move-effect: standard HSA renders ``L`` sense images and runs ``L`` Q-map CNNs; lookahead HSA and
   Deictic Image Mapping render one height map per candidate and score them with the critic in
@@ -44,27 +46,31 @@ def networks(repeats: int) -> list[dict]:
              ("L1 / DQN (64^3)", lambda c, w: q_network(c, 64, width=w)),
              ("lookahead critic", lambda c, w: critic(c, width=w))]
     for name, make in specs:
-        for width in (1.0, 0.5):
+        for precision in ("float32", "bfloat16"):
             for ch, role in ((1, "grasp"), (2, "place")):
-                net = make(ch, width)
+                net = make(ch, 1.0).to(memory_format=torch.channels_last)
                 opt = torch.optim.Adam(net.parameters(), 1e-4)
-                x1, x50, x64 = (torch.rand(b, ch, 64, 64) for b in (1, 50, 64))
-                reps = max(2, repeats // (20 if "L1 " in name else 1))
+                x1, x50, x64 = (torch.rand(b, ch, 64, 64).contiguous(memory_format=torch.channels_last)
+                                for b in (1, 50, 64))
+                reps = max(2, repeats // (5 if "L1 " in name else 1))
+                cast = lambda: torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16")  # noqa: E731
 
                 def fwd(x):
-                    with torch.inference_mode():
+                    with torch.inference_mode(), cast():
                         net(x)
 
                 def step():
                     opt.zero_grad()
-                    net(x64).reshape(64, -1)[:, 0].pow(2).mean().backward()
+                    with cast():
+                        y = net(x64)
+                    y.reshape(64, -1)[:, 0].pow(2).mean().backward()
                     opt.step()
-                rows.append({"network": name, "role": role, "width": width, "parameters": parameter_count(net),
+                rows.append({"network": name, "role": role, "precision": precision, "parameters": parameter_count(net),
                              "mmac_per_image": macs(net, ch) / 1e6,
                              "infer_1_ms": 1e3 * median_time(lambda: fwd(x1), reps),
                              "infer_50_ms": 1e3 * median_time(lambda: fwd(x50), reps),
                              "train_step_64_ms": 1e3 * median_time(step, reps)})
-                print(f"{name:20s} {role:5s} width {width:3.1f} {rows[-1]['parameters']:8,d} params "
+                print(f"{name:20s} {role:5s} {precision:8s} {rows[-1]['parameters']:8,d} params "
                       f"{rows[-1]['mmac_per_image']:8.1f} MMAC  infer 1: {rows[-1]['infer_1_ms']:7.2f} ms  "
                       f"infer 50: {rows[-1]['infer_50_ms']:8.1f} ms  train step 64: {rows[-1]['train_step_64_ms']:8.1f} ms",
                       flush=True)

@@ -64,6 +64,7 @@ def test_chunked_candidate_scoring_gives_the_same_choice(monkeypatch):
     B = w.n_scenes
     a_big, o_big = ag.decide(w, np.zeros(B, bool), np.zeros(B, np.int64), Timers())
     monkeypatch.setattr(agent_mod, "CHUNK", 100)  # 512 candidates in chunks of 100, images not kept
+    monkeypatch.setattr(agent_mod, "KEEP", 0)
     a_small, o_small = ag.decide(w, np.zeros(B, bool), np.zeros(B, np.int64), Timers())
     assert a_big.tolist() == a_small.tolist()
     np.testing.assert_array_equal(o_big, o_small)

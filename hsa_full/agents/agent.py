@@ -31,8 +31,11 @@ from .replay import Replay
 GRASP, PLACE = 0, 1
 Q_RANGE = ((-1.0, 1.0), (0.0, 1.0))
 """(Q_min, Q_max) per e.e. status for top-n sampling: a grasp earns -1..1, a place 0..1."""
-CHUNK = 4096
-"""Candidate images scored per critic call (bounds memory for deictic grids)."""
+CHUNK = 256
+"""Images per network call when scoring candidates: bounds memory for deictic grids, and is faster than
+one big call (50 scenes x 64 candidates: 14 ms per decision per scene at 256, 34 ms at 4,096)."""
+KEEP = 8192
+"""Candidate images kept for the chosen one (larger grids re-render the chosen image instead)."""
 
 
 class Timers(defaultdict):
@@ -131,7 +134,7 @@ class Agent:
         n, P = off.shape[0], self.levels.image_px
         foci = world.focus[rows] if foci is None else foci
         values = np.empty((rows.size, n), np.float32)
-        keep = np.empty((rows.size, n, P, P), np.float32) if rows.size * n <= 4 * CHUNK else None
+        keep = np.empty((rows.size, n, P, P), np.float32) if rows.size * n <= KEEP else None
         per = max(1, CHUNK // n)
         x = np.empty((min(CHUNK, rows.size * n), 1 + h, P, P), np.float32)
         for i0 in range(0, rows.size, per):
