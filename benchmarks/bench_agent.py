@@ -5,7 +5,7 @@ Run on demand: ``python benchmarks/bench_agent.py [--threads 1] [--deictic 4,8,1
 * Per network (grasp = 1 channel, place = 2), in float32 (the ``paper`` preset) and under bfloat16
   autocast (the ``cpu`` preset), channels-last as in the agent: forward of 1 image, forward of a
   batch of 50 images (the ``cpu`` preset's acting batch) and one Adam step on a minibatch of 64,
-  median of repeats.
+  fastest of repeats (the machine is shared).
 * Per decision, one scene, greedy (no exploration), everything an overt stage costs before the
   move-effect: standard HSA renders ``L`` sense images and runs ``L`` Q-map CNNs; lookahead HSA and
   Deictic Image Mapping render one height map per candidate and score them with the critic in
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import time
 
 import numpy as np
@@ -29,14 +28,15 @@ from hsa_full.agents.nets import critic, macs, parameter_count, q_network
 from hsa_full.world import Batch
 
 
-def median_time(fn, repeats: int) -> float:
+def min_time(fn, repeats: int) -> float:
+    """Fastest of ``repeats`` calls after a warm-up call: the least disturbed by other work on a shared machine."""
     fn()
     ts = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+    return min(ts)
 
 
 def networks(repeats: int) -> list[dict]:
@@ -67,9 +67,9 @@ def networks(repeats: int) -> list[dict]:
                     opt.step()
                 rows.append({"network": name, "role": role, "precision": precision, "parameters": parameter_count(net),
                              "mmac_per_image": macs(net, ch) / 1e6,
-                             "infer_1_ms": 1e3 * median_time(lambda: fwd(x1), reps),
-                             "infer_50_ms": 1e3 * median_time(lambda: fwd(x50), reps),
-                             "train_step_64_ms": 1e3 * median_time(step, reps)})
+                             "infer_1_ms": 1e3 * min_time(lambda: fwd(x1), reps),
+                             "infer_50_ms": 1e3 * min_time(lambda: fwd(x50), reps),
+                             "train_step_64_ms": 1e3 * min_time(step, reps)})
                 print(f"{name:20s} {role:5s} {precision:8s} {rows[-1]['parameters']:8,d} params "
                       f"{rows[-1]['mmac_per_image']:8.1f} MMAC  infer 1: {rows[-1]['infer_1_ms']:7.2f} ms  "
                       f"infer 50: {rows[-1]['infer_50_ms']:8.1f} ms  train step 64: {rows[-1]['train_step_64_ms']:8.1f} ms",
@@ -78,7 +78,7 @@ def networks(repeats: int) -> list[dict]:
 
 
 def decision(cfg, scenes: int, repeats: int) -> dict:
-    """Median seconds of one greedy overt stage (all levels, sensing and scoring) for ``scenes`` scenes."""
+    """Fastest seconds of one greedy overt stage (all levels, sensing and scoring) for ``scenes`` scenes."""
     levels = cfg.hsa_levels()
     w = Batch(scenes, levels)
     agent = Agent(cfg, levels, 4, torch.device("cpu"), torch.Generator().manual_seed(0))
@@ -101,7 +101,7 @@ def decision(cfg, scenes: int, repeats: int) -> dict:
                 w.observe()
                 timers.add("sense", t0)
     timers.clear()
-    t = median_time(stage, repeats)
+    t = min_time(stage, repeats)
     evaluated = sum(levels.n_cells(i) for i in range(levels.L))
     return {"agent": f"{cfg.variant} {cfg.levels}" + (f" grid {cfg.grid[0]}^3" if cfg.grid else ""),
             "scenes": scenes, "values_per_decision": evaluated,
@@ -112,7 +112,7 @@ def decision(cfg, scenes: int, repeats: int) -> dict:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--repeats", type=int, default=9)
     p.add_argument("--deictic", default="4,8,16,32,64", help="deictic grids (samples per axis)")
     p.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     a = p.parse_args(argv)
