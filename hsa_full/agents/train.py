@@ -96,7 +96,7 @@ class Trainer:
         db_before = sum(len(r) for lv in ag.replay for r in lv)
         t0 = time.perf_counter()
         w.reset(self.rng["scenes"])
-        t0 = tm.add("world", t0)
+        tm.add("world", t0)
         ret = np.zeros(B)
         step_eps = np.zeros((B, self.tmax), np.float32)
         rng = self.rng["explore"]
@@ -104,7 +104,6 @@ class Trainer:
             hold = w.holding.astype(np.int64)
             stage = []
             for lv in range(L):
-                t0 = time.perf_counter()
                 u = rng.random(B)
                 random_actions = rng.integers(0, self.levels.n_cells(lv), B)
                 explore = u < eps[lv, hold]
