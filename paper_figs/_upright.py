@@ -57,11 +57,17 @@ def curves_figure(runs: Path, out: Path, stem: str, curves: list[tuple], segment
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     rows, lines, end = [], [title], 0.0
     for variant, label, color, hours in curves:
-        seg, row = curve(runs, variant, segment)
+        try:
+            seg, row = curve(runs, variant, segment)
+        except FileNotFoundError as e:  # draw what is finished, say what is not
+            lines.append(f"  {variant:24s} not drawn: {e}")
+            continue
         draw(ax, seg, label, color)
         rows.append(row)
         lines.append(describe(row, hours))
         end = max(end, float(seg["episode"].iloc[-1]))
+    if not rows:
+        raise FileNotFoundError(f"no finished realization of {', '.join(c[0] for c in curves)} in {runs}")
     ax.set(xlabel="episode", ylabel="return (sum of rewards)", ylim=(0, 4), xlim=(0, end))
     ax.legend(loc="lower right", fontsize=8)
     files = save(fig, out, stem)

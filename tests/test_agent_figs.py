@@ -50,7 +50,16 @@ def test_zd_table_prints_the_papers_numbers_beside_ours(runs, tmp_path, capsys):
 def test_missing_runs_exit_2(tmp_path, capsys):
     assert upright_levels.main([str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no realizations" in err
+    assert err.count("\n") == 1 and "no finished realization" in err
+
+
+def test_missing_curves_are_named_not_drawn(runs, tmp_path, capsys):
+    import shutil
+    partial = tmp_path / "partial"
+    shutil.copytree(runs / "standard-L123-tiny", partial / "standard-L123-tiny")
+    r = upright_levels.make(partial, tmp_path, "tiny", segment=4)
+    assert [c["variant"] for c in r["curves"]] == ["standard-L123-tiny"]
+    assert "standard-L1-tiny         not drawn" in capsys.readouterr().out
 
 
 def test_runs_table_lists_every_run_with_its_time(runs, tmp_path):
