@@ -233,6 +233,13 @@ class Agent:
         Q in [-1, 1], place Q in [0, 1]).  Level 1 keeps its ``n`` best cells; each later level
         evaluates the ``n`` kept foci as one batch and keeps the ``n`` best (parent, cell) pairs.
         Returns ``[(position (3,), p_L, action indices), ...]``, best first.
+
+        >>> from hsa_full.agents.config import preset
+        >>> from hsa_full.agents.train import Trainer
+        >>> tr = Trainer(preset("tiny"), 0); tr.world.reset(np.random.default_rng(0))
+        >>> top = tr.agent.top_n(tr.world, scene=0, n=3)
+        >>> len(top), len(top[0][2]), top[0][1] >= top[1][1] >= top[2][1]
+        (3, 3, True)
         """
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
