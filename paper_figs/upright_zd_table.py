@@ -31,7 +31,12 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
         variant = f"standard-{name}-{preset}"
         if name == "ideal" and not (Path(runs) / variant).is_dir():
             variant = f"standard-L123-{preset}"
-        found[name] = curve(runs, variant, segment)[1]
+        try:
+            found[name] = curve(runs, variant, segment)[1]
+        except FileNotFoundError as e:  # tabulate what is finished, say what is not
+            print(f"  {name}: not tabulated: {e}")
+    if not found:
+        raise FileNotFoundError(f"no finished realization of standard-small/ideal/large-{preset} in {runs}")
     for lv in range(3):
         for what in ("z", "d"):
             r = {"": f"level-{lv + 1}, {what}_xy (cm)"}
@@ -39,20 +44,22 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
                 size = getattr(level_preset(name).levels[lv], what)
                 r[name] = f"{size[0] * 100:.2f}"
             rows.append(r)
+    def ours(label: str, value) -> dict:
+        return {"": label, **{n: value(found[n]) if n in found else "not finished" for n in COLUMNS}}
+
     fmt = "{:.2f}".format
-    rows.append({"": "mu return, ours", **{n: fmt(found[n]["final"]["mean"]) for n in COLUMNS}})
+    rows.append(ours("mu return, ours", lambda f: fmt(f["final"]["mean"])))
     rows.append({"": "mu return, paper", **{n: fmt(PAPER_ZD[n][0]) for n in COLUMNS}})
-    rows.append({"": "sigma across realizations, ours", **{n: fmt(found[n]["final"]["std"]) for n in COLUMNS}})
+    rows.append(ours("sigma across realizations, ours", lambda f: fmt(f["final"]["std"])))
     rows.append({"": "sigma, paper", **{n: fmt(PAPER_ZD[n][1]) for n in COLUMNS}})
-    rows.append({"": "sigma per episode (pooled), ours", **{n: fmt(found[n]["pooled_std"]) for n in COLUMNS}})
-    rows.append({"": "realizations x last episodes, ours",
-                 **{n: f"{found[n]['realizations']} x {found[n]['final']['episodes']}" for n in COLUMNS}})
-    rows.append({"": "wall time per realization (h), ours", **{n: fmt(found[n]["hours_mean"]) for n in COLUMNS}})
+    rows.append(ours("sigma per episode (pooled), ours", lambda f: fmt(f["pooled_std"])))
+    rows.append(ours("realizations x last episodes, ours", lambda f: f"{f['realizations']} x {f['final']['episodes']}"))
+    rows.append(ours("wall time per realization (h), ours", lambda f: fmt(f["hours_mean"])))
     table = markdown_table(rows, [""] + list(COLUMNS))
     out = Path(out)
     write_text(out / "upright_zd_table.md", "Varying z_xy and d_xy, standard HSA, L = 3 (upright pegs on disks)\n\n"
                + table + "\n")
-    result = {"columns": {n: found[n] for n in COLUMNS}, "paper": PAPER_ZD,
+    result = {"columns": {n: found.get(n) for n in COLUMNS}, "paper": PAPER_ZD,
               "files": ["upright_zd_table.md", "upright_zd_table.json"]}
     write_json(out / "upright_zd_table.json", result)
     print(table)

@@ -60,6 +60,10 @@ def test_missing_curves_are_named_not_drawn(runs, tmp_path, capsys):
     r = upright_levels.make(partial, tmp_path, "tiny", segment=4)
     assert [c["variant"] for c in r["curves"]] == ["standard-L123-tiny"]
     assert "standard-L1-tiny         not drawn" in capsys.readouterr().out
+    z = upright_zd_table.make(partial, tmp_path, "tiny", segment=4)
+    md = (tmp_path / "upright_zd_table.md").read_text()
+    assert z["columns"]["small"] is None and z["columns"]["ideal"]["realizations"] == 2
+    assert "| realizations x last episodes, ours | not finished | 2 x 8 | not finished |" in md
 
 
 def test_runs_table_lists_every_run_with_its_time(runs, tmp_path):
