@@ -100,9 +100,9 @@ def _world_step(p: Preset, out: Path, jobs: int) -> dict:
     from hsa_full.draw import levels_figure
     from .results import write_figure
     fig, info = levels_figure("L123", seed=8)
-    write_figure(fig, out / "upright_levels.png")
+    write_figure(fig, out / "upright_sense_images.png")
     plt.close(fig)
-    return {"files": ["upright_levels.png"], "expert_rewards": info["rewards"]}
+    return {"files": ["upright_sense_images.png"], "expert_rewards": info["rewards"]}
 
 
 def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:

@@ -179,8 +179,11 @@ CPU_CHANGES = {
     "greedy_from": "28,000: the last 2,000 episodes greedy (paper: 5,000); the reported number is the last 1,000",
     "train_every": "250 instead of 1,000: rounds 4x as often; in trials at lr 3e-4 the return under epsilon at "
                    "14,000 episodes was 3.41 vs 2.95 with 500, the greedy return at 15,000 3.79 vs 3.27",
-    "max_experiences": "5,000 instead of 50,000: epsilon = 1 - |list| / max decays 10x sooner and a round's "
-                       "full epoch is 94 minibatches instead of 782",
+    "max_experiences": "10,000 instead of 50,000: epsilon = 1 - |list| / max decays 5x sooner. With 5,000 the "
+                       "grasp networks reached epsilon 0.04 by episode ~1,300 and one seed of three stalled "
+                       "(greedy 3.39 at 30,000 episodes); with 10,000 the same seed was at 3.74 by 12,500",
+    "steps_per_round": "79 minibatches of 64 per network per round (about half the 10,000-list) instead of a "
+                       "full epoch: the gradient budget of a full epoch over 5,000, which fits the hour",
     "precision": "bfloat16 autocast (AMX on this CPU): 3-6x faster training steps, float32 output layer and Adam",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds ~0.4 GB of replay",
@@ -209,8 +212,8 @@ def preset(name: str, **changes) -> TrainConfig:
     if changes.get("variant") == "lookahead":
         base.update(levels="lookahead", weight_decay=1.5e-4)
     if name == "cpu":
-        base.update(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=5_000,
-                    precision="bfloat16", n_scenes=50, checkpoint_every=10)
+        base.update(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=10_000,
+                    steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10)
     elif name == "tiny":
         base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
                     batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1)
