@@ -181,12 +181,12 @@ CPU_CHANGES = {
                    "14,000 episodes was 3.41 vs 2.95 with 500, the greedy return at 15,000 3.79 vs 3.27",
     "max_experiences": "10,000 instead of 50,000: epsilon = 1 - |list| / max decays 5x sooner. With 5,000 the "
                        "grasp networks reached epsilon 0.04 by episode ~1,300 and one seed of three stalled "
-                       "(greedy 3.39 at 30,000 episodes); with 10,000 the same seed was at 3.74 by 12,500",
+                       "(greedy 3.39 at 30,000 episodes); with 10,000 the same seed ended at 3.87 (20,000: slower, stopped)",
     "steps_per_round": "79 minibatches of 64 per network per round (about half the 10,000-list) instead of a "
                        "full epoch: the gradient budget of a full epoch over 5,000, which fits the hour",
     "precision": "bfloat16 autocast (AMX on this CPU): 3-6x faster training steps, float32 output layer and Adam",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
-    "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds ~0.4 GB of replay",
+    "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds up to ~0.8 GB of replay",
 }
 """Every field in which the ``cpu`` preset differs from ``paper``, with the reason (README has the measurements).
 
