@@ -10,13 +10,14 @@ Run: ``python -m paper_figs.upright_runs RUNS [--out DIR]``; writes ``upright_ru
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 from analysis.results import markdown_table, write_text
 from analysis.runner import FINISHED
+
+from ._tabular import main as figure_main
 
 
 def rows(runs: Path) -> list[dict]:
@@ -47,16 +48,7 @@ def make(runs: Path, out: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.upright_runs", description=__doc__.split("\n\n")[0])
-    p.add_argument("runs", type=Path)
-    p.add_argument("--out", type=Path, default=None, help="where to write upright_runs.md (default: RUNS)")
-    a = p.parse_args(argv)
-    try:
-        make(a.runs, a.out or a.runs)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"{p.prog}: error: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return figure_main(make, "paper_figs.upright_runs", __doc__, argv)
 
 
 if __name__ == "__main__":
