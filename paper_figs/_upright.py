@@ -31,10 +31,12 @@ def curve(runs: Path, variant: str, segment: int, last: int = 1000) -> tuple:
     seg = segment_stats(episode_stats(wide), segment)
     last = min(last, len(wide))
     tail = wide.iloc[-last:].to_numpy(np.float64)
-    hours = [json.loads((d / "summary.json").read_text())["wall_s"] / 3600 for d in finished_realizations(runs, variant)]
+    done = finished_realizations(runs, variant)
+    hours = [json.loads((d / "summary.json").read_text())["wall_s"] / 3600 for d in done]
+    greedy_from = json.loads((done[0] / "task.json").read_text())["config"]["greedy_from"]
     row = {"variant": variant, "realizations": wide.shape[1], "episodes": len(wide),
            "final": final_performance(wide, last), "pooled_std": float(tail.std(ddof=1)),
-           "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}
+           "greedy_from": int(greedy_from), "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}
     return seg, row
 
 
@@ -68,6 +70,8 @@ def curves_figure(runs: Path, out: Path, stem: str, curves: list[tuple], segment
         end = max(end, float(seg["episode"].iloc[-1]))
     if not rows:
         raise FileNotFoundError(f"no finished realization of {', '.join(c[0] for c in curves)} in {runs}")
+    for g in sorted({r["greedy_from"] for r in rows}):
+        ax.axvline(g, color="0.4", ls=":", lw=1, label="greedy from here" if g == rows[0]["greedy_from"] else None)
     ax.set(xlabel="episode", ylabel="return (sum of rewards)", ylim=(0, 4), xlim=(0, end))
     ax.legend(loc="lower right", fontsize=8)
     files = save(fig, out, stem)
