@@ -30,6 +30,7 @@ Files of a realization folder:
 """
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import os
@@ -153,6 +154,56 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     tr.run(on_round=on_round, max_rounds=max_rounds)
     save(tr)
     return _load_summary(d)
+
+
+def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
+    """Greedy return of a realization's networks on ``scenes`` fresh scenes drawn from ``seed``.
+
+    Uses the checkpoint while the run is going (so progress can be judged mid-run on the same
+    scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
+    Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.
+
+    >>> import tempfile, pathlib
+    >>> from hsa_full.agents.config import preset
+    >>> d = pathlib.Path(tempfile.mkdtemp()) / "r0000"
+    >>> _ = train_realization(preset("tiny", n_episodes=8, greedy_from=8), 0, d)
+    >>> r = evaluate(d, scenes=8)
+    >>> r["scenes"], r["weights"], 0 <= r["greedy_return_mean"] <= 4
+    (8, 'weights.npz', True)
+    """
+    from hsa_full.agents.config import TrainConfig
+    from hsa_full.agents.train import Trainer
+
+    d = Path(folder)
+    if not (d / "task.json").exists():
+        raise FileNotFoundError(f"{d} holds no upright run (no task.json)")
+    cfg = TrainConfig.from_dict(json.loads((d / "task.json").read_text())["config"])
+    name = next((n for n in ("checkpoint.npz", "weights.npz") if (d / n).exists()), None)
+    if name is None:
+        raise FileNotFoundError(f"{d} has neither checkpoint.npz nor weights.npz")
+    # one batch of greedy episodes per play(): epsilon 0 from episode 0, records of one batch
+    B = cfg.n_scenes
+    tr = Trainer(dataclasses.replace(cfg, n_episodes=B, greedy_from=0, train_every=B), seed)
+    with np.load(d / name, allow_pickle=False) as z:
+        if "meta" in z.files:  # a checkpoint: the agent's arrays are under agent/
+            episode = int(json.loads(str(z["meta"]))["episode"])
+            tr.agent.load_weights({k[6:]: z[k] for k in z.files if k.startswith("agent/net/")})
+        else:
+            episode = cfg.n_episodes
+            tr.agent.load_weights(z)
+    returns, placed = [], []
+    while len(returns) * B < scenes:
+        tr.episode = 0
+        tr.play()
+        returns.append(tr.records["episode_return"].copy())
+        placed.append(tr.records["episode_placed"].copy())
+        for lv in tr.agent.replay:  # play() stores experiences; drop them, nothing here trains
+            for r in lv:
+                r.prune()
+    ret = np.concatenate(returns)
+    return {"folder": str(d), "weights": name, "trained_episodes": episode, "scenes": int(ret.size), "seed": seed,
+            "greedy_return_mean": float(ret.mean()), "greedy_return_std": float(ret.std(ddof=1)) if ret.size > 1 else 0.0,
+            "placed_mean": float(np.concatenate(placed).mean())}
 
 
 # ------------------------------------------------------------------------------ the runner's side

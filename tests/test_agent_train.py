@@ -200,3 +200,24 @@ def test_learning_beats_the_random_policy_on_a_fixed_seed():
     assert rnd.records["step_epsilon"][:200].min() == 1.0
     print(f"greedy {greedy:.3f}, random {random_return:.3f}")
     assert greedy >= 3 * random_return and greedy >= random_return + 0.15, (greedy, random_return)
+
+
+def test_evaluate_plays_greedy_scenes_from_checkpoint_or_final_weights(tmp_path):
+    from analysis.upright import evaluate
+    train_realization(TINY, [7, 0], tmp_path / "mid", max_rounds=2)
+    mid = evaluate(tmp_path / "mid", scenes=6, seed=3)
+    assert mid["weights"] == "checkpoint.npz" and mid["trained_episodes"] == 2 * TINY.train_every
+    assert mid["scenes"] == 8  # rounded up to whole batches of n_scenes = 4
+    before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "mid").iterdir()}
+    assert evaluate(tmp_path / "mid", scenes=6, seed=3) == mid  # same scenes, same greedy actions
+    assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "mid").iterdir()} == before  # writes nothing
+    train_realization(TINY, [7, 0], tmp_path / "end")
+    end = evaluate(tmp_path / "end", scenes=8, seed=3)
+    assert end["weights"] == "weights.npz" and end["trained_episodes"] == TINY.n_episodes
+    # load_weights puts exactly the saved arrays into the networks
+    tr = Trainer(TINY, [7, 0])
+    with np.load(tmp_path / "end" / "weights.npz") as z:
+        tr.agent.load_weights(z)
+        assert all(np.array_equal(z[k], v) for k, v in tr.agent.state().items() if k.startswith("net/"))
+    with pytest.raises(FileNotFoundError, match="no task.json"):
+        evaluate(tmp_path)

@@ -281,13 +281,20 @@ class Agent:
                     out[f"replay/{key}/{name}"] = a
         return out
 
+    def load_weights(self, state) -> None:
+        """Network weights only (the ``net/...`` arrays of :meth:`state`, ``weights.npz`` or a checkpoint)."""
+        for lv in range(self.levels.L):
+            for h in (GRASP, PLACE):
+                net, key = self.nets[lv][h], f"l{lv}h{h}"
+                net.load_state_dict({name: torch.from_numpy(np.array(state[f"net/{key}/{name}"]))
+                                     for name in net.state_dict()})
+
     def load(self, state: dict[str, np.ndarray]) -> None:
+        self.load_weights(state)
         for lv in range(self.levels.L):
             for h in (GRASP, PLACE):
                 key = f"l{lv}h{h}"
-                net, opt = self.nets[lv][h], self.opts[lv][h]
-                net.load_state_dict({name: torch.from_numpy(np.array(state[f"net/{key}/{name}"]))
-                                     for name in net.state_dict()})
+                opt = self.opts[lv][h]
                 sd = opt.state_dict()
                 prefix = f"opt/{key}/"
                 st: dict = {}
