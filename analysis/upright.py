@@ -187,7 +187,7 @@ def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
     with np.load(d / name, allow_pickle=False) as z:
         if "meta" in z.files:  # a checkpoint: the agent's arrays are under agent/
             episode = int(json.loads(str(z["meta"]))["episode"])
-            tr.agent.load_weights({k[6:]: z[k] for k in z.files if k.startswith("agent/net/")})
+            tr.agent.load_weights({k.removeprefix("agent/"): z[k] for k in z.files if k.startswith("agent/net/")})
         else:
             episode = cfg.n_episodes
             tr.agent.load_weights(z)
