@@ -197,7 +197,7 @@ def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
         tr.play()
         returns.append(tr.records["episode_return"].copy())
         placed.append(tr.records["episode_placed"].copy())
-        for lv in tr.agent.replay:  # play() stores experiences; drop them, nothing here trains
+        for lv in tr.agent.replay:  # play() stores experiences; cap the lists as training would (epsilon is 0 anyway)
             for r in lv:
                 r.prune()
     ret = np.concatenate(returns)

@@ -70,8 +70,8 @@ def curves_figure(runs: Path, out: Path, stem: str, curves: list[tuple], segment
         end = max(end, float(seg["episode"].iloc[-1]))
     if not rows:
         raise FileNotFoundError(f"no finished realization of {', '.join(c[0] for c in curves)} in {runs}")
-    for g in sorted({r["greedy_from"] for r in rows}):
-        ax.axvline(g, color="0.4", ls=":", lw=1, label="greedy from here" if g == rows[0]["greedy_from"] else None)
+    for i, g in enumerate(sorted({r["greedy_from"] for r in rows})):
+        ax.axvline(g, color="0.4", ls=":", lw=1, label=None if i else "greedy from here")
     ax.set(xlabel="episode", ylabel="return (sum of rewards)", ylim=(0, 4), xlim=(0, end))
     ax.legend(loc="lower right", fontsize=8)
     files = save(fig, out, stem)
