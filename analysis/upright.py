@@ -197,7 +197,7 @@ def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
         tr.play()
         returns.append(tr.records["episode_return"].copy())
         placed.append(tr.records["episode_placed"].copy())
-        for lv in tr.agent.replay:  # play() stores experiences; cap the lists as training would (epsilon is 0 anyway)
+        for lv in tr.agent.replay:  # play() appends experiences; the ring buffers hold one interval past the cap, so prune as a round would
             for r in lv:
                 r.prune()
     ret = np.concatenate(returns)
