@@ -145,7 +145,17 @@ def _cmd_render(a) -> None:
     from hsa_full.levels import preset
     if a.out.suffix.lower() != ".png":
         raise ValueError(f"picture path must end in .png, got {str(a.out)!r}")
-    levels = preset(a.preset, image_px=a.image_px)
+    levels = preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))
+    if levels.orientations:   # bottles on coasters
+        from hsa_full.bottles.config import BottlesConfig
+        from hsa_full.bottles.draw import levels_figure as bottles_figure
+        world = (BottlesConfig.original() if a.original else BottlesConfig()).with_settings(a.set)
+        fig, info = bottles_figure(levels, seed=a.seed, world=world)
+        prepare_results_dir(a.out.parent)
+        info["path"] = str(write_figure(fig, a.out))
+        _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {a.preset}, seed {r['seed']}, expert rewards "
+                                      + ", ".join(f"{x['stage']} {x['reward']:+.0f}" for x in r["rows"]))
+        return
     world = (WorldConfig.original() if a.original else WorldConfig()).with_settings(a.set)
     fig, info = levels_figure(levels, seed=a.seed, world=world)
     prepare_results_dir(a.out.parent)
@@ -156,15 +166,17 @@ def _cmd_render(a) -> None:
 
 def _cmd_levels(a) -> None:
     from hsa_full.levels import describe, format_levels, preset
-    _emit(describe(preset(a.preset, image_px=a.image_px)), a.json, format_levels)
+    _emit(describe(preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))), a.json,
+          format_levels)
 
 
 def _add_full_commands(sub) -> None:
-    presets = "HSA level list (default L123): L1, L12, L123, small, ideal, large, lookahead or deictic"
+    from hsa_full.levels import PRESETS
+    presets = f"HSA level list (default L123): {', '.join(PRESETS)}"
     r = sub.add_parser("render", help="picture of a scene and what each HSA level sees (PNG)")
     r.add_argument("--preset", default="L123", help=presets)
     r.add_argument("--seed", type=int, default=8, help="scene seed (default 8)")
-    r.add_argument("--image-px", type=int, default=64, help="pixels per image side (default 64)")
+    r.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64 or 48)")
     r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a world setting, e.g. peg_height=0.05,0.08 (repeatable)")
@@ -174,7 +186,7 @@ def _add_full_commands(sub) -> None:
     r.set_defaults(func=_cmd_render)
     v = sub.add_parser("levels", help="an HSA level list: z, d, grids, outputs per decision, reach")
     v.add_argument("--preset", default="L123", help=presets)
-    v.add_argument("--image-px", type=int, default=64, help="pixels per image side (default 64)")
+    v.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64 or 48)")
     v.add_argument("--json", action="store_true", help="machine-readable output")
     v.set_defaults(func=_cmd_levels)
 # ----------------------------------------------------------------------- end of hsa_full section
@@ -182,26 +194,47 @@ def _add_full_commands(sub) -> None:
 
 # ------------------------------------------------ CNN agents on upright pegs (hsa_full.agents; issue 5)
 def _train_config(a):
-    """The TrainConfig of ``hsa train upright`` arguments (ValueError on anything bad)."""
+    """The TrainConfig of ``hsa train upright|bottles`` arguments (ValueError on anything bad)."""
     import dataclasses
     from hsa_full.agents.config import TrainConfig, preset
-    changes = {}
+    changes: dict = {}
+    world: list[str] = []
+    fixed = ("domain", "variant", "levels", "grid")
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
     for item in a.set:
         name, eq, value = item.partition("=")
-        if not eq or name not in fields or name in ("variant", "levels", "grid"):
+        if not eq or name not in fields or name in fixed:
             raise ValueError(f"--set takes FIELD=VALUE with FIELD one of "
-                             f"{', '.join(n for n in fields if n not in ('variant', 'levels', 'grid'))}; got {item!r}")
+                             f"{', '.join(n for n in fields if n not in fixed)}; got {item!r}")
+        if name == "world_settings":   # one world FIELD=VALUE per --set world_settings=...
+            world.append(value)
+            continue
         kind = type(getattr(TrainConfig, name))
         try:
-            changes[name] = kind(value) if kind is not int else int(value)
+            if kind is bool:
+                if value.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError
+                changes[name] = value.lower() in ("true", "1")
+            else:
+                changes[name] = kind(value) if kind is not int else int(value)
         except ValueError:
             raise ValueError(f"--set {name} needs a {kind.__name__}, got {value!r}") from None
+    domain = getattr(a, "domain", "upright")
+    if domain == "bottles":
+        if a.clutter is not None:
+            if a.clutter < 0:
+                raise ValueError(f"--clutter must be >= 0 blocks, got {a.clutter}")
+            world.append(f"n_clutter={a.clutter}")
+        if a.families:
+            world.append(f"families={a.families}")
     if a.levels:
         changes["levels"] = a.levels
     if a.grid:
         changes["grid"] = tuple(a.grid)
-    return preset(a.preset, variant=a.variant, **changes)
+    cfg = preset(a.preset, domain=domain, variant=getattr(a, "variant", "standard"), **changes)
+    if world:   # after the preset's own world settings (tiny: a small object set)
+        cfg = dataclasses.replace(cfg, world_settings=cfg.world_settings + tuple(world))
+    return cfg
 
 
 def _cmd_train_upright(a) -> None:
@@ -242,6 +275,23 @@ def _add_train_upright(train) -> None:
                    help="HSA level preset: L1, L12, L123, small, ideal, large, lookahead, deictic "
                         "(default L123; lookahead for --variant lookahead)")
     u.add_argument("--grid", type=_ints, default=None, help="samples per axis, one per level (e.g. 16 for deictic)")
+    _add_run_options(u)
+    u.set_defaults(func=_cmd_train_upright, domain="upright")
+    b = train.add_parser("bottles", help="CNN HSA agents on bottles on coasters (standard HSA, 4 levels)")
+    b.add_argument("--preset", default="cpu",
+                   help="protocol: paper (the authors', for a GPU), cpu (budgeted, default) or tiny (tests)")
+    b.add_argument("--levels", default=None, choices=["bottles", "bottles404"],
+                   help="HSA level preset: bottles (the authors' code, 708 outputs; default) or bottles404 "
+                        "(the paper's non-redundant 4 x 4 x 6, 404 outputs)")
+    b.add_argument("--clutter", type=int, default=None, help="clutter blocks per scene (the paper's variant: 3; default 0)")
+    b.add_argument("--families", default=None,
+                   help="bottle families the scenes draw from, comma-separated: round, flask (default round)")
+    b.set_defaults(grid=None)
+    _add_run_options(b)
+    b.set_defaults(func=_cmd_train_upright, domain="bottles")
+
+
+def _add_run_options(u) -> None:
     u.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a protocol field, e.g. n_episodes=20000 (repeatable)")
     u.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-2 (default 0)")
@@ -254,7 +304,6 @@ def _add_train_upright(train) -> None:
     u.add_argument("--threads", type=int, default=1, help="torch threads per realization, 0 = torch's default (default 1)")
     u.add_argument("--dry-run", action="store_true", help="check the config and print it; train nothing")
     u.add_argument("--json", action="store_true", help="machine-readable output")
-    u.set_defaults(func=_cmd_train_upright)
 # ------------------------------------------------------------------------ end of hsa_full.agents section
 
 

@@ -65,6 +65,8 @@ def tables(records: dict, episodes: int, rounds: int, train_every: int):
     ep = pd.DataFrame({"episode": np.arange(episodes, dtype=np.int64), "return": r["episode_return"][:episodes],
                        "placed": r["episode_placed"][:episodes], "seconds": r["episode_time"][:episodes],
                        "database_size": r["database_size"][:episodes]})
+    if "episode_grasped" in r:
+        ep.insert(3, "grasped", r["episode_grasped"][:episodes])
     for t in range(r["step_epsilon"].shape[1]):
         ep[f"epsilon_t{t}"] = r["step_epsilon"][:episodes, t]
     rd = {"round": np.arange(rounds, dtype=np.int64), "episode": train_every * np.arange(1, rounds + 1),
@@ -104,6 +106,10 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     if (d / "task.json").exists():
         old = json.loads((d / "task.json").read_text())
         old = {k: old.get(k) for k in task}
+        try:   # a config written before a field was added reads with that field's default
+            old["config"] = type(cfg).from_dict(old["config"]).to_dict()
+        except (TypeError, ValueError, AttributeError):
+            pass
         if old != task:
             diff = ", ".join(k for k in task if old[k] != task[k])
             raise ValueError(f"{d} holds a run with a different {diff}; choose another results folder")
@@ -156,8 +162,12 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     return _load_summary(d)
 
 
-def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
+def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> dict:
     """Greedy return of a realization's networks on ``scenes`` fresh scenes drawn from ``seed``.
+
+    ``world_settings`` (``FIELD=VALUE`` strings) replaces the run's world settings: the clutter
+    cross-test plays networks trained without clutter in clutter (``["n_clutter=3"]``), the
+    novel-object test plays them on a held-out bottle family (``["families=flask"]``).
 
     Uses the checkpoint while the run is going (so progress can be judged mid-run on the same
     scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
@@ -178,6 +188,8 @@ def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
     if not (d / "task.json").exists():
         raise FileNotFoundError(f"{d} holds no upright run (no task.json)")
     cfg = TrainConfig.from_dict(json.loads((d / "task.json").read_text())["config"])
+    if world_settings is not None:
+        cfg = dataclasses.replace(cfg, world_settings=tuple(world_settings))
     name = next((n for n in ("checkpoint.npz", "weights.npz") if (d / n).exists()), None)
     if name is None:
         raise FileNotFoundError(f"{d} has neither checkpoint.npz nor weights.npz")
@@ -191,19 +203,23 @@ def evaluate(folder, scenes: int = 200, seed: int = 0) -> dict:
         else:
             episode = cfg.n_episodes
             tr.agent.load_weights(z)
-    returns, placed = [], []
+    returns, placed, grasped = [], [], []
     while len(returns) * B < scenes:
         tr.episode = 0
         tr.play()
         returns.append(tr.records["episode_return"].copy())
         placed.append(tr.records["episode_placed"].copy())
+        if "episode_grasped" in tr.records:
+            grasped.append(tr.records["episode_grasped"].copy())
         for lv in tr.agent.replay:  # play() appends experiences; the ring buffers hold one interval past the cap, so prune as a round would
             for r in lv:
                 r.prune()
     ret = np.concatenate(returns)
     return {"folder": str(d), "weights": name, "trained_episodes": episode, "scenes": int(ret.size), "seed": seed,
             "greedy_return_mean": float(ret.mean()), "greedy_return_std": float(ret.std(ddof=1)) if ret.size > 1 else 0.0,
-            "placed_mean": float(np.concatenate(placed).mean())}
+            "placed_mean": float(np.concatenate(placed).mean()),
+            **({"grasped_mean": float(np.concatenate(grasped).mean())} if grasped else {}),
+            "world_settings": list(cfg.world_settings)}
 
 
 # ------------------------------------------------------------------------------ the runner's side
@@ -220,6 +236,8 @@ def variant_name(cfg, preset_name: str) -> str:
     """Folder label of a run: ``<variant>-<levels>[-g<grid>]-<preset>``, e.g. ``standard-L123-cpu``."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
     world = "" if cfg.world == "default" else f"-{cfg.world}"
+    for item in cfg.world_settings:   # e.g. n_clutter=3 -> -n_clutter3
+        world += "-" + "".join(ch if ch.isalnum() or ch == "_" else ("+" if ch == "," else "") for ch in item)
     return f"{cfg.variant}-{cfg.levels}{grid}{world}-{preset_name}"
 
 

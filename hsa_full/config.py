@@ -101,32 +101,45 @@ class WorldConfig:
         >>> WorldConfig().with_settings(["peg_height=0.05,0.08", "footprint=square"]).peg_height
         (0.05, 0.08)
         """
-        changes = {}
-        for a in assignments:
-            name, eq, text = a.partition("=")
-            name = name.strip().replace("-", "_")
-            if not eq or name not in {f.name for f in fields(self)}:
-                raise ValueError(f"world setting must be FIELD=VALUE with FIELD one of "
-                                 f"{', '.join(f.name for f in fields(self))}; got {a!r}")
-            old = getattr(self, name)
-            try:
-                if isinstance(old, bool):
-                    if text.lower() not in ("true", "false", "1", "0"):
-                        raise ValueError
-                    changes[name] = text.lower() in ("true", "1")
-                elif isinstance(old, int):
-                    changes[name] = int(text)
-                elif isinstance(old, tuple):
-                    changes[name] = tuple(float(x) for x in text.split(","))
-                elif isinstance(old, str):
-                    changes[name] = text
-                else:   # float, or None for table_image_z
-                    changes[name] = None if text.lower() == "none" else float(text)
-            except ValueError:
-                raise ValueError(f"world setting {name}: cannot read {text!r} as a {type(old).__name__}") from None
-        return replace(self, **changes)
+        return apply_settings(self, assignments)
 
     def physics(self) -> Physics:
         z_img = self.table_z if self.table_image_z is None else self.table_image_z
         return Physics(float(self.table_z), float(z_img), self.footprint == "square",
                        float(self.place_below), float(self.place_above), bool(self.settle))
+
+
+def apply_settings(cfg, assignments):
+    """A copy of the frozen dataclass ``cfg`` with ``FIELD=VALUE`` strings applied, each typed by the field.
+
+    Booleans read ``true``/``false``/``1``/``0``, tuples ``a,b`` (of numbers, or of names where the
+    field holds names), ``none`` clears an optional number.
+
+    >>> apply_settings(WorldConfig(), ["settle=false"]).settle
+    False
+    """
+    changes = {}
+    names = [f.name for f in fields(cfg)]
+    for a in assignments:
+        name, eq, text = a.partition("=")
+        name = name.strip().replace("-", "_")
+        if not eq or name not in names:
+            raise ValueError(f"world setting must be FIELD=VALUE with FIELD one of {', '.join(names)}; got {a!r}")
+        old = getattr(cfg, name)
+        try:
+            if isinstance(old, bool):
+                if text.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError
+                changes[name] = text.lower() in ("true", "1")
+            elif isinstance(old, int):
+                changes[name] = int(text)
+            elif isinstance(old, tuple):
+                words = old and all(isinstance(x, str) for x in old)
+                changes[name] = tuple(x.strip() if words else float(x) for x in text.split(",") if x.strip())
+            elif isinstance(old, str):
+                changes[name] = text
+            else:   # float, or None for an optional number
+                changes[name] = None if text.lower() == "none" else float(text)
+        except ValueError:
+            raise ValueError(f"world setting {name}: cannot read {text!r} as a {type(old).__name__}") from None
+    return replace(cfg, **changes)

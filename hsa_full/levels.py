@@ -64,6 +64,12 @@ class OrientationLevel:
     """Angular range (rad): candidates lie within ``+-d/2`` of the current orientation."""
     samples: int
     """Number of angles; angle ``k`` is ``-d/2 + (k + 0.5) d / samples`` (no duplicated end point)."""
+    place: int = 0
+    """Place stages choose among this many fixed hand rotations instead (bottles: 3); 0 = the angles."""
+
+    def n_actions(self, holding: bool) -> int:
+        """Actions of this level for a grasp (hand empty) or a place (holding) stage."""
+        return self.place if holding and self.place else self.samples
 
     def angles(self) -> np.ndarray:
         """The candidate angle offsets (rad)."""
@@ -120,7 +126,8 @@ class HSALevels:
             raise ValueError(f"level 1 sampling region d = {list(d1)} m cannot cover the workspace {list(ws)} m")
         for o in self.orientations:
             _vec(o.z, "orientation level crop size z")
-            if not (o.samples >= 1 and math.isfinite(o.d) and o.d > 0):
+            if not (isinstance(o.samples, (int, np.integer)) and o.samples >= 1 and math.isfinite(o.d) and o.d > 0
+                    and isinstance(o.place, (int, np.integer)) and o.place >= 0):
                 raise ValueError(f"orientation level needs samples >= 1 and a positive range, got {o}")
 
     # ------------------------------------------------------------------ sizes and mappings
@@ -128,6 +135,11 @@ class HSALevels:
     def L(self) -> int:
         """Number of position levels."""
         return len(self.levels)
+
+    @property
+    def n_levels(self) -> int:
+        """Decisions per overt stage: the position levels, then the orientation levels."""
+        return len(self.levels) + len(self.orientations)
 
     def n_cells(self, level: int) -> int:
         """Actions of ``level`` (0-based): ``samples^3``."""
@@ -141,6 +153,15 @@ class HSALevels:
     def outputs_per_decision(self) -> int:
         """Q-values a standard agent evaluates per overt stage."""
         return sum(self.n_cells(i) for i in range(self.L)) + sum(o.samples for o in self.orientations)
+
+    @property
+    def outputs_per_place_decision(self) -> int:
+        """Q-values per place stage (differs where the orientation level has fixed place rotations)."""
+        return sum(self.n_cells(i) for i in range(self.L)) + sum(o.n_actions(True) for o in self.orientations)
+
+    def n_actions(self, level: int, holding: bool) -> int:
+        """Actions of decision ``level`` (0-based; position levels first, then orientation levels)."""
+        return self.n_cells(level) if level < self.L else self.orientations[level - self.L].n_actions(holding)
 
     @property
     def leaf_actions(self) -> int:
@@ -249,7 +270,22 @@ def _l123(z2: float, d2: float, z3: float, d3: float) -> tuple[PositionLevel, ..
     return (_lv(_W, _W, 4), _lv((z2, z2, _NEAR[2]), (d2, d2, 0.09), 4), _lv((z3, z3, _NEAR[2]), (d3, d3, 0.0225), 4))
 
 
-PRESETS = ("L1", "L12", "L123", "small", "ideal", "large", "lookahead", "deictic")
+_BOTTLE_CROPS = ((0.36, 0.36, 0.2375), (0.105, 0.105, 0.475), (0.105, 0.105, 0.475))
+_BOTTLE_W = (0.36, 0.36, 0.1375)
+GRASP_ORIENTATIONS = 60
+"""Grasp angles of the bottles' orientation level (over 180 degrees about the approach axis)."""
+
+
+def _bottles(samples: tuple[int, int, int], d: tuple) -> dict:
+    lv = tuple(_lv(z, di, n) for z, di, n in zip(_BOTTLE_CROPS, d, samples))
+    return dict(levels=lv, centre=(0.0, 0.0, 0.11875), workspace=_BOTTLE_W, hand_crop=(0.30, 0.30, 0.475),
+                image_px=48, orientations=(OrientationLevel(z=(0.09, 0.09, 0.475), d=math.pi,
+                                                            samples=GRASP_ORIENTATIONS, place=3),))
+
+
+PRESETS = ("L1", "L12", "L123", "small", "ideal", "large", "lookahead", "deictic", "bottles", "bottles404")
+"""Upright pegs: ``L1`` .. ``deictic``; bottles on coasters: ``bottles`` (the authors' code, 708 outputs)
+and ``bottles404`` (the paper's non-redundant 4 x 4 x 6 cells per axis, 404 outputs)."""
 
 
 def preset(name: str, **changes) -> HSALevels:
@@ -264,6 +300,15 @@ def preset(name: str, **changes) -> HSALevels:
         "lookahead": (_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4), _lv(_NEAR, (0.0225,) * 3, 4)),
         "deictic": (_lv(_NEAR, _W, 64),),
     }
+    bottles = {
+        # the authors' windows d_i = w / 4^(i-1) with 6 samples per axis (redundant: 708 outputs)
+        "bottles": _bottles((6, 6, 6), (_BOTTLE_W, (0.09, 0.09, 0.09), (0.0225,) * 3)),
+        # the paper's non-redundant factorisation 96 = 4 * 4 * 6 cells per axis (404 outputs)
+        "bottles404": _bottles((4, 4, 6), (_BOTTLE_W, tuple(w / 4 for w in _BOTTLE_W),
+                                           tuple(w / 16 for w in _BOTTLE_W))),
+    }
+    if name in bottles:
+        return replace(HSALevels(**bottles[name], name=name), **changes)
     if name not in table:
         raise ValueError(f"unknown HSA preset {name!r}; choose one of {', '.join(PRESETS)}")
     variant = "lookahead" if name in ("lookahead", "deictic") else "standard"
@@ -281,7 +326,10 @@ def describe(lv: HSALevels) -> dict:
         "image_px": lv.image_px, "hand_crop_m": list(lv.hand_crop),
         "levels": [{"z_m": list(x.z), "d_m": list(x.d), "samples_per_axis": x.samples, "cells": x.samples**3}
                    for x in lv.levels],
-        "outputs_per_decision": lv.outputs_per_decision, "leaf_actions": lv.leaf_actions,
+        "orientation_levels": [{"z_m": list(o.z), "range_deg": math.degrees(o.d), "samples": o.samples,
+                                "step_deg": math.degrees(o.d) / o.samples, "place": o.place} for o in lv.orientations],
+        "outputs_per_decision": lv.outputs_per_decision, "outputs_per_place_decision": lv.outputs_per_place_decision,
+        "leaf_actions": lv.leaf_actions,
         "coverage_m": lv.coverage(),
     }
 
@@ -293,7 +341,14 @@ def format_levels(r: dict) -> str:
     for i, x in enumerate(r["levels"], 1):
         lines.append(f"  level {i}: z = {cm(x['z_m'])} cm, d = {cm(x['d_m'])} cm, "
                      f"{x['samples_per_axis']}^3 = {x['cells']:,} cells")
-    lines.append(f"  {r['outputs_per_decision']:,} outputs per decision, {r['leaf_actions']:,} leaf actions")
+    for j, o in enumerate(r.get("orientation_levels", ()), len(r["levels"]) + 1):
+        fixed = f"; place: {o['place']} fixed hand rotations" if o.get("place") else ""
+        lines.append(f"  level {j}: z = {cm(o['z_m'])} cm, {o['samples']} angles over {o['range_deg']:.4g} degrees "
+                     f"(step {o['step_deg']:.4g} degrees) about the approach axis{fixed}")
+    place = r.get("outputs_per_place_decision", r["outputs_per_decision"])
+    per = (f"{r['outputs_per_decision']:,} outputs per decision" if place == r["outputs_per_decision"] else
+           f"{r['outputs_per_decision']:,} outputs per grasp decision, {place:,} per place decision")
+    lines.append(f"  {per}, {r['leaf_actions']:,} leaf actions")
     for axis, c in r["coverage_m"].items():
         lines.append(f"  reach {axis}: {c['min'] * 1000:.4g} .. {c['max'] * 1000:.4g} mm, finest spacing "
                      f"{c['spacing'] * 1000:.4g} mm, largest hole {c['largest_hole'] * 1000:.4g} mm")

@@ -94,7 +94,40 @@ def reset_rows(rng, objs, held, grip, t, level, focus, images, rows, centre, n_p
         images[b, 1] = 0.0
 
 
-class Batch:
+class BatchBase:
+    """What every domain's batch shares: e.e. status, episode end, actions per decision, reset rows."""
+
+    channels = ((0,), (0, 1))
+    """Image channels of the grasp (hand empty) and place (holding) networks' inputs."""
+
+    @property
+    def n_scenes(self) -> int:
+        return self.held.shape[0]
+
+    @property
+    def holding(self) -> np.ndarray:
+        """E.e. status per scene (bool)."""
+        return self.held >= 0
+
+    @property
+    def done(self) -> np.ndarray:
+        """Scenes whose episode is over (``t == tmax``)."""
+        return self.t >= self.world.tmax
+
+    def n_actions(self, level: int) -> tuple[int, int]:
+        """Actions of decision ``level`` for a grasp and for a place stage."""
+        return self.levels.n_actions(level, False), self.levels.n_actions(level, True)
+
+    def _reset_rows(self, rng, rows) -> np.ndarray:
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
+        rows = np.arange(self.n_scenes, dtype=np.int64) if rows is None else np.asarray(rows, np.int64).ravel()
+        if rows.size and (rows.min() < 0 or rows.max() >= self.n_scenes):
+            raise ValueError(f"rows must lie in 0..{self.n_scenes - 1}, got {rows.tolist()}")
+        return rows
+
+
+class Batch(BatchBase):
     """``B`` scenes of upright pegs on disks under HSA constraints, stepped together (module doc)."""
 
     def __init__(self, n_scenes: int, levels: HSALevels | str = "L123", world: WorldConfig | None = None):
@@ -120,20 +153,6 @@ class Batch:
         self.crops = self.levels.crop_table()
         self._sampler = sampler_args(self.world)
 
-    @property
-    def n_scenes(self) -> int:
-        return self.objs.shape[0]
-
-    @property
-    def holding(self) -> np.ndarray:
-        """E.e. status per scene (bool)."""
-        return self.held >= 0
-
-    @property
-    def done(self) -> np.ndarray:
-        """Scenes whose episode is over (``t == tmax``)."""
-        return self.t >= self.world.tmax
-
     def placed(self) -> np.ndarray:
         """Pegs standing on a disk, per scene."""
         o = self.objs
@@ -141,11 +160,7 @@ class Batch:
 
     def reset(self, rng: np.random.Generator, rows=None) -> None:
         """New seeded scenes for ``rows`` (default all, drawn in row order) and their first images."""
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
-        rows = np.arange(self.n_scenes, dtype=np.int64) if rows is None else np.asarray(rows, np.int64).ravel()
-        if rows.size and (rows.min() < 0 or rows.max() >= self.n_scenes):
-            raise ValueError(f"rows must lie in 0..{self.n_scenes - 1}, got {rows.tolist()}")
+        rows = self._reset_rows(rng, rows)
         reset_rows(rng, self.objs, self.held, self.grip, self.t, self.level, self.focus, self.images, rows,
                    self.centre, *self._sampler)
         self.observe()

@@ -25,7 +25,7 @@ import torch
 
 from ..levels import HSALevels
 from .config import TrainConfig
-from .nets import adam, critic, l2_penalty, q_network
+from .nets import adam, bottles_network, critic, l2_penalty, q_network
 from .replay import Replay
 
 GRASP, PLACE = 0, 1
@@ -54,21 +54,37 @@ class Agent:
     """The networks, optimizers and experience lists of one realization (see the module doc)."""
 
     def __init__(self, cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.device,
-                 generator: torch.Generator):
+                 generator: torch.Generator, channels=((0,), (0, 1))):
+        """``channels[h]``: the world image channels the grasp (h = 0) and place (h = 1) networks see."""
         self.cfg, self.levels, self.device = cfg, levels, device
         self.lookahead = cfg.variant == "lookahead"
+        self.channels = tuple(tuple(c) for c in channels)
         P = levels.image_px
         # the most a list can grow between prunes: every stage of every episode of a round
         capacity = cfg.max_experiences + cfg.train_every * tmax
         self.nets, self.opts, self.replay = [], [], []
-        for lv in range(levels.L):
-            n = levels.levels[lv].samples
-            nets = [critic(1 + h, P, cfg.width, generator) if self.lookahead
-                    else q_network(1 + h, n, P, cfg.width, generator) for h in (GRASP, PLACE)]
+        for lv in range(levels.n_levels):
+            nets = [self._network(lv, h, generator) for h in (GRASP, PLACE)]
             nets = [m.to(device, memory_format=torch.channels_last) for m in nets]
             self.nets.append(nets)
             self.opts.append([adam(m, cfg.lr, cfg.weight_decay) for m in nets])
-            self.replay.append([Replay(capacity, cfg.max_experiences, 1 + h, P) for h in (GRASP, PLACE)])
+            self.replay.append([Replay(capacity, cfg.max_experiences, len(self.channels[h]), P) for h in (GRASP, PLACE)])
+
+    def _network(self, lv: int, h: int, generator: torch.Generator):
+        cfg, levels, cin = self.cfg, self.levels, len(self.channels[h])
+        if cfg.domain == "bottles":
+            samples = levels.levels[lv].samples if lv < levels.L else 0
+            return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator)
+        if self.lookahead:
+            return critic(cin, levels.image_px, cfg.width, generator)
+        return q_network(cin, levels.levels[lv].samples, levels.image_px, cfg.width, generator)
+
+    def observations(self, images: np.ndarray, rows: np.ndarray, h: int) -> np.ndarray:
+        """The input of network ``h`` for ``rows``: ``images[rows]`` at that network's channels."""
+        ch = self.channels[h]
+        if ch == tuple(range(len(ch))):
+            return images[rows, : len(ch)]
+        return images[np.ix_(rows, ch)]
 
     # ------------------------------------------------------------------ acting
     def epsilons(self) -> np.ndarray:
@@ -113,7 +129,7 @@ class Agent:
             for h in (GRASP, PLACE):
                 rows = np.flatnonzero(~explore & (hold == h))
                 if rows.size:
-                    q = self.q_values(level, h, world.images[rows, : 1 + h])
+                    q = self.q_values(level, h, self.observations(world.images, rows, h))
                     actions[rows] = q.argmax(axis=1)
             timers.add("act", t0)
             return actions, world.images
@@ -184,7 +200,7 @@ class Agent:
         for h in (GRASP, PLACE):
             rows = np.flatnonzero(hold == h)
             a = np.full(rows.size, -1, np.int64) if self.lookahead else actions[rows]
-            slots.append(self.replay[level][h].add(obs[rows, : 1 + h], a) if rows.size else rows)
+            slots.append(self.replay[level][h].add(self.observations(obs, rows, h), a) if rows.size else rows)
         return slots
 
     # ------------------------------------------------------------------ learning
@@ -194,14 +210,14 @@ class Agent:
         Returns ``(L, 2, 3)``: per network the mean minibatch MSE, the L2 term after the round and
         the number of minibatches.
         """
-        out = np.zeros((self.levels.L, 2, 3))
+        out = np.zeros((self.levels.n_levels, 2, 3))
         bs, cap = self.cfg.batch_size, self.cfg.steps_per_round
-        for lv in range(self.levels.L):
+        for lv in range(self.levels.n_levels):
             for h in (GRASP, PLACE):
                 t0 = time.perf_counter()
                 r, net, opt = self.replay[lv][h], self.nets[lv][h], self.opts[lv][h]
                 n = r.prune()
-                if n == 0:
+                if n == 0 or n < self.cfg.min_experiences:
                     continue
                 order = r.slots(rng.permutation(n))
                 batches = -(-n // bs)
@@ -243,6 +259,8 @@ class Agent:
         """
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
+        if self.levels.orientations:
+            raise ValueError("top-n sampling over orientation levels (bottles) is not built yet")
         h = int(world.holding[scene])
         q_min, q_max = Q_RANGE[h]
         foci = np.array([world.centre], np.float64)
@@ -269,7 +287,7 @@ class Agent:
     def state(self) -> dict[str, np.ndarray]:
         """Weights, Adam moments and experience lists as named numpy arrays (exact copies)."""
         out: dict[str, np.ndarray] = {}
-        for lv in range(self.levels.L):
+        for lv in range(self.levels.n_levels):
             for h in (GRASP, PLACE):
                 key = f"l{lv}h{h}"
                 for name, t in self.nets[lv][h].state_dict().items():
@@ -283,7 +301,7 @@ class Agent:
 
     def load_weights(self, state) -> None:
         """Network weights only (the ``net/...`` arrays of :meth:`state`, ``weights.npz`` or a checkpoint)."""
-        for lv in range(self.levels.L):
+        for lv in range(self.levels.n_levels):
             for h in (GRASP, PLACE):
                 net, key = self.nets[lv][h], f"l{lv}h{h}"
                 net.load_state_dict({name: torch.from_numpy(np.array(state[f"net/{key}/{name}"]))
@@ -291,7 +309,7 @@ class Agent:
 
     def load(self, state: dict[str, np.ndarray]) -> None:
         self.load_weights(state)
-        for lv in range(self.levels.L):
+        for lv in range(self.levels.n_levels):
             for h in (GRASP, PLACE):
                 key = f"l{lv}h{h}"
                 opt = self.opts[lv][h]

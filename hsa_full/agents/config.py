@@ -25,6 +25,10 @@ from ..levels import HSALevels
 from ..levels import preset as level_preset
 
 VARIANTS = ("standard", "lookahead")
+DOMAINS = ("upright", "bottles")
+"""``upright``: upright pegs on disks (:class:`hsa_full.world.Batch`); ``bottles``: bottles on coasters
+(:class:`hsa_full.bottles.world.BottlesBatch`)."""
+BOTTLE_LEVELS = ("bottles", "bottles404")
 PRECISIONS = ("float32", "bfloat16")
 WORLDS = ("default", "original")
 
@@ -33,6 +37,8 @@ WORLDS = ("default", "original")
 class TrainConfig:
     """One realization's agent and protocol (defaults: the published protocol, standard L = 3)."""
 
+    domain: str = "upright"
+    """The world: ``upright`` (pegs on disks) or ``bottles`` (bottles on coasters)."""
     variant: str = "standard"
     """``standard``: a Q-map CNN per level and e.e. status; ``lookahead``: a scalar critic scoring candidate images."""
     levels: str = "L123"
@@ -72,12 +78,21 @@ class TrainConfig:
     """Scenes acted in lockstep (one network call per level for all of them); epsilon is refreshed per batch."""
     checkpoint_every: int = 5
     """Rounds between checkpoints (weights, Adam, replay, generator states, records); ~4 GB with full 50k lists."""
+    min_experiences: int = 0
+    """A network with fewer experiences than this skips its training round (bottles: the authors' 2,000)."""
 
     def __post_init__(self) -> None:
+        if self.domain not in DOMAINS:
+            raise ValueError(f"domain must be one of {', '.join(DOMAINS)}, got {self.domain!r}")
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}")
         if self.levels not in LEVEL_PRESETS:
             raise ValueError(f"unknown HSA level preset {self.levels!r}; choose one of {', '.join(LEVEL_PRESETS)}")
+        allowed = BOTTLE_LEVELS if self.domain == "bottles" else tuple(p for p in LEVEL_PRESETS if p not in BOTTLE_LEVELS)
+        if self.levels not in allowed:
+            raise ValueError(f"level preset {self.levels!r} is not one of the {self.domain} domain's: {', '.join(allowed)}")
+        if self.domain == "bottles" and self.variant != "standard":
+            raise ValueError("the bottles domain runs standard HSA only (variant standard)")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.world not in WORLDS:
@@ -89,7 +104,7 @@ class TrainConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("steps_per_round", "greedy_from"):
+        for name in ("steps_per_round", "greedy_from", "min_experiences"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
@@ -109,6 +124,8 @@ class TrainConfig:
         self.world_config()  # raises on a bad world setting
         lv = self.hsa_levels()  # raises on a grid that does not match the levels
         for i, level in enumerate(lv.levels):
+            if self.domain == "bottles":
+                continue   # the bottles network has a conv head where the grid fits its 6 x 6 map, else a dense one
             if self.variant == "standard":
                 q_map_halvings(lv.image_px, level.samples, i)
             elif lv.image_px % 32:
@@ -135,9 +152,21 @@ class TrainConfig:
         return lv
 
     def world_config(self):
-        from ..config import WorldConfig
-        base = WorldConfig.original() if self.world == "original" else WorldConfig()
+        """The domain's world config (``WorldConfig`` or ``BottlesConfig``) with ``world_settings`` applied."""
+        if self.domain == "bottles":
+            from ..bottles.config import BottlesConfig as W
+        else:
+            from ..config import WorldConfig as W
+        base = W.original() if self.world == "original" else W()
         return base.with_settings(self.world_settings)
+
+    def make_world(self):
+        """A batch of ``n_scenes`` scenes of the domain (the trainer's world)."""
+        if self.domain == "bottles":
+            from ..bottles.world import BottlesBatch as B
+        else:
+            from ..world import Batch as B
+        return B(self.n_scenes, self.hsa_levels(), self.world_config())
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -197,17 +226,55 @@ dependence on its image by episode 1,500 and never recovered; lr 1e-4, or no L2,
 """
 
 
-def preset(name: str, **changes) -> TrainConfig:
-    """A named protocol; ``changes`` replace fields (``levels``, ``variant``, ...).
+BOTTLES_PAPER = dict(domain="bottles", levels="bottles", image_px=48, n_episodes=200_000, greedy_from=190_000,
+                     train_every=1_000, max_experiences=50_000, weight_decay=0.0, eps_min=0.03,
+                     min_experiences=2_000)
+"""The authors' bottles protocol (docs/bottles.md): 200,000 episodes, the last 10,000 greedy, a round of one
+epoch every 1,000, lists of 50,000, Adam 1e-4 without weight decay, epsilon floor 0.03, networks with
+fewer than 2,000 experiences skip a round."""
+
+BOTTLES_CPU_CHANGES = {
+    "n_episodes": "60,000 instead of 200,000: the 2-hour budget per realization on two cores",
+    "greedy_from": "57,000: the last 3,000 episodes greedy (paper: 10,000; the same 5 %)",
+    "train_every": "250 instead of 1,000: rounds 4x as often, as the upright cpu preset",
+    "max_experiences": "25,000 instead of 50,000: epsilon = 1 - |list| / max reaches its floor after ~6,000 "
+                       "episodes instead of ~12,500 (a random grasp succeeds about once in 400 tries)",
+    "steps_per_round": "79 minibatches of 64 per network per round instead of a full epoch (upright cpu preset)",
+    "min_experiences": "500 = train_every * tmax / 2, the authors' rule for their 2,000 at train_every 1,000",
+    "precision": "bfloat16 autocast (AMX on this CPU), float32 output layer and Adam",
+    "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
+    "checkpoint_every": "10 rounds (2,500 episodes) instead of 5",
+}
+"""Every field in which the bottles ``cpu`` preset differs from the bottles ``paper`` preset, with the reason."""
+
+
+def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
+    """A named protocol of a domain; ``changes`` replace fields (``levels``, ``variant``, ...).
 
     For ``variant="lookahead"`` the defaults follow the original's lookahead files: the
     ``lookahead`` level preset and L2 1.5e-4.
 
     >>> preset("paper", variant="lookahead").weight_decay
     0.00015
+    >>> preset("paper", domain="bottles").n_episodes, preset("cpu", domain="bottles").levels
+    (200000, 'bottles')
     """
     if name not in PRESET_NAMES:
         raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESET_NAMES)}")
+    if domain not in DOMAINS:
+        raise ValueError(f"unknown domain {domain!r}; choose one of {', '.join(DOMAINS)}")
+    if domain == "bottles":
+        base = dict(BOTTLES_PAPER)
+        if name == "cpu":
+            base.update(n_episodes=60_000, greedy_from=57_000, train_every=250, max_experiences=25_000,
+                        steps_per_round=79, min_experiences=500, precision="bfloat16", n_scenes=50,
+                        checkpoint_every=10)
+        elif name == "tiny":
+            base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
+                        batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1, min_experiences=0,
+                        world_settings=("set_size=8",))
+        base.update(changes)
+        return TrainConfig(**base)
     base: dict = {}
     if changes.get("variant") == "lookahead":
         base.update(levels="lookahead", weight_decay=1.5e-4)

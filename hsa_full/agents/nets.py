@@ -119,6 +119,50 @@ def critic(in_channels: int, image_px: int = 64, width: float = 1.0,
     return nn.Sequential(*layers)
 
 
+class OutputLinear(nn.Linear):
+    """A dense output layer, always in float32 (see :class:`OutputConv2d`); Glorot-uniform, zero bias."""
+
+    def __init__(self, cin: int, cout: int, generator: torch.Generator | None = None):
+        super().__init__(cin, cout)
+        nn.init.xavier_uniform_(self.weight, generator=generator)
+        nn.init.zeros_(self.bias)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        with torch.autocast(device_type=x.device.type, enabled=False):
+            return super().forward(x.reshape(x.shape[0], -1).float())
+
+
+BOTTLE_LAYERS = ((8, 2), (4, 2), (3, 2))
+"""The bottles network's conv tower (kernel, stride), 64 channels each, ReLU (paper's CNN table)."""
+
+
+def bottles_network(in_channels: int, outputs: int, samples: int = 0, image_px: int = 48, width: float = 1.0,
+                    generator: torch.Generator | None = None) -> nn.Sequential:
+    """The bottles CNN of one level: three strided convolutions, then the level's head.
+
+    A position level whose ``samples`` per axis equal the tower's map size (6 for 48-pixel images)
+    ends in a 2x2 convolution to ``samples`` channels, the ``(B, n, n, n)`` map of the paper's table;
+    any other level (an orientation level, or the 4-per-axis levels of ``bottles404``) ends in a
+    dense layer from the flattened map to ``outputs`` values.
+
+    >>> import torch
+    >>> net = bottles_network(2, 216, samples=6)
+    >>> net(torch.zeros(1, 2, 48, 48)).shape, parameter_count(net), parameter_count(bottles_network(2, 60))
+    (torch.Size([1, 6, 6, 6]), 112326, 249084)
+    """
+    c, px = in_channels, image_px
+    ch = max(1, round(64 * width))
+    layers: list[nn.Module] = []
+    for k, st in BOTTLE_LAYERS:
+        layers += [SameConv2d(c, ch, k, st, generator), nn.ReLU()]
+        c, px = ch, math.ceil(px / st)
+    if samples and samples == px and samples ** 3 == outputs:
+        layers += [OutputConv2d(c, samples, 2, 1, generator), _ChannelsLast()]
+    else:
+        layers.append(OutputLinear(c * px * px, outputs, generator))
+    return nn.Sequential(*layers)
+
+
 def parameter_count(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters())
 
@@ -132,14 +176,16 @@ def macs(net: nn.Module, in_channels: int, image_px: int = 64) -> int:
             y = m(x)
             if isinstance(m, nn.Conv2d):
                 total += y.numel() * m.in_channels * m.kernel_size[0] * m.kernel_size[1]
+            elif isinstance(m, nn.Linear):
+                total += y.numel() * m.in_features
             x = y
     return total
 
 
 def kernels_and_biases(net: nn.Module) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
-    """Conv kernels (the L2 penalty applies) and biases (exempt), as in Keras ``kernel_regularizer``."""
-    kern = [m.weight for m in net.modules() if isinstance(m, nn.Conv2d)]
-    bias = [m.bias for m in net.modules() if isinstance(m, nn.Conv2d)]
+    """Conv and dense kernels (the L2 penalty applies) and biases (exempt), as in Keras ``kernel_regularizer``."""
+    kern = [m.weight for m in net.modules() if isinstance(m, (nn.Conv2d, nn.Linear))]
+    bias = [m.bias for m in net.modules() if isinstance(m, (nn.Conv2d, nn.Linear))]
     return kern, bias
 
 

@@ -32,7 +32,6 @@ from typing import Callable
 import numpy as np
 import torch
 
-from ..world import Batch
 from .agent import GRASP, PLACE, Agent, Timers
 from .config import TrainConfig
 from .nets import resolve_device
@@ -47,7 +46,7 @@ class Trainer:
         """``seed``: an int, a list of ints or a ``numpy.random.SeedSequence`` (the runner's)."""
         self.cfg = cfg
         self.levels = cfg.hsa_levels()
-        self.world = Batch(cfg.n_scenes, self.levels, cfg.world_config())
+        self.world = cfg.make_world()
         self.tmax = self.world.world.tmax
         self.device = resolve_device(device)
         root = (np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key)  # a copy: spawn() counts children
@@ -55,14 +54,15 @@ class Trainer:
         streams = root.spawn(len(SEED_STREAMS))
         self.rng = {name: np.random.default_rng(s) for name, s in zip(SEED_STREAMS[:3], streams[:3])}
         g = torch.Generator().manual_seed(int(streams[3].generate_state(1, np.uint64)[0] >> 1))
-        self.agent = Agent(cfg, self.levels, self.tmax, self.device, g)
-        N, R, L = cfg.n_episodes, cfg.rounds, self.levels.L
+        self.agent = Agent(cfg, self.levels, self.tmax, self.device, g, channels=self.world.channels)
+        N, R, L = cfg.n_episodes, cfg.rounds, self.levels.n_levels
         self.records = {
             "episode_return": np.zeros(N, np.float32),
             "episode_placed": np.zeros(N, np.int8),
             "episode_time": np.zeros(N, np.float32),
             "step_epsilon": np.zeros((N, self.tmax), np.float32),
             "database_size": np.zeros(N, np.int64),
+            **({"episode_grasped": np.zeros(N, np.int8)} if hasattr(self.world, "grasped") else {}),
             "loss": np.zeros((R, L, 2), np.float64),
             "l2": np.zeros((R, L, 2), np.float64),
             "batches": np.zeros((R, L, 2), np.int64),
@@ -90,7 +90,7 @@ class Trainer:
     def play(self) -> None:
         """Play ``n_scenes`` episodes in lockstep (no training round); their experiences join the lists."""
         cfg, w, ag, tm = self.cfg, self.world, self.agent, self.timers
-        B, L, e0 = cfg.n_scenes, self.levels.L, self.episode
+        B, L, e0 = cfg.n_scenes, self.levels.n_levels, self.episode
         start = time.perf_counter()
         eps = np.zeros((L, 2)) if e0 >= cfg.greedy_from else ag.epsilons()
         db_before = sum(len(r) for lv in ag.replay for r in lv)
@@ -105,7 +105,9 @@ class Trainer:
             stage = []
             for lv in range(L):
                 u = rng.random(B)
-                random_actions = rng.integers(0, self.levels.n_cells(lv), B)
+                counts = w.n_actions(lv)
+                random_actions = (rng.integers(0, counts[0], B) if counts[0] == counts[1]
+                                  else rng.integers(0, np.array(counts)[hold]))
                 explore = u < eps[lv, hold]
                 actions, obs = ag.decide(w, explore, random_actions, tm)
                 t0 = time.perf_counter()
@@ -126,6 +128,8 @@ class Trainer:
         sl = slice(e0, e0 + B)
         rec["episode_return"][sl] = ret
         rec["episode_placed"][sl] = w.placed()
+        if "episode_grasped" in rec:
+            rec["episode_grasped"][sl] = w.grasped
         rec["step_epsilon"][sl] = step_eps
         rec["database_size"][sl] = db_before + self.tmax * L * np.arange(1, B + 1)
         rec["episode_time"][sl] = (time.perf_counter() - start) / B

@@ -1,0 +1,114 @@
+"""A scripted expert for bottles on coasters, reading the true scene (not the images).
+
+At the first decision of each overt stage it plans a hand pose - grasp: for each unplaced bottle in
+slot order, a few poses across its body (a lying bottle: hand x along its axis at 30-60 % of its
+length, the fingers' tips just above the table; an upright one: from above, the palm just over its
+top) - and keeps the first whose **lattice point** (the pose HSA can reach: nearest cell at each
+level, nearest angle) passes the world's own grasp test and is not too low; place: the first
+unoccupied coaster and place rotation that stand the bottle upright, origin over the coaster's
+centre, bottom 4 mm above its top, checked at the lattice point by the world's place test.  Each
+level then takes the cell nearest the plan.  It is an upper reference for learners, the pictures'
+selected cells, and an end-to-end test that the world's rules can be met from its action lattice.
+
+>>> import numpy as np
+>>> from hsa_full.bottles.world import BottlesBatch
+>>> from hsa_full.bottles.config import BottlesConfig
+>>> w = BottlesBatch(4, world=BottlesConfig(set_size=16)); w.reset(np.random.default_rng(3))
+>>> ex = Expert(w)
+>>> while not w.done.all():
+...     _ = w.step(ex.actions())
+>>> bool((w.placed() >= 1).all())
+True
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..expert import descend
+from . import hand
+from .world import PLACE_ROTATIONS, BottlesBatch
+
+
+def nearest_angle(angles: np.ndarray, theta: float) -> int:
+    """Index of the grasp angle nearest ``theta``, angles taken modulo 180 degrees (a two-finger grasp's symmetry)."""
+    d = (theta - angles + math.pi / 2) % math.pi - math.pi / 2
+    return int(np.argmin(np.abs(d)))
+
+
+class Expert:
+    """Plans per scene and overt stage, then descends the levels (module doc)."""
+
+    def __init__(self, world: BottlesBatch):
+        self.w = world
+        self.plans: dict[int, tuple[int, np.ndarray, int] | None] = {}
+
+    def _lattice(self, target) -> tuple[list[int], np.ndarray]:
+        return descend(self.w.levels, target)
+
+    def _grasp_plan(self, b: int):
+        w = self.w
+        s, o = w.scenes, w.objects
+        for k in range(w.world.n_bottles):
+            if not s["present"][b, k] or s["link"][b, k] >= 0:
+                continue
+            Ro, po = s["rot"][b, k], s["pos"][b, k]
+            bb = o.bbox[s["obj"][b, k]]
+            a = Ro[:, 2]
+            cands = []
+            if a[2] > math.cos(math.radians(3)):
+                top = po[2] + bb[2, 1]
+                for dz in (0.0, 0.004, 0.008):
+                    for theta in (0.0, math.pi / 4, -math.pi / 4, math.pi / 2 - 0.01):
+                        cands.append((np.array([po[0], po[1], top - 0.0375 + 0.002 + dz]), theta))
+            else:
+                theta = math.atan2(a[1], a[0])
+                for f in (0.4, 0.3, 0.5, 0.6):
+                    q = po + (bb[2, 0] + f * (bb[2, 1] - bb[2, 0])) * a
+                    for cz in (max(q[2] + 0.005, w.world.table_z + 0.0395), q[2] + 0.015):
+                        cands.append((np.array([q[0], q[1], cz]), theta))
+            for c, theta in cands:
+                _, cl = self._lattice(c)
+                ia = nearest_angle(w.angles, theta)
+                if w.grasp_check(b, hand.rz(float(w.angles[ia])), cl) == k and not w.too_low(b, k, cl):
+                    return cl, ia
+        return None
+
+    def _place_plan(self, b: int):
+        w = self.w
+        s, o = w.scenes, w.objects
+        k = int(w.held[b])
+        zmin = o.bbox[s["obj"][b, k], 2, 0]
+        for j in range(w.world.n_bottles, w.world.n_bottles + w.world.n_coasters):
+            if not s["present"][b, j] or s["link"][b, j] >= 0:
+                continue
+            top = s["pos"][b, j, 2] + o.bbox[s["obj"][b, j], 2, 1]
+            target = np.array([s["pos"][b, j, 0], s["pos"][b, j, 1], top + 0.004 - zmin])
+            for r, Rp in enumerate(PLACE_ROTATIONS):
+                if (Rp @ w.grip_rot[b])[2, 2] < math.cos(math.radians(w.world.place_angle_deg)):
+                    continue
+                _, cl = self._lattice(target - Rp @ w.grip_pos[b])
+                if w.place_check(b, Rp, cl)[0] == j:
+                    return cl, r
+        return None
+
+    def actions(self) -> np.ndarray:
+        """One action per scene for the current decision (random-free; 0 where no plan exists)."""
+        w = self.w
+        out = np.zeros(w.n_scenes, np.int64)
+        for b in range(w.n_scenes):
+            if w.done[b]:
+                continue
+            lv = int(w.level[b])
+            if lv == 0:
+                self.plans[b] = self._place_plan(b) if w.holding[b] else self._grasp_plan(b)
+            plan = self.plans.get(b)
+            if plan is None:
+                continue
+            target, orient = plan
+            if lv < w.levels.L:
+                out[b] = w.levels.index_of(lv, target - w.focus[b])
+            else:
+                out[b] = orient
+        return out

@@ -1,0 +1,160 @@
+"""The bottles figure and table scripts read saved runs only: synthetic realization folders, laid out
+as ``hsa train bottles`` writes them, stand in for training."""
+import json
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import analysis.results as results
+from analysis.results import prepare_results_dir, write_json, write_parquet
+from analysis.runner import FINISHED
+from hsa_full.agents.config import preset
+from paper_figs import bottles_curves, bottles_table
+
+N, GREEDY, UNFINISHED = 3000, 2500, 1500
+PLAIN, CLUTTER = "standard-bottles-cpu", "standard-bottles-n_clutter3-cpu"
+
+
+def _realization(runs, variant, r, clutter, episodes, finished, rng):
+    cfg = preset("cpu", domain="bottles", n_episodes=N, greedy_from=GREEDY,
+                 world_settings=("n_clutter=3",) if clutter else ())
+    d = runs / variant / f"r{r:04d}"
+    write_json(d / "task.json", {"config": cfg.to_dict(), "device": "cpu", "threads": 1, "seed": r})
+    p = np.clip(np.arange(episodes) / N, 0.05, 0.9)
+    grasped = rng.binomial(2, p).astype(np.int8)
+    placed = rng.binomial(grasped, 0.7).astype(np.int8)
+    ep = pd.DataFrame({"episode": np.arange(episodes, dtype=np.int64), "return": (grasped + placed).astype(np.float32),
+                       "placed": placed, "grasped": grasped, "seconds": np.full(episodes, 0.1, np.float32),
+                       "database_size": np.arange(episodes, dtype=np.int64) * 4})
+    for t in range(4):
+        ep[f"epsilon_t{t}"] = np.float32(0.5)
+    write_parquet(d / "episodes.parquet", ep)
+    wall = float(rng.uniform(3000, 9000))
+    timers = {"act": 0.05 * wall, "sense": 0.1 * wall, "world": 0.15 * wall, "replay": 0.02 * wall,
+              "train": 0.6 * wall, "train_l1_grasp": 0.1 * wall, "checkpoint": 0.03 * wall, "wall": wall}
+    write_json(d / "summary.json", {"complete": finished, "episodes_done": episodes, "timers_s": timers,
+                                    "wall_s": round(wall, 1), "device": "cpu", "torch_threads": 1,
+                                    "load_average_1min": [float(x) for x in rng.uniform(1, 3, 4).round(2)]})
+    if finished:
+        write_json(d / FINISHED, {"task": {"variant": variant, "realization": r}, "config": {"train": cfg.to_dict()}})
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = prepare_results_dir(tmp_path_factory.mktemp("bottles") / "runs")
+    rng = np.random.default_rng(0)
+    for r in range(2):
+        _realization(out, PLAIN, r, False, N, True, rng)
+    _realization(out, CLUTTER, 0, True, N, True, rng)
+    _realization(out, CLUTTER, 1, True, UNFINISHED, False, rng)
+    return out
+
+
+def _greedy(runs, variant, r):
+    ep = pd.read_parquet(runs / variant / f"r{r:04d}" / "episodes.parquet")
+    g = ep[ep["episode"] >= GREEDY]
+    return {m: float(g[m].astype(float).mean()) for m in ("grasped", "placed", "return")}
+
+
+@pytest.fixture
+def written(monkeypatch):
+    """Paths written through the atomic writer."""
+    paths = []
+    real = results.write_bytes
+    monkeypatch.setattr(results, "write_bytes", lambda p, data: paths.append(p.name) or real(p, data))
+    return paths
+
+
+def test_curves_draw_both_panels_and_print_greedy_means(runs, tmp_path, capsys, written):
+    r = bottles_curves.make(runs, tmp_path)
+    assert r["files"] == ["bottles_curves.png", "bottles_curves.pdf"] and written == r["files"]
+    assert all((tmp_path / f).stat().st_size > 1000 for f in r["files"])
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    out = capsys.readouterr().out
+    g = _greedy(runs, PLAIN, 1)
+    assert (f"r0001: greedy episodes 2,500-2,999 (500): grasped {g['grasped']:.3f}, placed {g['placed']:.3f}, "
+            f"return {g['return']:.3f}") in out
+    both = [_greedy(runs, PLAIN, i)["placed"] for i in range(2)]
+    assert f"placed {np.mean(both):.3f} +- {np.std(both, ddof=1):.3f}" in out
+    assert "clutter (standard-bottles-n_clutter3-cpu): 1 finished (r0000); unfinished: r0001 at 1,500 of 3,000 episodes" in out
+    assert bottles_curves.main([str(runs), "--out", str(tmp_path), "--segment", "500"]) == 0
+
+
+def test_table_numbers_equal_the_parquet_files(runs, tmp_path, written):
+    r = bottles_table.make(runs, tmp_path)
+    assert sorted(written) == ["bottles_table.json", "bottles_table.md"]
+    saved = json.loads((tmp_path / "bottles_table.json").read_text())
+    plain, clutter = saved["configurations"]["no clutter"], saved["configurations"]["clutter"]
+    assert (plain["finished"], plain["realizations"], clutter["finished"], clutter["realizations"]) == (2, 2, 1, 2)
+    assert plain["n_clutter"] == [0] and clutter["n_clutter"] == [3]
+    for m in ("grasped", "placed", "return"):
+        per = [_greedy(runs, PLAIN, i)[m] for i in range(2)]
+        assert [x["greedy"][m] for x in plain["runs"]] == pytest.approx(per)
+        assert plain["greedy"][m]["mean"] == pytest.approx(np.mean(per))
+        assert plain["greedy"][m]["std"] == pytest.approx(np.std(per, ddof=1))
+        assert clutter["greedy"][m] == {"n": 1, "mean": pytest.approx(_greedy(runs, CLUTTER, 0)[m]), "std": None}
+    for variant, x in [(PLAIN, x) for x in plain["runs"]] + [(CLUTTER, x) for x in clutter["runs"]]:
+        s = json.loads((runs / variant / x["run"] / "summary.json").read_text())
+        t = s["timers_s"]
+        assert x["wall_s"] == s["wall_s"] and x["load_1min"][:2] == [min(s["load_average_1min"]), max(s["load_average_1min"])]
+        assert x["fractions"]["train"] == pytest.approx(t["train"] / t["wall"])
+        assert x["fractions"]["other"] == pytest.approx(1 - sum(t[k] for k in bottles_curves.TIMERS) / t["wall"])
+    hours = [x["wall_s"] / 3600 for x in plain["runs"]]
+    assert plain["hours"]["mean"] == pytest.approx(np.mean(hours))
+    a = saved["actions"]
+    assert (a["used_grasp"], a["used_place"], a["needed_grasp"], a["dqn"]) == (708, 651, 404, 53_084_160)
+    md = (tmp_path / "bottles_table.md").read_text()
+    g = clutter["greedy"]["placed"]["mean"]
+    assert f"| placed, trained and tested in clutter (greedy phase) | {g:.3f} (one realization) | 1.55 |" in md
+    assert "| no clutter | clutter | not run yet | - | - | not run yet | - | 1.24 | --cross |" in md
+    assert "| realizations finished | 2 of 2 | 1 of 2 |" in md and "r0001 at 1,500 of 3,000 episodes" in md
+    assert f"| {np.mean(hours):.2f} +- {np.std(hours, ddof=1):.2f} |" in md.replace("| wall hours per realization ", "")
+    assert r["paper"]["hours_per_realization"]["value"] == 8.12 and "8.12 (i7 + GTX 1080, 200,000 episodes)" in md
+
+
+def test_cross_test_file_is_tabulated_beside_the_paper(runs, tmp_path):
+    recs = [{"trained": "no clutter", "tested": "clutter", "realization": i, "placed_mean": p, "grasped_mean": 1.5,
+             "return_mean": 2.0, "episodes": 200} for i, p in ((0, 1.1), (1, 1.3))]
+    recs.append({"trained": "no clutter", "tested": "novel family", "realization": 0, "placed_mean": 0.9,
+                 "grasped_mean": 1.2, "return_mean": 1.8, "episodes": 200})
+    f = tmp_path / "cross.json"
+    f.write_text(json.dumps(recs))
+    assert bottles_table.main([str(runs), "--out", str(tmp_path), "--cross", str(f)]) == 0
+    md = (tmp_path / "bottles_table.md").read_text()
+    sd = np.std([1.1, 1.3], ddof=1)
+    assert f"| no clutter | clutter | 0, 1 | 200, 200 | 1.500 +- 0.000 | 1.200 +- {sd:.3f} | 2.000 +- 0.000 | 1.24 | --cross |" in md
+    assert "| no clutter | novel family | 0 | 200 | 1.200 (one realization) | 0.900 (one realization)" in md
+    assert f"| placed, trained without clutter, tested in clutter | 1.200 +- {sd:.3f} | 1.24 |" in md
+    f.write_text(json.dumps([{**recs[0], "tested": "moon"}]))
+    with pytest.raises(ValueError, match="cross.json: record 0"):
+        bottles_table.make(runs, tmp_path, cross=f)
+
+
+def test_a_missing_configuration_is_named_not_crashed(runs, tmp_path, capsys):
+    partial = tmp_path / "partial"
+    shutil.copytree(runs / PLAIN, partial / PLAIN)
+    bottles_curves.make(partial, tmp_path)
+    out = capsys.readouterr().out
+    assert f"clutter return: not drawn: no realizations of {CLUTTER} in {partial}" in out
+    bottles_table.make(partial, tmp_path)
+    md = (tmp_path / "bottles_table.md").read_text()
+    assert "| realizations finished | 2 of 2 | not run yet |" in md and f"- clutter: no realizations of {CLUTTER}" in md
+
+
+def test_nothing_to_read_and_broken_folders_give_one_line(runs, tmp_path, capsys):
+    for mod in (bottles_curves, bottles_table):
+        assert mod.main([str(tmp_path / "nothing")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and ("no finished realization" in err or "no realizations" in err)
+    broken = tmp_path / "broken"
+    shutil.copytree(runs, broken)
+    bad = broken / PLAIN / "r0001" / "summary.json"
+    bad.write_text('{"complete": tru')
+    for mod in (bottles_curves, bottles_table):
+        with pytest.raises(ValueError, match="summary.json is not JSON"):
+            mod.make(broken, tmp_path)
+        assert mod.main([str(broken), "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and str(bad) in err
