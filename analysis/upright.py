@@ -162,24 +162,13 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     return _load_summary(d)
 
 
-def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> dict:
-    """Greedy return of a realization's networks on ``scenes`` fresh scenes drawn from ``seed``.
+def load_trained(folder, seed: int = 0, world_settings=None):
+    """A greedy :class:`~hsa_full.agents.train.Trainer` holding a realization folder's trained weights.
 
-    ``world_settings`` (``FIELD=VALUE`` strings) replaces the run's world settings: the clutter
-    cross-test plays networks trained without clutter in clutter (``["n_clutter=3"]``), the
-    novel-object test plays them on a held-out bottle family (``["families=flask"]``).
-
-    Uses the checkpoint while the run is going (so progress can be judged mid-run on the same
-    scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
-    Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.
-
-    >>> import tempfile, pathlib
-    >>> from hsa_full.agents.config import preset
-    >>> d = pathlib.Path(tempfile.mkdtemp()) / "r0000"
-    >>> _ = train_realization(preset("tiny", n_episodes=8, greedy_from=8), 0, d)
-    >>> r = evaluate(d, scenes=8)
-    >>> r["scenes"], r["weights"], 0 <= r["greedy_return_mean"] <= 4
-    (8, 'weights.npz', True)
+    Returns ``(cfg, trainer, weights file name, trained episodes)``: ``cfg`` is the folder's config
+    with ``world_settings`` (``FIELD=VALUE`` strings) replacing its world settings; the trainer plays
+    one batch of ``n_scenes`` greedy episodes per ``play()`` (epsilon 0 from episode 0) and has the
+    weights of ``checkpoint.npz`` while the run is going, of ``weights.npz`` once it is complete.
     """
     from hsa_full.agents.config import TrainConfig
     from hsa_full.agents.train import Trainer
@@ -203,6 +192,30 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
         else:
             episode = cfg.n_episodes
             tr.agent.load_weights(z)
+    return cfg, tr, name, episode
+
+
+def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> dict:
+    """Greedy return of a realization's networks on ``scenes`` fresh scenes drawn from ``seed``.
+
+    ``world_settings`` (``FIELD=VALUE`` strings) replaces the run's world settings: the clutter
+    cross-test plays networks trained without clutter in clutter (``["n_clutter=3"]``), the
+    novel-object test plays them on a held-out bottle family (``["families=flask"]``).
+
+    Uses the checkpoint while the run is going (so progress can be judged mid-run on the same
+    scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
+    Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.
+
+    >>> import tempfile, pathlib
+    >>> from hsa_full.agents.config import preset
+    >>> d = pathlib.Path(tempfile.mkdtemp()) / "r0000"
+    >>> _ = train_realization(preset("tiny", n_episodes=8, greedy_from=8), 0, d)
+    >>> r = evaluate(d, scenes=8)
+    >>> r["scenes"], r["weights"], 0 <= r["greedy_return_mean"] <= 4
+    (8, 'weights.npz', True)
+    """
+    cfg, tr, name, episode = load_trained(folder, seed, world_settings)
+    d, B = Path(folder), cfg.n_scenes
     returns, placed, grasped = [], [], []
     while len(returns) * B < scenes:
         tr.episode = 0

@@ -72,9 +72,9 @@ def read_cross(path: Path) -> list[dict]:
         raise ValueError(f"{path}: expected a JSON list of cross-test records, got {type(recs).__name__}")
     out, seen = [], set()
     for i, r in enumerate(recs):
-        if not isinstance(r, dict) or set(r) != set(_FIELDS):
+        if not isinstance(r, dict) or not set(_FIELDS) <= set(r):
             keys = sorted(r) if isinstance(r, dict) else type(r).__name__
-            raise ValueError(f"{path}: record {i} must have exactly the keys {', '.join(_FIELDS)}; got {keys}")
+            raise ValueError(f"{path}: record {i} must have the keys {', '.join(_FIELDS)}; got {keys}")
         for k, kind in _FIELDS.items():
             ok = isinstance(r[k], kind) and not isinstance(r[k], bool) if kind is not float else \
                 isinstance(r[k], (int, float)) and not isinstance(r[k], bool)

@@ -158,3 +158,24 @@ def test_nothing_to_read_and_broken_folders_give_one_line(runs, tmp_path, capsys
         assert mod.main([str(broken), "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and str(bad) in err
+
+
+def test_cross_test_records_feed_the_table(tmp_path):
+    """bottles_cross plays each finished realization greedily in its world, in clutter and on the novel family."""
+    import torch
+
+    from analysis.upright import train_realization
+    from hsa_full.agents.config import preset
+    from paper_figs import bottles_cross, bottles_table
+    torch.set_num_threads(1)
+    cfg = preset("tiny", domain="bottles", n_episodes=8, greedy_from=8)
+    train_realization(cfg, 0, tmp_path / "runs" / "standard-bottles-t" / "r0000")
+    (tmp_path / "runs" / "standard-bottles-t" / "r0000" / "config.json").write_text("{}")   # the runner's marker
+    recs = bottles_cross.cross(tmp_path / "runs", preset="t", scenes=4)
+    assert [r["tested"] for r in recs] == ["no clutter", "clutter", "novel family"]
+    assert recs[1]["world_settings"] == ["set_size=8", "n_clutter=3"]
+    assert recs[2]["world_settings"] == ["set_size=8", "families=flask"]
+    assert all(r["episodes"] == 4 and r["trained"] == "no clutter" for r in recs)
+    path = tmp_path / "cross.json"
+    path.write_text(json.dumps(recs))
+    assert bottles_table.read_cross(path)[0]["placed_mean"] == recs[0]["placed_mean"]

@@ -241,14 +241,41 @@ class Agent:
         return out
 
     # ------------------------------------------------------------------ top-n sampling
-    @torch.inference_mode()
-    def top_n(self, world, scene: int, n: int) -> list[tuple[np.ndarray, float, tuple[int, ...]]]:
-        """The ``n`` best e.e. positions of ``scene``'s current overt stage by the paper's p_L.
+    def _focus_inputs(self, world, scene: int, foci: np.ndarray, z, h: int) -> np.ndarray:
+        """Network ``h``'s inputs ``(k, len(channels[h]), P, P)`` for crops ``z`` of ``scene`` at ``foci (k, 3)``.
 
-        ``p_0 = 1`` and ``p_l = p_{l-1} (Q_l - Q_min) / (Q_max - Q_min)`` (clipped to [0, 1]; grasp
-        Q in [-1, 1], place Q in [0, 1]).  Level 1 keeps its ``n`` best cells; each later level
-        evaluates the ``n`` kept foci as one batch and keeps the ``n`` best (parent, cell) pairs.
-        Returns ``[(position (3,), p_L, action indices), ...]``, best first.
+        Channel 0 is the crop rendered at each focus; any other channel is copied from the scene's
+        ``world.images`` (the hand-contents image, the time plane), as :meth:`observations` selects them.
+        """
+        ch = self.channels[h]
+        imgs = world.render(np.full(foci.shape[0], scene, np.int64), foci, z)
+        x = np.empty((foci.shape[0], len(ch)) + imgs.shape[1:], np.float32)
+        for i, c in enumerate(ch):
+            x[:, i] = imgs if c == 0 else world.images[scene, c]
+        return x
+
+    @torch.inference_mode()
+    def top_n(self, world, scene: int, n: int, rank: str = "p") -> list[tuple]:
+        """The ``n`` best e.e. poses of ``scene``'s current overt stage, best first.
+
+        ``p_0 = 1`` and ``p_l = p_{l-1} clip((Q_l - Q_min) / (Q_max - Q_min), 0, 1)`` with
+        :data:`Q_RANGE` (grasp Q in [-1, 1], place Q in [0, 1]).  Level 1 evaluates one image at
+        ``T_s^1``; each later level evaluates the kept foci as one batch (a crop at each focus, plus
+        the scene's other channels of ``world.images`` where the network sees them) and keeps ``n``
+        (parent, child) pairs: the ``n`` best by ``p_l`` for ``rank="p"`` (the paper), the ``n`` best by
+        the level's raw ``Q_l`` for ``rank="q"`` (the authors' code; its list is then ordered by ``Q_L``,
+        not by ``p_L``).  Orientation levels (bottles: 60 grasp angles or 3 place rotations) follow
+        the position levels; their crop ``z`` is centred on the e.e. position.
+
+        Returns, best first by the ranking:
+
+        * upright pegs (position levels only): ``[(position (3,), p_L, action indices), ...]``;
+        * with an orientation level (bottles): ``[(position (3,), orientation index, p_L, action
+          indices), ...]``, the orientation index (an index of ``world.angles`` for a grasp, of
+          ``PLACE_ROTATIONS`` for a place) being the last action index.
+
+        ``position`` is ``levels.leaf_position`` of the position-level indices.  Fewer than ``n``
+        entries come back only when a stage has fewer than ``n`` leaves.
 
         >>> from hsa_full.agents.config import preset
         >>> from hsa_full.agents.train import Trainer
@@ -259,29 +286,37 @@ class Agent:
         """
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
-        if self.levels.orientations:
-            raise ValueError("top-n sampling over orientation levels (bottles) is not built yet")
+        if rank not in ("p", "q"):
+            raise ValueError(f"rank must be 'p' (the paper's p_l) or 'q' (raw Q_l, the authors' code), got {rank!r}")
+        L, n_orient = self.levels.L, len(self.levels.orientations)
+        if n_orient > 1:
+            raise ValueError(f"top-n sampling handles at most one orientation level, got {n_orient}")
         h = int(world.holding[scene])
         q_min, q_max = Q_RANGE[h]
         foci = np.array([world.centre], np.float64)
         p = np.ones(1)
+        orient = None
         paths: list[tuple[int, ...]] = [()]
         timers = Timers()
-        for lv in range(self.levels.L):
-            rows = np.full(foci.shape[0], scene, np.int64)
-            if self.lookahead:
+        for lv in range(self.levels.n_levels):
+            if self.lookahead and lv < L:
+                rows = np.full(foci.shape[0], scene, np.int64)
                 q, _ = self._score_candidates(world, rows, lv, h, timers, foci=foci)
             else:
-                imgs = world.render(rows, foci, self.levels.levels[lv].z)
-                x = np.stack([imgs] + ([np.repeat(world.images[scene, 1][None], rows.size, 0)] if h else []), 1)
-                q = self.q_values(lv, h, x)
+                z = self.levels.levels[lv].z if lv < L else self.levels.orientations[lv - L].z
+                q = self.q_values(lv, h, self._focus_inputs(world, scene, foci, z, h))
             score = p[:, None] * np.clip((q - q_min) / (q_max - q_min), 0.0, 1.0)
-            flat = np.argsort(-score, axis=None, kind="stable")[:n]
-            parent, cell = np.unravel_index(flat, score.shape)
+            flat = np.argsort(-(score if rank == "p" else q), axis=None, kind="stable")[:n]
+            parent, child = np.unravel_index(flat, score.shape)
             p = score.reshape(-1)[flat]
-            foci = foci[parent] + self.levels.offsets(lv)[cell]
-            paths = [paths[a] + (int(c),) for a, c in zip(parent, cell)]
-        return [(foci[i], float(p[i]), paths[i]) for i in range(foci.shape[0])]
+            if lv < L:
+                foci = foci[parent] + self.levels.offsets(lv)[child]
+            else:
+                foci, orient = foci[parent], child
+            paths = [paths[a] + (int(c),) for a, c in zip(parent, child)]
+        if orient is None:
+            return [(foci[i], float(p[i]), paths[i]) for i in range(foci.shape[0])]
+        return [(foci[i], int(orient[i]), float(p[i]), paths[i]) for i in range(foci.shape[0])]
 
     # ------------------------------------------------------------------ checkpoints
     def state(self) -> dict[str, np.ndarray]:

@@ -1,0 +1,83 @@
+"""The clutter cross-test and the novel-object test of the bottles runs: greedy play, training off.
+
+For every finished realization of the no-clutter and the clutter configuration, the final networks
+play ``--scenes`` fresh scenes greedily (``analysis.upright.evaluate``: epsilon 0, nothing
+learned, the same seeded scenes for every realization) in the world they were trained in, in
+clutter (3 blocks), and on the held-out bottle family (``flask``). The paper's numbers: trained
+without clutter and tested in clutter 1.24 bottles placed per episode, trained in clutter 1.55.
+
+Run: ``python -m paper_figs.bottles_cross RUNS [--out DIR] [--preset cpu] [--scenes 500]``. Writes
+``bottles_cross.json``, the records that ``python -m paper_figs.bottles_table RUNS --cross
+DIR/bottles_cross.json`` tabulates beside the paper.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from analysis.results import write_json
+
+from .bottles_curves import configurations
+
+TESTS = {"no clutter": [], "clutter": ["n_clutter=3"], "novel family": ["families=flask"]}
+"""World settings added to (or replacing the clutter of) the trained world, per test."""
+
+
+def tests_for(world_settings: list[str]) -> dict[str, list[str]]:
+    """The world settings of each test for a run trained with ``world_settings``.
+
+    >>> tests_for(["n_clutter=3"])["no clutter"], tests_for([])["clutter"]
+    (['n_clutter=0'], ['n_clutter=3'])
+    """
+    base = [s for s in world_settings if not s.startswith(("n_clutter=", "families="))]
+    trained_clutter = [s for s in world_settings if s.startswith("n_clutter=")]
+    out = {"no clutter": base + ["n_clutter=0"], "clutter": base + ["n_clutter=3"],
+           "novel family": base + trained_clutter + ["families=flask"]}
+    return out
+
+
+def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345) -> list[dict]:
+    """One record per finished realization and test (the format of ``paper_figs.bottles_table --cross``)."""
+    from analysis.upright import evaluate
+    recs = []
+    for cfg in configurations(runs, preset):
+        label = cfg["configuration"]
+        for r in cfg["runs"]:
+            if not r["finished"]:
+                continue
+            folder = Path(runs) / cfg["variant"] / r["run"]
+            task = json.loads((folder / "task.json").read_text())
+            for tested, ws in tests_for(list(task["config"]["world_settings"])).items():
+                e = evaluate(folder, scenes=scenes, seed=seed, world_settings=ws)
+                recs.append({"trained": label, "tested": tested, "realization": int(folder.name[1:]),
+                             "placed_mean": e["placed_mean"], "grasped_mean": e["grasped_mean"],
+                             "return_mean": e["greedy_return_mean"], "episodes": e["scenes"],
+                             "world_settings": ws, "folder": str(folder)})
+                print(f"{label} r{folder.name[1:]} tested {tested}: placed {e['placed_mean']:.3f}, "
+                      f"grasped {e['grasped_mean']:.3f}, return {e['greedy_return_mean']:.3f} ({e['scenes']} scenes)")
+    return recs
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_figs.bottles_cross", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path, help="results folder of hsa train bottles")
+    p.add_argument("--out", type=Path, default=None, help="where to write bottles_cross.json (default: RUNS)")
+    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
+    p.add_argument("--scenes", type=int, default=500, help="greedy scenes per realization and test (default 500)")
+    a = p.parse_args(argv)
+    try:
+        recs = cross(a.runs, a.preset, a.scenes)
+        if not recs:
+            raise ValueError(f"{a.runs}: no finished bottles realization to test")
+        path = write_json((a.out or a.runs) / "bottles_cross.json", recs)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"bottles_cross: error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
