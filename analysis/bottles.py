@@ -154,7 +154,9 @@ def ur5_rows(c: dict) -> list[dict]:
         return "-" if v is None else f"{v:.2f}"
 
     def pm(s):
-        return "-" if s["mean"] is None else f"{s['mean']:.2f} +- {'-' if s['std'] is None else format(s['std'], '.2f')}"
+        if s["mean"] is None:
+            return "-"
+        return f"{s['mean']:.2f} +- {'-' if s['std'] is None else format(s['std'], '.2f')}"
 
     return [
         {"": "Attempts", "Grasp": str(c["grasp_attempts"]), "Place": str(c["place_attempts"]),

@@ -175,7 +175,7 @@ def load_trained(folder, seed: int = 0, world_settings=None):
 
     d = Path(folder)
     if not (d / "task.json").exists():
-        raise FileNotFoundError(f"{d} holds no upright run (no task.json)")
+        raise FileNotFoundError(f"{d} holds no realization (no task.json)")
     cfg = TrainConfig.from_dict(json.loads((d / "task.json").read_text())["config"])
     if world_settings is not None:
         cfg = dataclasses.replace(cfg, world_settings=tuple(world_settings))

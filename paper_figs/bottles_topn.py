@@ -38,12 +38,14 @@ def _rows(result: dict) -> list[dict]:
              "grasp attempts": str(c["grasp_attempts"]), "grasp success": _f(c["grasp_success_rate"]),
              "place attempts": str(c["place_attempts"]), "place success": _f(c["place_success_rate"]),
              "grasped / episode": _pm(c["grasped"]), "placed / episode": _pm(c["placed"]),
-             "task success": _f(c["task_success_rate"]), "stages with no reachable pose": _f(c["stage_failure_fraction"]),
+             "task success": _f(c["task_success_rate"]),
+             "stages with no reachable pose": _f(c["stage_failure_fraction"]),
              "grasp / place stages unreachable": f"{_f(c['grasp_stage_failure_fraction'])} / "
                                                  f"{_f(c['place_stage_failure_fraction'])}",
              "poses rejected (near, far, height, approach, planning)": ", ".join(
                  str(c["rejected_poses"][k]) for k in ("near", "far", "height", "approach", "planning")),
-             "mean rank of the executed pose": _f(c["tried_index_mean"]), "mean p_L executed": _f(c["executed_p_mean"], "{:.3f}"),
+             "mean rank of the executed pose": _f(c["tried_index_mean"]),
+             "mean p_L executed": _f(c["executed_p_mean"], "{:.3f}"),
              "seconds": _f(c["seconds"], "{:.1f}")}
             for c in result["configurations"]]
 
@@ -83,6 +85,7 @@ def make(run: Path, out: Path, episodes: int = 30, ns=(1, 10, 50, 200), seed: in
     result = topn_study(run, ns=ns, episodes=episodes, seed=seed)
     setting = result["ur5_setting"]
     reach = ", ".join(f"{k} = {v}" for k, v in result["reach"].items())
+    rows = _rows(result)
     paper = [{"quantity": k, "value": str(v["value"]), "section": v["section"]} for k, v in PAPER_UR5.items()]
     text = ["# Top-n sampling with unreachable poses (bottles on coasters)", "",
             f"Run: {result['folder']} ({result['weights']}, {result['trained_episodes']:,} episodes trained, "
@@ -93,7 +96,7 @@ def make(run: Path, out: Path, episodes: int = 30, ns=(1, 10, 50, 200), seed: in
             "## Against n", "",
             "Ranking p keeps the n best (parent, child) pairs by p_l at every level and tries them by p_L; ranking q "
             "keeps them by the level's raw Q_l and tries them by Q_L.  Sample std over episodes.", "",
-            markdown_table(_rows(result), list(_rows(result)[0])), "",
+            markdown_table(rows, list(rows[0])), "",
             f"## Beside the paper's UR5 table (ours: n = {setting['n']}, ranked by {setting['rank']})", "",
             markdown_table(result["ur5_table"], ["", "Grasp", "Place", "paper Grasp", "paper Place"]), "",
             "## The paper's numbers", "", markdown_table(paper, ["quantity", "value", "section"]), ""]
@@ -121,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m paper_figs.bottles_topn", description=__doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a bottles realization folder (task.json, weights.npz or checkpoint.npz)")
     p.add_argument("--out", type=Path, required=True, help="where to write the files")
-    p.add_argument("--episodes", type=int, default=30, help="greedy episodes per (n, ranking) (default 30, the paper's)")
+    p.add_argument("--episodes", type=int, default=30,
+                   help="greedy episodes per (n, ranking) (default 30, the paper's)")
     p.add_argument("--ns", type=_ints, default=(1, 10, 50, 200), help="values of n (default 1,10,50,200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the scenes and of the planning failures (default 0)")
     a = p.parse_args(argv)

@@ -270,3 +270,14 @@ def test_nearest_angle_wraps_half_turns():
     ang = BottlesBatch(1, world=CFG).angles
     assert ang.size == 60 and ang[1] - ang[0] == pytest.approx(math.pi / 60)
     assert nearest_angle(ang, math.pi / 2 - 0.001) in (0, 59) and nearest_angle(ang, math.pi) in (29, 30)
+
+
+def test_level_presets_count_the_papers_actions():
+    from hsa_full.levels import describe, format_levels, preset
+    lv, nr = preset("bottles"), preset("bottles404")
+    assert (lv.outputs_per_decision, lv.outputs_per_place_decision, lv.n_levels, lv.image_px) == (708, 651, 4, 48)
+    assert (nr.outputs_per_decision, nr.leaf_actions) == (404, 96 ** 3 * 60) == (404, 53_084_160)
+    assert [lv.n_actions(i, h) for i in range(4) for h in (False, True)] == [216] * 6 + [60, 3]
+    assert lv.coverage()["x"]["spacing"] == pytest.approx(0.00375) and nr.coverage()["y"]["spacing"] == pytest.approx(0.00375)
+    text = format_levels(describe(lv))
+    assert "708 outputs per grasp decision, 651 per place decision" in text and "3 fixed hand rotations" in text
