@@ -1,23 +1,33 @@
 """The ``hsa`` command line.  Each subcommand has ``--help``; most have ``--json``.
 
 Bad input ends with one line on stderr naming the problem and exit status 2, before anything is
-written.  Set ``HSA_DEBUG=1`` to see the traceback instead.
+written; so does every failure a user can cause later (a full disk, a damaged results file, a
+realization refused inside a worker): :func:`main` turns them into that line in one place.  Ctrl-C
+ends with one line and exit status 130.  Set ``HSA_DEBUG=1`` to see the traceback instead.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Callable
 
+MAX_REALIZATIONS = 100_000
+"""Most realizations one run may name (``--realizations``); ranges are counted before they are expanded."""
+
 
 class _Parser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose errors are a single line."""
+    """An ``ArgumentParser`` whose errors are a single line, and which reads ``-0.36,0.36`` as a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")   # "-0.36,0.36,0.36" is a value, not an option
 
     def error(self, message: str):  # noqa: D102 - argparse API
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
 
 
 def _emit(result, as_json: bool, text: Callable[[object], str]) -> None:
@@ -28,27 +38,36 @@ def _emit(result, as_json: bool, text: Callable[[object], str]) -> None:
 # --------------------------------------------------------------------------------- theory commands
 def _cmd_counts(a) -> None:
     from hsa_theory.counts import counts, format_counts
-    _emit(counts(a.m, a.n, method=a.method), a.json, format_counts)
+    _emit(counts(a.m, a.n, method=a.method), a.json, format_counts)   # refuses grids too large for memory first
 
 
 def _cmd_verify(a) -> None:
     from hsa_theory.grid import Grid
     from hsa_theory.verify import choose_method, decision_records, format_verdict, verify
     grid = Grid(a.m, a.n)
-    method = choose_method(grid, a.method)
+    method = choose_method(grid, a.method)   # refuses grids too large for memory before enumerating
     records = decision_records(grid, method)  # shared by every sensor asked for
     out = [verify(a.m, a.n, s, method=method, records=records) for s in dict.fromkeys(a.sensor)]
     _emit(out[0] if len(out) == 1 else out, a.json,
           lambda r: "\n\n".join(format_verdict(x) for x in (r if isinstance(r, list) else [r])))
 
 
+_DESIGN_DEFAULTS = {"workspace": [0.36, 0.36, 0.36], "precision": [0.005625], "samples": [4], "orientations": [],
+                    "largest_object": 0.0}
+
+
 def _cmd_design(a) -> None:
     from hsa_full.design import design, format_design, paper_examples
+    given = [k for k in _DESIGN_DEFAULTS if getattr(a, k) is not None]
     if a.paper:
+        if given:
+            raise ValueError(f"--paper computes the paper's own examples and takes no "
+                             f"{', '.join('--' + k.replace('_', '-') for k in given)}; leave out --paper to use them")
         _emit(paper_examples(), a.json, lambda rs: "\n\n".join(format_design(r) for r in rs))
         return
-    r = design(workspace=a.workspace, precision=a.precision, samples=a.samples,
-               orientations=a.orientations, largest_object=a.largest_object)
+    v = {k: _DESIGN_DEFAULTS[k] if getattr(a, k) is None else getattr(a, k) for k in _DESIGN_DEFAULTS}
+    r = design(workspace=v["workspace"], precision=v["precision"], samples=v["samples"],
+               orientations=v["orientations"], largest_object=v["largest_object"])
     _emit(r, a.json, format_design)
 
 
@@ -58,6 +77,13 @@ def _cmd_reproduce(a) -> None:
     m = reproduce(a.out, preset=preset, jobs=a.jobs)
     _emit(m, a.json, lambda r: f"results in {a.out}/: " + ", ".join(
         f for s in r["steps"].values() for f in s["files"]))
+
+
+def _cmd_report(a) -> None:
+    from analysis.report import write_report
+    r = write_report(a.out, claims=a.claims, data=a.data)
+    _emit(r, a.json, lambda r: f"wrote {', '.join(r['files'])} into {r['out']}/ in {r['seconds']} s: {r['claims']} claims, "
+                               + ", ".join(f"{n} {s}" for s, n in r["counts"].items()))
 
 
 def _floats(s: str) -> list[float]:
@@ -76,29 +102,50 @@ def _ints(s: str) -> list[int]:
     return v
 
 
-# ------------------------------------------------------------------ training commands (tabular learning)
-def _realizations(s: str) -> list[int]:
-    """``"0-29"``, ``"4"`` or ``"0,3,7-9"`` -> the realization indices."""
-    out: list[int] = []
+def _seed(s: str) -> int:
+    """A root seed: an integer >= 0."""
     try:
-        for part in s.split(","):
-            lo, _, hi = part.partition("-")
-            a, b = int(lo), int(hi) if hi else int(lo)
-            if a < 0 or b < a:
-                raise ValueError
-            out.extend(range(a, b + 1))
+        v = int(s)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected realizations like 0-29 or 0,3,7-9, got {s!r}") from None
-    return list(dict.fromkeys(out))
+        v = -1
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {s!r}")
+    return v
+
+
+# ------------------------------------------------------------------ training commands (tabular learning)
+_INDEX = re.compile(r"[0-9]{1,100}")
+
+
+def _realizations(s: str) -> list[int]:
+    """``"0-29"``, ``"4"`` or ``"0,3,7-9"`` -> the realization indices; counted before expanding, at most
+    :data:`MAX_REALIZATIONS`.
+
+    >>> _realizations("0-2,5,1")
+    [0, 1, 2, 5]
+    """
+    spans, total = [], 0
+    for part in s.split(","):
+        lo, dash, hi = part.strip().partition("-")
+        if not _INDEX.fullmatch(lo) or (dash and not _INDEX.fullmatch(hi)) or int(hi or lo) < int(lo):
+            raise argparse.ArgumentTypeError(f"expected realizations like 0-29 or 0,3,7-9, got {s!r}")
+        a, b = int(lo), int(hi or lo)
+        spans.append((a, b))
+        total += b - a + 1
+    if total > MAX_REALIZATIONS:
+        raise argparse.ArgumentTypeError(f"{s!r} names {total:,} realizations; one run takes at most "
+                                         f"{MAX_REALIZATIONS:,}")
+    return list(dict.fromkeys(r for a, b in spans for r in range(a, b + 1)))
 
 
 def _cmd_train_tabular(a) -> None:
     from analysis.curves import final_performance, load_episodes
     from analysis.runner import run_tasks
-    from analysis.tabular import tabular_tasks
+    from analysis.tabular import check_memory, tabular_tasks
     from hsa_theory.learners import TabularConfig
     cfg = TabularConfig(variant=a.variant, sensor=a.sensor, learner=a.learner, m=a.m, n=a.n, episodes=a.episodes,
                         alpha=a.alpha, gamma=a.gamma, epsilon=a.epsilon)
+    check_memory(cfg, 1 if a.scheduler else min(a.jobs, len(a.realizations)))
     report = run_tasks(tabular_tasks([cfg], a.realizations), a.out, jobs=a.jobs, scheduler=a.scheduler,
                        resume=a.resume, seed=a.seed)
     wide = load_episodes(a.out, cfg.name)
@@ -113,8 +160,9 @@ def _cmd_train_tabular(a) -> None:
 
 
 def _add_train(sub):
-    t = sub.add_parser("train", help="train agents over seeded realizations").add_subparsers(
-        dest="what", required=True, parser_class=_Parser)
+    tp = sub.add_parser("train", help="train agents over seeded realizations")
+    t = tp.add_subparsers(dest="what", metavar="WHAT", parser_class=_Parser)
+    tp.set_defaults(func=lambda a: tp.error(f"name what to train: {', '.join(t.choices)} (hsa train WHAT --help)"))
     p = t.add_parser("tabular", help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
     p.add_argument("--variant", default="standard", help="standard (default), lookahead, deictic or ground")
     p.add_argument("--sensor", default=None, help="standard HSA only: reduced (default; the paper's), full or faulty")
@@ -126,7 +174,7 @@ def _add_train(sub):
     p.add_argument("--gamma", type=float, default=1.0, help="discount in [0, 1] (default 1)")
     p.add_argument("--epsilon", type=float, default=0.0, help="random-action probability (default 0: greedy)")
     p.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-29 (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="root seed, an integer >= 0 (default 0)")
     p.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
     p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
@@ -139,12 +187,15 @@ def _add_train(sub):
 
 # ------------------------------------------------------------ continuous world (hsa_full; issue 4)
 def _cmd_render(a) -> None:
-    from analysis.results import prepare_results_dir, write_figure
+    from analysis.results import check_results_dir, prepare_results_dir, write_figure
     from hsa_full.config import WorldConfig
     from hsa_full.draw import levels_figure
     from hsa_full.levels import preset
     if a.out.suffix.lower() != ".png":
         raise ValueError(f"picture path must end in .png, got {str(a.out)!r}")
+    if a.out.is_dir():
+        raise ValueError(f"picture path {a.out} is a folder; name the PNG to write, e.g. {a.out / 'levels.png'}")
+    check_results_dir(a.out.parent)
     levels = preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))
     if levels.orientations:   # bottles on coasters
         from hsa_full.bottles.config import BottlesConfig
@@ -218,7 +269,8 @@ def _train_config(a):
             else:
                 changes[name] = kind(value) if kind is not int else int(value)
         except ValueError:
-            raise ValueError(f"--set {name} needs a {kind.__name__}, got {value!r}") from None
+            what = {bool: "true or false", int: "an integer", float: "a number", str: "a name"}.get(kind, kind.__name__)
+            raise ValueError(f"--set {name} needs {what}, got {value!r}") from None
     domain = getattr(a, "domain", "upright")
     if domain == "bottles":
         if a.clutter is not None:
@@ -243,14 +295,20 @@ def _cmd_train_upright(a) -> None:
     cfg = _train_config(a)
     if a.threads < 0 or a.jobs < 1:
         raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
+    from hsa_theory.limits import require_memory
     device = resolve_device(a.device).type
+    # the per-episode records (returns, placed, epsilons, ...) are preallocated for the whole run
+    require_memory(cfg.n_episodes * 64.0 * (1 if a.scheduler else min(a.jobs, len(a.realizations))),
+                   f"the episode records of {cfg.n_episodes:,} episodes")
     todo = tasks(cfg, a.preset, a.realizations, device=device, threads=a.threads)
-    if a.dry_run:
+    from analysis.runner import plan, run_tasks
+    if a.dry_run:   # every check of a real run, the results folder's included; nothing written
+        to_run = [t.realization for t in plan(todo, a.out, resume=a.resume, seed=a.seed)]
         _emit({"variant": todo[0].variant, "config": cfg.to_dict(), "device": device,
-               "realizations": [t.realization for t in todo]}, a.json,
-              lambda r: f"{r['variant']}: realizations {r['realizations']} on {r['device']}, config {r['config']}")
+               "realizations": [t.realization for t in todo], "to_run": to_run}, a.json,
+              lambda r: f"{r['variant']}: realizations {r['realizations']} on {r['device']} ({len(r['to_run'])} to "
+                        f"run), config {r['config']}")
         return
-    from analysis.runner import run_tasks
     report = run_tasks(todo, a.out, jobs=a.jobs, scheduler=a.scheduler, resume=a.resume, seed=a.seed,
                        progress=not a.json)
     _emit({"variant": todo[0].variant, "out": str(a.out), **report, "runs": collect(a.out, todo)}, a.json,
@@ -295,7 +353,7 @@ def _add_run_options(u) -> None:
     u.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a protocol field, e.g. n_episodes=20000 (repeatable)")
     u.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-2 (default 0)")
-    u.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    u.add_argument("--seed", type=_seed, default=0, help="root seed, an integer >= 0 (default 0)")
     u.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
     u.add_argument("--resume", action="store_true", help="keep finished realizations, continue the rest from checkpoints")
     u.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
@@ -309,7 +367,7 @@ def _add_run_options(u) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     c = sub.add_parser("counts", help="state and action counts: the paper's formulas next to exact counts")
     c.add_argument("--m", type=int, default=16, help="grid side, a power of two (default 16)")
@@ -331,13 +389,13 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=_cmd_verify)
 
     d = sub.add_parser("design", help="HSA parameter calculator (levels, d_i, z_i, actions per decision)")
-    d.add_argument("--workspace", type=_floats, default=[0.36, 0.36, 0.36], help="workspace size x,y,z in m")
-    d.add_argument("--precision", type=_floats, default=[0.005625], help="e.e. precision per axis in m")
-    d.add_argument("--samples", type=_ints, default=[4],
-                   help="samples per axis: one value for every level, or one per level")
-    d.add_argument("--orientations", type=_ints, default=[],
-                   help="orientation samples per orientation level, e.g. 60")
-    d.add_argument("--largest-object", type=float, default=0.0, help="size of the largest object in m")
+    d.add_argument("--workspace", type=_floats, default=None, help="workspace size x,y,z in m (default 0.36)")
+    d.add_argument("--precision", type=_floats, default=None, help="e.e. precision per axis in m (default 0.005625)")
+    d.add_argument("--samples", type=_ints, default=None,
+                   help="samples per axis: one value for every level, or one per level (default 4)")
+    d.add_argument("--orientations", type=_ints, default=None,
+                   help="orientation samples per orientation level, e.g. 60 (default none)")
+    d.add_argument("--largest-object", type=float, default=None, help="size of the largest object in m (default 0)")
     d.add_argument("--paper", action="store_true", help="reproduce the paper's action counts")
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=_cmd_design)
@@ -351,24 +409,69 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print the manifest as JSON")
     r.set_defaults(func=_cmd_reproduce)
 
+    from analysis.report import CLAIMS, DATA
+    rp = sub.add_parser("report", help="every claim of the paper beside ours: REPORT.md, report.html, report.json")
+    rp.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
+    rp.add_argument("--claims", type=Path, default=CLAIMS, help="claims file (default paper_figs/claims.toml)")
+    rp.add_argument("--data", type=Path, default=DATA, help="saved records (default paper_figs/data)")
+    rp.add_argument("--json", action="store_true", help="machine-readable output")
+    rp.set_defaults(func=_cmd_report)
+
     _add_train_upright(_add_train(sub))
     _add_full_commands(sub)
+    p.set_defaults(func=lambda a: p.error(f"name a command: {', '.join(sub.choices)} (hsa --help)"))
     return p
+
+
+def _one_line(e: BaseException) -> str:
+    """The message of a failure a user can cause, on one line."""
+    if isinstance(e, OSError) and e.strerror:
+        where = e.filename2 or e.filename   # os.replace(tmp, dest): the destination says more
+        msg = e.strerror + (f": {where}" if where else "")
+    elif isinstance(e, MemoryError):
+        msg = f"out of memory{f' ({e})' if str(e) else ''}"
+    elif isinstance(e, OverflowError):
+        msg = f"a number is too large to compute with ({e})"
+    elif type(e).__name__ == "BrokenProcessPool":
+        msg = "a worker process died (killed, or out of memory); finished realizations are kept, --resume runs the rest"
+    else:
+        msg = str(e) or type(e).__name__
+    return " ".join(msg.split())
+
+
+def _user_error(e: BaseException) -> str | None:
+    """One line for a failure the user can cause (bad input, full disk, damaged files, a refusal raised
+    inside a task, wherever it ran); None for anything else, which is a bug and keeps its traceback."""
+    from analysis.runner import TaskError
+    if isinstance(e, TaskError):
+        inner = _user_error(e.error)
+        return None if inner is None else f"realization {e.task.realization} of {e.task.variant}: {inner}"
+    if isinstance(e, (ValueError, OSError, OverflowError, MemoryError)) or type(e).__name__ == "BrokenProcessPool":
+        return _one_line(e)
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    prog = " ".join(["hsa"] + [x for x in (args.command, getattr(args, "what", None)) if x])
     try:
         args.func(args)
-    except (ValueError, FileExistsError, FileNotFoundError) as e:
-        if os.environ.get("HSA_DEBUG"):
-            raise
-        print(f"hsa {args.command}: error: {e}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
-        print(f"hsa {args.command}: interrupted; finished results are kept", file=sys.stderr)
+        print(f"{prog}: interrupted; finished results are kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:   # the reader of our output went away (| head): stop quietly
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:
+            pass
+        return 141
+    except Exception as e:
+        line = _user_error(e)
+        if line is None or os.environ.get("HSA_DEBUG"):
+            raise
+        print(f"{prog}: error: {line}", file=sys.stderr)
+        return 2
     return 0
 
 

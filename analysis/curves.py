@@ -3,8 +3,12 @@ averages, and bootstrap confidence intervals of the final performance.
 
 The paper's method (and the authors' MATLAB scripts): per episode, the mean and the sample
 standard deviation (N - 1) across realizations; then both averaged over 1,000-episode segments,
-so the band is the average per-episode spread, not the spread of segment means.  Runs of
-different lengths are cut to the shortest.
+so the band is the average per-episode spread, not the spread of segment means.
+
+Only like is pooled with like: the finished realizations of a variant folder must share one task,
+config and root seed (:func:`pooled`), each file read must hold what its realization's
+``config.json`` records (size and SHA-256, where recorded), and every ``episodes.parquet`` must hold
+the episodes its config asks for; anything else raises ``ValueError`` naming the realization.
 
 >>> import numpy as np, pandas as pd
 >>> wide = pd.DataFrame({0: np.zeros(4000), 1: np.r_[np.zeros(2000), np.full(2000, 2.0)]})
@@ -13,34 +17,70 @@ different lengths are cut to the shortest.
 """
 from __future__ import annotations
 
-import json
+import io
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .runner import FINISHED
+from .runner import _REALIZATION, FINISHED, _mismatch, _protocol, check_files, read_record
 
 
-def finished_realizations(runs: Path, variant: str) -> list[Path]:
-    """Folders of the finished realizations of ``variant`` under the results folder ``runs``, in order."""
+def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
+    """``(folder, finished marker)`` of every finished realization of ``variant`` under ``runs``, in order,
+    after checking that they share one task, config and root seed (``ValueError`` names one that does not)."""
     d = Path(runs) / variant
     if not d.is_dir():
         raise FileNotFoundError(f"no realizations of {variant} in {runs}")
-    out = sorted(p for p in d.iterdir() if (p / FINISHED).exists())
+    out = [(p, read_record(p)) for p in sorted(d.iterdir()) if _REALIZATION.match(p.name) and (p / FINISHED).exists()]
     if not out:
         raise FileNotFoundError(f"no finished realization of {variant} in {runs}")
+    for p, rec in out:   # a folder copied under another name would be pooled twice
+        if rec["task"]["realization"] != int(p.name[1:]) or rec["task"].get("variant", variant) != variant:
+            raise ValueError(f"{p} holds realization {rec['task']['realization']} of {rec['task'].get('variant')}, "
+                             f"not its own; delete {p} to run that realization again")
+    first, rec0 = out[0]
+    want = _protocol(rec0["task"]["fn"], rec0["config"], rec0["seed"]["entropy"])
+    for p, rec in out[1:]:
+        got = _protocol(rec["task"]["fn"], rec["config"], rec["seed"]["entropy"])
+        if got != want:
+            raise ValueError(f"{d} pools unlike realizations: {p.name} was run with a different "
+                             f"{_mismatch(want, got)} than {first.name}; keep one protocol per folder")
     return out
 
 
+def finished_realizations(runs: Path, variant: str) -> list[Path]:
+    """Folders of the finished realizations of ``variant`` under the results folder ``runs``, in order
+    (checked by :func:`pooled`)."""
+    return [p for p, _ in pooled(runs, variant)]
+
+
 def load_episodes(runs: Path, variant: str, column: str = "placed", file: str = "episodes.parquet") -> pd.DataFrame:
-    """One column per finished realization (named by its index), one row per episode, cut to the shortest."""
+    """One column per finished realization (named by its index), one row per episode.
+
+    The realizations must share one protocol (:func:`pooled`), each file must hold what its
+    ``config.json`` records, and each ``episodes.parquet`` the episodes its task asks for
+    (``task.units``); files of other names must all have one length."""
     cols = {}
-    for d in finished_realizations(runs, variant):
-        r = json.loads((d / FINISHED).read_text())["task"]["realization"]
-        cols[r] = pd.read_parquet(d / file, columns=[column])[column].to_numpy()
-    n = min(len(v) for v in cols.values())
-    return pd.DataFrame({r: v[:n] for r, v in cols.items()})
+    for d, rec in pooled(runs, variant):
+        path = d / file
+        again = f"delete {d} to run that realization again"
+        data = check_files(d, rec, [file]).get(file)
+        if data is None:
+            raise ValueError(f"{path} is missing; {again}")
+        try:
+            v = pd.read_parquet(io.BytesIO(data), columns=[column])[column].to_numpy()
+        except (OSError, ValueError, KeyError) as e:
+            raise ValueError(f"{path} cannot be read ({' '.join(str(e).split())[:120]}); {again}") from None
+        want = rec["task"].get("units") if file == "episodes.parquet" else None
+        if want is not None and len(v) != want:
+            raise ValueError(f"{path} holds {len(v):,} episodes, not the {want:,} of its config; {again}")
+        cols[rec["task"]["realization"]] = v
+    lengths = {len(v) for v in cols.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"the {file} files of {Path(runs) / variant} have different lengths "
+                         f"({', '.join(f'{n:,}' for n in sorted(lengths))}); keep one protocol per folder")
+    return pd.DataFrame(cols)
 
 
 def episode_stats(wide: pd.DataFrame) -> pd.DataFrame:

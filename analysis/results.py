@@ -12,28 +12,44 @@ same folder and renamed into place, so a reader (or an interrupted run) never se
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform
 import sys
 import tempfile
+from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 MARKER = ".hsa-toolkit"
+LOCK = ".lock"
+"""Lock file of a folder being written by a run (:func:`folder_lock`)."""
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
-def prepare_results_dir(path: Path) -> Path:
-    """Create ``path`` (with the marker) or accept it if it is ours or empty; refuse anything else."""
+def check_results_dir(path: Path) -> Path:
+    """Refuse (``ValueError``, writing nothing) a results path that :func:`prepare_results_dir` would not take:
+    a file, a path below a file, or a folder holding files not written by hsa-toolkit."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"results path {path} exists and is not a folder")
+    for up in path.parents:
+        if up.exists():
+            if not up.is_dir():
+                raise ValueError(f"results path {path} lies below {up}, which is a file, not a folder")
+            break
     if path.is_dir() and not (path / MARKER).exists() and any(path.iterdir()):
         raise ValueError(f"results folder {path} holds files not written by hsa-toolkit "
                          f"(no {MARKER} marker); choose another folder")
+    return path
+
+
+def prepare_results_dir(path: Path) -> Path:
+    """Create ``path`` (with the marker) or accept it if it is ours or empty; refuse anything else."""
+    path = check_results_dir(path)
     path.mkdir(parents=True, exist_ok=True)
     if not (path / MARKER).exists():
         write_text(path / MARKER, json.dumps({"written_by": "hsa-toolkit"}) + "\n")
@@ -56,6 +72,88 @@ def write_bytes(path: Path, data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextmanager
+def folder_lock(path: Path):
+    """Hold an exclusive lock on the folder ``path`` (created if needed) while the block runs; a second
+    run asking for it meanwhile is refused with ``ValueError``.  The lock file (``.lock``, holding the
+    pid) is removed at the end; the kernel drops the lock when its process ends, however it ends, so a
+    killed run never leaves a folder locked.
+
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with folder_lock(d):
+    ...     with folder_lock(d):
+    ...         pass
+    Traceback (most recent call last):
+    ValueError: ... is being written by another hsa run (process ...); wait for it to finish, or choose another results folder
+    """
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    try:
+        import fcntl
+    except ImportError:  # no advisory locks on this platform: run unlocked
+        yield path
+        return
+    lock = path / LOCK
+    while True:
+        f = open(lock, "a+")
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            pid = f.read().strip()
+            f.close()
+            raise ValueError(f"{path} is being written by another hsa run{f' (process {pid})' if pid.isdigit() else ''}; "
+                             f"wait for it to finish, or choose another results folder") from None
+        try:   # the file may have been removed by the run that held it between our open and flock
+            same = os.stat(lock).st_ino == os.fstat(f.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        f.close()
+    try:
+        f.seek(0)
+        f.truncate()
+        f.write(f"{os.getpid()}\n")
+        f.flush()
+        yield path
+    finally:
+        lock.unlink(missing_ok=True)   # while still holding it
+        f.close()
+
+
+def read_json(path: Path, keys: tuple = (), recover: str = "") -> dict:
+    """The JSON object in ``path``; a missing, truncated or incomplete file (``keys`` absent) raises
+    ``ValueError`` naming it, followed by ``recover`` (how to get past it)."""
+    path = Path(path)
+    tail = f"; {recover}" if recover else ""
+    try:
+        obj = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{path} is missing{tail}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        why = f"{e.msg}, line {e.lineno} column {e.colno}" if isinstance(e, json.JSONDecodeError) else "not text"
+        raise ValueError(f"{path} is damaged ({why}){tail}") from None
+    if not isinstance(obj, dict):
+        raise ValueError(f"{path} is damaged (not a JSON object){tail}")
+    missing = [k for k in keys if k not in obj]
+    if missing:
+        raise ValueError(f"{path} is damaged (no {', '.join(map(repr, missing))} entr{'y' if len(missing) == 1 else 'ies'}){tail}")
+    return obj
+
+
+def file_digest(path: Path) -> dict:
+    """``{"bytes": size, "sha256": hex}`` of a file: what a finished marker records of each result file."""
+    h = hashlib.sha256()
+    size = 0
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+            size += len(block)
+    return {"bytes": size, "sha256": h.hexdigest()}
 
 
 def write_text(path: Path, text: str) -> Path:

@@ -16,15 +16,24 @@ The interface knows nothing of what a task learns (tabular tables here; the CNN 
   a small JSON-serialisable summary.  ``ctx.dir`` outlives an interrupted attempt, so a long task
   can keep checkpoints there and continue from them when it is run again.
 * When ``fn`` returns, the runner writes ``ctx.dir / "config.json"``: task, config, seed, versions,
-  wall time and summary.  It is the *finished marker*: a realization is done iff it exists.
+  wall time, summary, and the size and SHA-256 of every file the task left in ``ctx.dir``.  It is
+  the *finished marker*: a realization is done iff it exists.
+* ``check`` (optional, ``"package.module:function"``) is called as ``check(config, seed, folder)``
+  before anything is written, for a realization folder that exists but is unfinished: it raises
+  ``ValueError`` when the folder's checkpoint belongs to another task or cannot be continued.
 
 Layout: ``OUT/.hsa-toolkit`` (the ownership marker of :mod:`analysis.results`) and
-``OUT/<variant>/r0000/``, ``r0001/``, ...  Before anything runs, a folder that is not ours is
-refused, and so is a task whose folder exists already unless ``resume`` is set; resuming skips
-finished realizations (after checking that their recorded task, config and seed are this task's)
-and runs unfinished ones again in their folder.
+``OUT/<variant>/r0000/``, ``r0001/``, ...  A variant folder holds **one protocol**: one function,
+config and root seed for every realization in it, so that whatever pools them compares like with
+like.  Before anything is written, a folder that is not ours is refused, and so is a task whose
+folder exists already unless ``resume`` is set, a task whose config or seed differs from a finished
+realization of its folder (whichever realization), and a finished realization whose files no
+longer hold what its marker records; resuming skips finished realizations and runs unfinished ones
+again in their folder.  A run holds a lock on each variant folder it writes (``.lock``), so a
+second run into the same folder is refused while the first is going.
 
-``jobs`` local worker processes run the tasks (``jobs=1``: this process);
+``jobs`` local worker processes run the tasks (``jobs=1``: this process); they exit when the
+process that started them dies, however it dies.
 ``scheduler="tcp://host:port"`` sends the same tasks to a running ``dask.distributed`` cluster
 instead, whose workers must import this package and see ``OUT`` at the same path.  A task's
 result depends only on its config and seed, so both give the same bits.
@@ -43,8 +52,10 @@ from __future__ import annotations
 import importlib
 import json
 import multiprocessing
+import os
 import re
 import sys
+import threading
 import time
 import zlib
 from concurrent import futures as cf
@@ -54,14 +65,18 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
+import hashlib
+
 import numpy as np
 
-from .results import prepare_results_dir, versions, write_json, write_parquet, write_text
+from .results import (check_results_dir, file_digest, folder_lock, prepare_results_dir, read_json, versions,
+                      write_json, write_parquet, write_text)
 
 FINISHED = "config.json"
 """The file whose presence marks a realization finished."""
 _PROGRESS = ".progress"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+_REALIZATION = re.compile(r"^r\d{4,}$")
 
 
 @dataclass(frozen=True)
@@ -78,6 +93,9 @@ class Task:
     """Index of the realization, >= 0."""
     units: int = 1
     """Progress units the task reports in total (e.g. episodes)."""
+    check: str | None = None
+    """Optional ``"package.module:function"`` called as ``check(config, seed, folder)`` on an existing,
+    unfinished realization folder before anything is written; raises ``ValueError`` to refuse it."""
 
     def folder(self, out: Path) -> Path:
         return Path(out) / self.variant / f"r{self.realization:04d}"
@@ -112,6 +130,96 @@ def seed_for(root_seed: int, variant: str, realization: int) -> np.random.SeedSe
 
 def _seed_record(ss: np.random.SeedSequence) -> dict:
     return {"entropy": int(ss.entropy), "spawn_key": [int(k) for k in ss.spawn_key]}
+
+
+class TaskError(RuntimeError):
+    """A task failed; names the realization.  ``__cause__`` is the task's own exception (raised in a
+    worker process or on a Dask worker, and carried back), so a caller can tell the tool's own
+    refusals (``ValueError``, ``OSError``) from bugs."""
+
+    def __init__(self, task: "Task", error: BaseException):
+        super().__init__(f"realization {task.realization} of {task.variant} failed: {type(error).__name__}: {error}")
+        self.task, self.error = task, error
+
+
+def describe_diff(theirs, mine, prefix: str = "", limit: int = 6) -> list[str]:
+    """The fields where two configs differ, dotted into nested dicts: ``["train.lr (0.0001, not 0.001)"]``.
+
+    >>> describe_diff({"a": 1, "t": {"lr": 1e-4, "k": 2}}, {"a": 1, "t": {"lr": 1e-3, "k": 2}})
+    ['t.lr (0.0001, not 0.001)']
+    """
+    if isinstance(theirs, dict) and isinstance(mine, dict):
+        out = []
+        for k in sorted(set(theirs) | set(mine), key=str):
+            a, b = theirs.get(k), mine.get(k)
+            if a != b:
+                out += describe_diff(a, b, f"{prefix}{k}.", limit)
+        if len(out) > limit:
+            out = out[:limit] + [f"{len(out) - limit} more"]
+        return out
+    def short(v) -> str:
+        r = repr(v)
+        return r if len(r) <= 40 else r[:37] + "..."
+    return [f"{prefix.rstrip('.') or 'value'} ({short(theirs)}, not {short(mine)})"]
+
+
+def read_record(d: Path) -> dict:
+    """A realization's finished marker, checked for the entries the runner and the readers use; a
+    damaged one raises ``ValueError`` naming it and saying how to run that realization again."""
+    path = Path(d) / FINISHED
+    again = f"delete {Path(d)} to run that realization again"
+    rec = read_json(path, ("task", "config", "seed"), recover=again)
+    task, seed = rec["task"], rec["seed"]
+    if not (isinstance(task, dict) and isinstance(task.get("fn"), str) and isinstance(task.get("realization"), int)
+            and isinstance(seed, dict) and isinstance(seed.get("entropy"), int)):
+        raise ValueError(f"{path} is damaged (its task or seed entry is incomplete); {again}")
+    return rec
+
+
+def check_files(d: Path, rec: dict, names=None) -> dict[str, bytes]:
+    """Check that the files of a finished realization hold what its marker records (size and SHA-256);
+    returns the bytes of ``names`` (all recorded files when None) as read, so a reader parses what was
+    checked.  Markers written before files were recorded are taken as they are."""
+    d = Path(d)
+    files = rec.get("files")
+    out = {}
+    if files is None:
+        return {n: (d / n).read_bytes() for n in (names or []) if (d / n).exists()}
+    for name in (files if names is None else names):
+        want = files.get(name)
+        p = d / name
+        if want is None:
+            continue
+        try:
+            data = p.read_bytes()
+        except FileNotFoundError:
+            raise ValueError(f"{p} is missing though {d / FINISHED} records it; delete {d} to run that realization "
+                             f"again") from None
+        if len(data) != want.get("bytes"):
+            why = f"{len(data):,} bytes, recorded {want.get('bytes')!r}"
+        elif hashlib.sha256(data).hexdigest() != want.get("sha256"):
+            why = "another SHA-256 than recorded"
+        else:
+            why = None
+        if why:
+            raise ValueError(f"{p} does not hold what {d / FINISHED} records ({why}); delete {d} to run that "
+                             f"realization again")
+        out[name] = data
+    return out
+
+
+def _protocol(fn: str, config: dict, entropy: int) -> dict:
+    return {"fn": fn, "config": json.loads(json.dumps(config)), "seed": int(entropy)}
+
+
+def _mismatch(theirs: dict, mine: dict) -> str:
+    """``"config episodes (20000, not 100)"``-style text of how two protocols differ."""
+    parts = []
+    for k in ("fn", "config", "seed"):
+        if theirs[k] != mine[k]:
+            parts += describe_diff(theirs[k], mine[k]) if k == "config" else [f"{'seed' if k == 'seed' else 'task'} "
+                                                                               f"({theirs[k]!r}, not {mine[k]!r})"]
+    return ", ".join(parts)
 
 
 def example_task(ctx: Context) -> dict:
@@ -152,28 +260,48 @@ def execute(task: Task, out: str, root_seed: int, report: Callable[[int], None] 
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
     summary = _resolve(task.fn)(ctx)
+    (d / _PROGRESS).unlink(missing_ok=True)
+    files = {p.name: file_digest(p) for p in sorted(d.iterdir())
+             if p.is_file() and not p.name.startswith(".") and p.name != FINISHED}
     record = {"task": {k: v for k, v in asdict(task).items() if k != "config"}, "config": task.config,
               "seed": _seed_record(seed), "versions": versions(), "started": started,
-              "wall_seconds": round(time.perf_counter() - t0, 3), "summary": summary}
+              "wall_seconds": round(time.perf_counter() - t0, 3), "summary": summary, "files": files}
     write_json(d / FINISHED, record)
-    (d / _PROGRESS).unlink(missing_ok=True)
     return record
 
 
 # ------------------------------------------------------------------------------ driver side
 def _check(tasks: list[Task], out: Path, root_seed: int, resume: bool) -> list[Task]:
-    """The tasks still to run; refuses bad tasks and folders before anything is written."""
+    """The tasks still to run; refuses bad tasks and folders, writing nothing."""
+    if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) or root_seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {root_seed!r}")
     seen = set()
+    protocols: dict[str, dict] = {}
     for t in tasks:
         if not _NAME.match(t.variant):
             raise ValueError(f"variant {t.variant!r} is not a usable folder name (letters, digits, . _ -)")
-        if not isinstance(t.realization, (int, np.integer)) or t.realization < 0:
+        if isinstance(t.realization, bool) or not isinstance(t.realization, (int, np.integer)) or t.realization < 0:
             raise ValueError(f"realization must be an integer >= 0, got {t.realization!r}")
         if (t.variant, t.realization) in seen:
             raise ValueError(f"realization {t.realization} of {t.variant} is listed twice")
         seen.add((t.variant, t.realization))
         json.dumps(t.config)  # must be recordable
-    prepare_results_dir(out)
+        mine = _protocol(t.fn, t.config, root_seed)
+        first = protocols.setdefault(t.variant, mine)
+        if first != mine:
+            raise ValueError(f"the tasks of {t.variant} differ in {_mismatch(first, mine)}; one variant folder "
+                             f"holds one protocol")
+    check_results_dir(out)
+    for variant, mine in protocols.items():   # the folder's protocol: that of any finished realization
+        v = out / variant
+        if not v.is_dir():
+            continue
+        for d in sorted(p for p in v.iterdir() if _REALIZATION.match(p.name) and (p / FINISHED).exists()):
+            rec = read_record(d)
+            theirs = _protocol(rec["task"]["fn"], rec["config"], rec["seed"]["entropy"])
+            if theirs != mine:
+                raise ValueError(f"{d} was run with a different {_mismatch(theirs, mine)}; a results folder holds "
+                                 f"one protocol: use another results folder")
     todo = []
     for t in tasks:
         d = t.folder(out)
@@ -184,28 +312,30 @@ def _check(tasks: list[Task], out: Path, root_seed: int, resume: bool) -> list[T
             raise ValueError(f"{d} exists already; pass --resume to keep finished realizations, or choose "
                              f"another results folder")
         if not (d / FINISHED).exists():
+            if t.check is not None:
+                _resolve(t.check)(t.config, seed_for(root_seed, t.variant, t.realization), d)
             todo.append(t)
             continue
-        rec = json.loads((d / FINISHED).read_text())
-        mine = {"fn": t.fn, "config": json.loads(json.dumps(t.config)),
-                "seed": _seed_record(seed_for(root_seed, t.variant, t.realization))}
-        theirs = {"fn": rec["task"]["fn"], "config": rec["config"], "seed": rec["seed"]}
-        if mine != theirs:
-            diff = [k for k in mine if mine[k] != theirs[k]]
-            if diff == ["config"]:
-                a, b = theirs["config"], mine["config"]
-                diff = [f"{k} ({a.get(k)!r}, not {b.get(k)!r})" for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
-            raise ValueError(f"{d} was run with a different {', '.join(diff)}; use another results folder")
+        rec = read_record(d)
+        if rec["seed"] != _seed_record(seed_for(root_seed, t.variant, t.realization)):
+            raise ValueError(f"{d} was run with a different seed; use another results folder")
+        check_files(d, rec)
     return todo
+
+
+def plan(tasks: list[Task], out: Path, *, resume: bool = False, seed: int = 0) -> list[Task]:
+    """The tasks :func:`run_tasks` would run, after every check it makes before writing (``ValueError``
+    for anything it would refuse); writes nothing.  For dry runs."""
+    return _check(tasks, Path(out), seed, resume)
 
 
 @contextmanager
 def _naming(t: Task):
-    """Re-raise a task's failure as a ``RuntimeError`` that names the realization."""
+    """Re-raise a task's failure as a :class:`TaskError` that names the realization."""
     try:
         yield
     except Exception as e:
-        raise RuntimeError(f"realization {t.realization} of {t.variant} failed: {type(e).__name__}: {e}") from e
+        raise TaskError(t, e) from e
 
 
 def _read_progress(d: Path) -> int:
@@ -221,38 +351,73 @@ def run_tasks(tasks: list[Task], out: Path, *, jobs: int = 1, scheduler: str | N
 
     ``seed`` is the root seed; progress bars (realizations and ``unit``) go to stderr on a terminal.
     Bad tasks, folders or an unreachable scheduler raise ``ValueError`` before anything is written;
-    a failing task stops the run (finished realizations stay) with a ``RuntimeError`` naming it.
+    a failing task stops the run (finished realizations stay) with a :class:`TaskError` (a
+    ``RuntimeError``) naming it; a variant folder another run is writing is refused.
     """
-    from tqdm import tqdm
+    from contextlib import ExitStack
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     out = Path(out)
     t0 = time.perf_counter()
+    _check(tasks, out, seed, resume)            # everything refusable is refused before the first write
     backend = _Dask(scheduler) if scheduler else _Local(jobs) if jobs > 1 else None
     try:
-        todo = _check(tasks, out, seed, resume)
-        disable = not (progress and sys.stderr.isatty())
-        with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=disable) as bar_r, \
-                tqdm(total=sum(t.units for t in todo), desc=unit, unit="", unit_scale=True, position=1,
-                     disable=disable) as bar_u:
-            if backend is None:
-                for t in todo:
-                    with _naming(t):
-                        execute(t, str(out), seed, report=bar_u.update)
-                    bar_r.update(1)
-            else:
-                _run_pool(backend, todo, out, seed, bar_r, bar_u)
+        with ExitStack() as locks:
+            prepare_results_dir(out)
+            for variant in dict.fromkeys(t.variant for t in tasks):
+                locks.enter_context(folder_lock(out / variant))
+            todo = _check(tasks, out, seed, resume)   # again, under the locks: another run may have finished some
+            _run(todo, out, seed, backend, progress, unit)
     finally:
         if backend is not None:
             backend.close()
     return {"ran": len(todo), "skipped": len(tasks) - len(todo), "seconds": round(time.perf_counter() - t0, 3)}
 
 
+def _run(todo: list[Task], out: Path, seed: int, backend, progress: bool, unit: str) -> None:
+    from tqdm import tqdm
+    disable = not (progress and sys.stderr.isatty())
+    with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=disable) as bar_r, \
+            tqdm(total=sum(t.units for t in todo), desc=unit, unit="", unit_scale=True, position=1,
+                 disable=disable) as bar_u:
+        if backend is None:
+            for t in todo:
+                with _naming(t):
+                    execute(t, str(out), seed, report=bar_u.update)
+                bar_r.update(1)
+        else:
+            _run_pool(backend, todo, out, seed, bar_r, bar_u)
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Worker initializer: end this worker when the process that started it dies (``kill -9``
+    included), instead of taking queued realizations or idling forever.  On Linux the kernel sends
+    SIGKILL at once (``PR_SET_PDEATHSIG``); everywhere a thread polls the parent once a second."""
+    try:
+        import ctypes
+        import signal
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)   # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError, ValueError):
+        pass
+    if os.getppid() != parent:  # died before we got here
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="hsa-parent-watch", daemon=True).start()
+
+
 class _Local:
-    """``jobs`` worker processes on this machine."""
+    """``jobs`` worker processes on this machine; each ends when this process dies."""
 
     def __init__(self, jobs: int):
-        self.pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+        self.pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                                           initializer=_exit_with_parent, initargs=(os.getpid(),))
 
     def submit(self, task: Task, out: Path, seed: int):
         return self.pool.submit(execute, task, str(out), seed)

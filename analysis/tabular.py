@@ -83,6 +83,18 @@ def approach_to_optimum(m: int, n: int, checkpoints: list[int], seed: int = 0, r
     return out
 
 
+EPISODE_BYTES = 64
+"""Peak bytes per episode of one realization: the log (19 B), its frame and the parquet buffer."""
+
+
+def check_memory(cfg: TabularConfig, parallel: int = 1) -> None:
+    """Refuse (:class:`~hsa_theory.limits.TooLarge`, one line) a run whose episode logs, ``parallel``
+    realizations at a time, would not fit the memory budget; before anything is written."""
+    from hsa_theory.limits import require_memory
+    require_memory(cfg.episodes * EPISODE_BYTES * max(1, parallel),
+                   f"{parallel} realization(s) of {cfg.episodes:,} episodes at a time")
+
+
 def tabular_tasks(configs: list[TabularConfig], realizations) -> list[Task]:
     """One runner task per config and realization; each config's :attr:`~TabularConfig.name` is its variant."""
     return [Task(TASK_FN, c.to_dict(), c.name, int(r), units=c.episodes) for c in configs for r in realizations]

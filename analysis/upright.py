@@ -35,14 +35,18 @@ import io
 import json
 import os
 import time
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from .results import prepare_results_dir, versions, write_bytes, write_json, write_parquet
+from .results import prepare_results_dir, read_json, versions, write_bytes, write_json, write_parquet
 
 TASK_FN = "analysis.upright:realization"
+CHECK_FN = "analysis.upright:check_folder"
+"""The runner's pre-run check of an unfinished realization folder (:func:`check_folder`)."""
 FILES = ("task.json", "checkpoint.npz", "episodes.parquet", "rounds.parquet", "summary.json", "weights.npz")
 
 
@@ -79,8 +83,58 @@ def tables(records: dict, episodes: int, rounds: int, train_every: int):
 
 
 def _load_summary(d: Path) -> dict | None:
-    p = d / "summary.json"
-    return json.loads(p.read_text()) if p.exists() else None
+    """A realization's ``summary.json`` (None when there is none yet); a damaged one raises ``ValueError``
+    naming it and saying how to recover."""
+    p = Path(d) / "summary.json"
+    if not p.exists():
+        return None
+    how = (f"delete it to continue from {Path(d) / 'checkpoint.npz'}" if (Path(d) / "checkpoint.npz").exists()
+           else f"delete {Path(d)} to restart that realization")
+    return read_json(p, ("complete",), recover=how)
+
+
+def _task_record(cfg, device: str, threads: int, seed) -> dict:
+    return {"config": cfg.to_dict(), "device": device, "threads": int(threads), "seed": _seed_record(seed)}
+
+
+def _same_task(d: Path, task: dict, config_type) -> None:
+    """Refuse (``ValueError``) a folder whose ``task.json`` records another task than ``task``; say which fields differ."""
+    from .runner import describe_diff
+    old = read_json(d / "task.json", ("config",), recover=f"delete {d} to restart that realization")
+    old = {k: old.get(k) for k in task}
+    try:   # a config written before a field was added reads with that field's default
+        old["config"] = config_type.from_dict(old["config"]).to_dict()
+    except (TypeError, ValueError, AttributeError):
+        pass
+    if old != task:
+        raise ValueError(f"{d} holds a run with a different {', '.join(describe_diff(old, task))}; resume it with the "
+                         f"options it was started with, or choose another results folder")
+
+
+def _check_checkpoint(ck: Path, d: Path) -> None:
+    """Refuse a checkpoint that cannot be opened (truncated, overwritten), saying how to recover."""
+    try:
+        with np.load(ck, allow_pickle=False) as z:
+            if "meta" not in z.files:
+                raise ValueError("no meta entry")
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as e:
+        raise ValueError(f"{ck} is damaged ({e}); delete it to restart realization {d.name} from its first "
+                         f"episode") from None
+
+
+def check_folder(config: dict, seed, folder) -> None:
+    """Runner check (:attr:`analysis.runner.Task.check`) of an unfinished realization folder before
+    anything is written: it must hold this task (config, device, threads, seed) and, where it has one,
+    a checkpoint that opens; otherwise ``ValueError`` says which fields differ or what to delete."""
+    from hsa_full.agents.config import TrainConfig
+    d = Path(folder)
+    cfg = TrainConfig.from_dict(config["train"])
+    task = _task_record(cfg, config.get("device", "cpu"), int(config.get("threads", 0)), seed)
+    if (d / "task.json").exists():
+        _same_task(d, task, TrainConfig)
+        _load_summary(d)
+    if (d / "checkpoint.npz").exists():
+        _check_checkpoint(d / "checkpoint.npz", d)
 
 
 def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 0,
@@ -101,18 +155,10 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     dev = resolve_device(device)
     if threads < 0:
         raise ValueError(f"threads must be >= 0, got {threads}")
-    task = {"config": cfg.to_dict(), "device": dev.type, "threads": int(threads), "seed": _seed_record(seed)}
+    task = _task_record(cfg, dev.type, threads, seed)
     d = Path(folder)
     if (d / "task.json").exists():
-        old = json.loads((d / "task.json").read_text())
-        old = {k: old.get(k) for k in task}
-        try:   # a config written before a field was added reads with that field's default
-            old["config"] = type(cfg).from_dict(old["config"]).to_dict()
-        except (TypeError, ValueError, AttributeError):
-            pass
-        if old != task:
-            diff = ", ".join(k for k in task if old[k] != task[k])
-            raise ValueError(f"{d} holds a run with a different {diff}; choose another results folder")
+        _same_task(d, task, type(cfg))
         done = _load_summary(d)
         if done and done.get("complete"):
             return done
@@ -123,8 +169,12 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     tr = Trainer(cfg, seed, device=dev.type)
     ck = d / "checkpoint.npz"
     if ck.exists():
-        with np.load(ck, allow_pickle=False) as z:
-            tr.load(z)
+        try:
+            with np.load(ck, allow_pickle=False) as z:
+                tr.load(z)
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+            raise ValueError(f"{ck} is damaged or does not fit this run ({type(e).__name__}: {e}); delete it to "
+                             f"restart realization {d.name} from its first episode") from None
     mark = time.perf_counter()
     load = [os.getloadavg()[0]]
     reported = tr.episode
@@ -176,7 +226,7 @@ def load_trained(folder, seed: int = 0, world_settings=None):
     d = Path(folder)
     if not (d / "task.json").exists():
         raise FileNotFoundError(f"{d} holds no realization (no task.json)")
-    cfg = TrainConfig.from_dict(json.loads((d / "task.json").read_text())["config"])
+    cfg = TrainConfig.from_dict(read_json(d / "task.json", ("config",))["config"])
     if world_settings is not None:
         cfg = dataclasses.replace(cfg, world_settings=tuple(world_settings))
     name = next((n for n in ("checkpoint.npz", "weights.npz") if (d / n).exists()), None)
@@ -258,7 +308,7 @@ def tasks(cfg, preset_name: str, realizations, *, device: str = "cpu", threads: 
     """Runner tasks (:class:`analysis.runner.Task`) for realizations of one config, in ``OUT/<variant_name>/r....``."""
     from .runner import Task
     config = {"train": cfg.to_dict(), "device": device, "threads": int(threads)}
-    return [Task(TASK_FN, config, variant_name(cfg, preset_name), int(r), units=cfg.n_episodes)
+    return [Task(TASK_FN, config, variant_name(cfg, preset_name), int(r), units=cfg.n_episodes, check=CHECK_FN)
             for r in realizations]
 
 

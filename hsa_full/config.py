@@ -126,6 +126,8 @@ def apply_settings(cfg, assignments):
         if not eq or name not in names:
             raise ValueError(f"world setting must be FIELD=VALUE with FIELD one of {', '.join(names)}; got {a!r}")
         old = getattr(cfg, name)
+        kind = {bool: "true or false", int: "an integer", float: "a number", str: "a name",
+                tuple: "comma-separated values"}.get(type(old), "a number or none")
         try:
             if isinstance(old, bool):
                 if text.lower() not in ("true", "false", "1", "0"):
@@ -135,11 +137,17 @@ def apply_settings(cfg, assignments):
                 changes[name] = int(text)
             elif isinstance(old, tuple):
                 words = old and all(isinstance(x, str) for x in old)
+                kind = "comma-separated names" if words else "comma-separated numbers"
                 changes[name] = tuple(x.strip() if words else float(x) for x in text.split(",") if x.strip())
+                if not words and len(old) == 2 and len(changes[name]) != 2:
+                    raise ValueError(f"world setting {name} is a range: two numbers lo,hi (e.g. "
+                                     f"{name}={old[0]:g},{old[1]:g}); got {text!r}")
             elif isinstance(old, str):
                 changes[name] = text
             else:   # float, or None for an optional number
                 changes[name] = None if text.lower() == "none" else float(text)
-        except ValueError:
-            raise ValueError(f"world setting {name}: cannot read {text!r} as a {type(old).__name__}") from None
+        except ValueError as e:
+            if str(e).startswith("world setting"):
+                raise
+            raise ValueError(f"world setting {name}: cannot read {text!r} as {kind}") from None
     return replace(cfg, **changes)

@@ -25,6 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 
 _EPS = 1e-9
+MAX_RATIO = 1e15
+"""Largest ``workspace / precision`` per axis, and largest product of samples (per axis, or of
+orientations): beyond it no robot has use for the cells and the counts leave floating point."""
 
 
 @dataclass(frozen=True)
@@ -65,11 +68,17 @@ def position_levels(workspace, precision, samples, largest_object: float = 0.0) 
     """
     w = _vec3(workspace, "workspace")
     p = _vec3(precision, "precision")
-    if largest_object < 0:
-        raise ValueError(f"largest object size must be >= 0, got {largest_object}")
+    if not (largest_object >= 0 and math.isfinite(largest_object)):
+        raise ValueError(f"largest object size must be a number >= 0, got {largest_object}")
+    for wi, pi in zip(w, p):
+        if wi / pi > MAX_RATIO:
+            raise ValueError(f"precision {pi:g} m is more than {MAX_RATIO:.0e} times finer than the workspace "
+                             f"{wi:g} m; no HSA level list needs that many cells")
     ns = [int(s) for s in (samples if np.ndim(samples) else [samples])]
     if not ns or any(s < 2 for s in ns):
         raise ValueError(f"samples per axis must be >= 2, got {ns}")
+    if math.prod(ns) > MAX_RATIO:
+        raise ValueError(f"samples {ns} multiply to {math.prod(ns):.3g} per axis, more than {MAX_RATIO:.0e}")
     if len(ns) == 1:
         n = ns[0]
         L = max(1, max(math.ceil(math.log(wi / pi) / math.log(n) - _EPS) for wi, pi in zip(w, p)))
@@ -92,6 +101,8 @@ def design(workspace, precision, samples=4, orientations=(), largest_object: flo
     orients = [int(o) for o in orientations]
     if any(o < 1 for o in orients):
         raise ValueError(f"orientation samples must be >= 1, got {orients}")
+    if math.prod(orients) > MAX_RATIO:
+        raise ValueError(f"orientation samples {orients} multiply to {math.prod(orients):.3g}, more than {MAX_RATIO:.0e}")
     w = _vec3(workspace, "workspace")
     p = _vec3(precision, "precision")
     flat_pos = math.prod(math.ceil(wi / pi - _EPS) for wi, pi in zip(w, p))

@@ -64,10 +64,15 @@ def counts(m: int, n: int, method: str = "auto") -> dict:
     ``"formula"`` (orbit counting and orbit enumeration, any grid) or ``"auto"`` (both where
     enumeration is cheap, so that they can be compared).
     """
-    from .records import exhaustive_cost, exhaustive_records, symmetry_records
+    from .records import check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
     if method not in ("auto", "enumerate", "formula"):
         raise ValueError(f"unknown counting method {method!r}; choose auto, enumerate or formula")
     g = Grid(m, n)
+    check_records_memory(g, "counting")  # before any enumeration (refusal, one line)
+    cost = exhaustive_cost(g)
+    if method == "enumerate" and cost > 3e9:
+        raise ValueError(f"enumerating m={m}, n={n} would visit {cost:.2g} state-cells; use --method formula")
+    do_enum = method == "enumerate" or (method == "auto" and cost <= 2e8)
     N, T, L = g.n_cells, g.tmax, g.L
     t0 = time.perf_counter()
     ground = math.comb(N + 1, n) * math.comb(N, n) * T
@@ -88,9 +93,6 @@ def counts(m: int, n: int, method: str = "auto") -> dict:
         "reachable_observations_reduced": red,
         "method": "orbit counting",
     }
-    do_enum = method == "enumerate" or (method == "auto" and exhaustive_cost(g) <= 2e8)
-    if method == "enumerate" and exhaustive_cost(g) > 3e9:
-        raise ValueError(f"enumerating m={m}, n={n} would visit {exhaustive_cost(g):.2g} state-cells; use --method formula")
     if do_enum:
         rows, _, per_t = exhaustive_records(g)
         ef, er = observation_counts(rows)

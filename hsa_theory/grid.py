@@ -28,6 +28,8 @@ from numba import njit
 
 HAND = -1
 """Location code of a peg held by the end effector."""
+MAX_SIDE = 1 << 20
+"""Largest grid side: cell indices (``m^3``, Morton) are 64-bit integers."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,8 @@ class Grid:
         m, n = self.m, self.n
         if not isinstance(m, (int, np.integer)) or m < 2 or (m & (m - 1)) != 0:
             raise ValueError(f"grid side m must be a power of two >= 2, got m={m}")
+        if m > MAX_SIDE:
+            raise ValueError(f"grid side m must be at most 2^20 = {MAX_SIDE:,} (cells are 64-bit indices), got m={m}")
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"number of pegs n must be >= 1, got n={n}")
         if 2 * n > m**3:

@@ -63,6 +63,10 @@ _VARIANT, _SENSOR, _LEARNER, _L, _CELLS, _TMAX, _WIDTH, _BITS = range(8)
 _ENTRIES, _UPDATED, _INSERTED = range(3)
 
 
+MAX_EPISODES = 2**31 - 1
+"""Most episodes of one run: ``episodes.parquet`` numbers them in 32 bits."""
+
+
 @dataclass(frozen=True)
 class TabularConfig:
     """One tabular learning run; the defaults are the authors' protocol for the paper's figures."""
@@ -102,6 +106,9 @@ class TabularConfig:
         Grid(self.m, self.n)
         if not isinstance(self.episodes, (int, np.integer)) or self.episodes < 1:
             raise ValueError(f"episodes must be an integer >= 1, got {self.episodes!r}")
+        if self.episodes > MAX_EPISODES:
+            raise ValueError(f"episodes must be at most {MAX_EPISODES:,} (episodes are numbered in 32 bits), "
+                             f"got {self.episodes:,}")
         if not 0.0 < self.alpha <= 1.0:
             raise ValueError(f"alpha must be in (0, 1], got {self.alpha}")
         if not 0.0 <= self.gamma <= 1.0:

@@ -250,8 +250,10 @@ def exhaustive_records(grid: Grid, chunks: int = 2) -> tuple[Records, CellRecord
     """Records of every reachable augmented state, by explicit enumeration.
 
     Returns the standard records, the deictic records and the number of reachable ground states
-    at each overt time ``t = 0..tmax-1`` (counted, not computed).
+    at each overt time ``t = 0..tmax-1`` (counted, not computed).  Refuses grids whose records would
+    not fit the memory budget (:func:`check_records_memory`).
     """
+    check_records_memory(grid)
     N, n, L, T = grid.n_cells, grid.n, grid.L, grid.tmax
     cap = 1 << 16
     while True:
@@ -372,11 +374,98 @@ def _feasible_tuples(totals, s, R):
     return out[:n_out]
 
 
+# ----------------------------------------------------------------------------- size before enumerating
+RECORD_BYTES = 1000
+"""Peak bytes per decision record while counting or verifying (records, observation classes and their
+sorts), measured at m = 16, n = 4 (3.8 million records): ~500 (``hsa counts``) to ~830 (``hsa verify``
+with every sensor)."""
+_POP = [bin(S).count("1") for S in range(16)]
+
+
+def _tuples_bound(caps: tuple, opts: tuple) -> int:
+    """8-tuples over ``opts`` (type sets) in which type ``k`` occurs in at most ``caps[k]`` octants."""
+    tracked = [k for k in range(4) if caps[k] < 8]
+    if not tracked:
+        return len(opts) ** 8
+    shape = tuple(caps[k] + 1 for k in tracked)
+    state = np.zeros(shape, np.int64)
+    state[(0,) * len(tracked)] = 1
+    for _ in range(8):
+        new = np.zeros(shape, np.int64)
+        for S in opts:
+            inc = [S >> k & 1 for k in tracked]
+            new[tuple(slice(i, None) for i in inc)] += state[tuple(slice(0, d - i) for d, i in zip(shape, inc))]
+        state = new
+    return int(state.sum())
+
+
+def reach_times(grid: Grid, h: int, j: int) -> int:
+    """Overt times ``t < tmax`` at which orbit ``(h, j)`` is reachable (:func:`~hsa_theory.solve.reachable_orbits`
+    in closed form: an orbit is first reached at ``t = 2 j + h`` and a move that keeps it is always on offer)."""
+    return max(0, grid.tmax - 2 * j - h) if 0 <= j <= grid.n - h else 0
+
+
+def records_bound(grid: Grid, stop: float | None = None) -> tuple[int, bool]:
+    """An upper bound of the decision records (rows) of :func:`symmetry_records` (and so of
+    :func:`exhaustive_records`, which finds the same set), without enumerating anything.
+
+    It counts octant type-set tuples that respect each type's total and each octant's size (every
+    necessary condition but Hall's), within a few percent of the records on the paper's grids.
+    Returns ``(bound, exact)``; past ``j = 200`` placed pegs the sum stops once it passes ``stop``
+    (``exact`` is then False), so that it takes well under a second at any size.
+
+    >>> records_bound(Grid(16, 3))[0], len(symmetry_records(Grid(16, 3))[0])
+    (458512, 445435)
+    """
+    n, L = grid.n, grid.L
+    memo: dict = {}
+    total = 0
+    for j in range(n + 1):
+        for h in (0, 1):
+            times = reach_times(grid, h, j)
+            if not times:
+                continue
+            tot = (n - h - j, n - j, j, grid.n_cells - 2 * n + h + j)
+            caps = tuple(min(x, 8) for x in tot)
+            for l in range(1, L + 1):
+                s = 8 ** (L - l)
+                opts = tuple(S for S in range(1, 16) if _POP[S] <= s
+                             and all(tot[k] > 0 for k in range(4) if S >> k & 1)
+                             and sum(tot[k] for k in range(4) if S >> k & 1) >= s)
+                key = (caps, opts)
+                if key not in memo:
+                    memo[key] = _tuples_bound(caps, opts)
+                total += memo[key] * times
+        if stop is not None and j >= 200 and total > stop:
+            return total, False
+    return total, True
+
+
+def check_records_memory(grid: Grid, what: str = "enumerating the decision records of") -> int:
+    """Refuse (:class:`~hsa_theory.limits.TooLarge`) before enumerating records that would not fit the
+    memory budget; returns the bound of the records otherwise.  Takes milliseconds at any size.
+
+    >>> from hsa_theory.limits import TooLarge
+    >>> try:
+    ...     check_records_memory(Grid(16, 10), "verifying")
+    ... except TooLarge as e:
+    ...     print(e)
+    verifying m=16, n=10 would need more than ... of memory (more than ... decision records), over the ...
+    """
+    from .limits import memory_budget, require_memory
+    rows, exact = records_bound(grid, stop=memory_budget() / RECORD_BYTES)
+    require_memory(rows * RECORD_BYTES, f"{what} m={grid.m}, n={grid.n}",
+                   f"{'about' if exact else 'more than'} {rows:.2g} decision records", at_least=not exact)
+    return rows
+
+
 def symmetry_records(grid: Grid) -> tuple[Records, CellRecords, int]:
     """The records of every reachable augmented state, by enumerating orbits.
 
     Returns the standard records, the deictic records and the number of orbit representatives.
+    Refuses grids whose records would not fit the memory budget (:func:`check_records_memory`).
     """
+    check_records_memory(grid)
     n, N, L, T = grid.n, grid.n_cells, grid.L, grid.tmax
     reach = reachable_orbits(grid)
     q = type_q(grid)

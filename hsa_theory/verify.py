@@ -33,7 +33,7 @@ from numba import njit
 from .counts import n_foci, reachable_ground_states
 from .draw import draw_state
 from .grid import HAND, Grid, cell_xyz
-from .records import CellRecords, Records, exhaustive_cost, exhaustive_records, realize, symmetry_records
+from .records import CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize, symmetry_records
 from .solve import TYPE_NAMES, q_cells, q_values
 from .sensors import SENSORS
 
@@ -270,6 +270,7 @@ def _counterexample(grid: Grid, kind: str, prop: str, rows, i: int, j: int, e: i
 def choose_method(grid: Grid, method: str) -> str:
     if method not in ("auto", "exhaustive", "symmetry"):
         raise ValueError(f"unknown method {method!r}; choose auto, exhaustive or symmetry")
+    check_records_memory(grid, "verifying")  # before any enumeration (refusal, one line)
     if method == "auto":
         return "exhaustive" if exhaustive_cost(grid) <= EXHAUSTIVE_LIMIT else "symmetry"
     if method == "exhaustive" and exhaustive_cost(grid) > 50 * EXHAUSTIVE_LIMIT:

@@ -1,11 +1,9 @@
 """What both tabular figures share: the runs they read, the exact ceiling, drawing a curve with its band."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from analysis.curves import final_performance, finished_realizations, load_episodes
-from analysis.runner import FINISHED
+from analysis.curves import final_performance, load_episodes, pooled
 from hsa_theory.grid import Grid
 from hsa_theory.solve import overt_values
 
@@ -13,7 +11,7 @@ from hsa_theory.solve import overt_values
 def optimum(runs: Path, variant: str) -> int:
     """The exact optimum of pegs placed per episode on the runs' grid: ``V*`` at the start (empty hand,
     nothing placed, t = 0) from the theory core's exact solver."""
-    cfg = json.loads((finished_realizations(runs, variant)[0] / FINISHED).read_text())["config"]
+    cfg = pooled(runs, variant)[0][1]["config"]
     return int(overt_values(Grid(cfg["m"], cfg["n"]))[0, 0, 0])
 
 

@@ -8,13 +8,13 @@ the mean and sample std across realizations, then both averaged over segments.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from analysis.curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
+from analysis.results import read_json
 
 from ._tabular import draw, save
 
@@ -32,8 +32,10 @@ def curve(runs: Path, variant: str, segment: int, last: int = 1000) -> tuple:
     last = min(last, len(wide))
     tail = wide.iloc[-last:].to_numpy(np.float64)
     done = finished_realizations(runs, variant)
-    hours = [json.loads((d / "summary.json").read_text())["wall_s"] / 3600 for d in done]
-    greedy_from = json.loads((done[0] / "task.json").read_text())["config"]["greedy_from"]
+    hours = [read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run that realization again")["wall_s"]
+             / 3600 for d in done]
+    greedy_from = read_json(done[0] / "task.json", ("config",),
+                            recover=f"delete {done[0]} to run that realization again")["config"]["greedy_from"]
     row = {"variant": variant, "realizations": wide.shape[1], "episodes": len(wide),
            "final": final_performance(wide, last), "pooled_std": float(tail.std(ddof=1)),
            "greedy_from": int(greedy_from), "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}

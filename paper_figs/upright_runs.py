@@ -10,11 +10,10 @@ Run: ``python -m paper_figs.upright_runs RUNS [--out DIR]``; writes ``upright_ru
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-from analysis.results import markdown_table, write_text
+from analysis.results import markdown_table, read_json, write_text
 from analysis.runner import FINISHED
 
 from ._tabular import main as figure_main
@@ -23,7 +22,9 @@ from ._tabular import main as figure_main
 def rows(runs: Path) -> list[dict]:
     out = []
     for s in sorted(Path(runs).glob("*/r*/summary.json")):
-        d, sm = s.parent, json.loads(s.read_text())
+        d = s.parent
+        sm = read_json(s, ("timers_s", "episodes_done", "final_return_mean", "final_return_std", "wall_s",
+                           "load_average_1min"), recover=f"delete {d} to restart that realization")
         t = sm["timers_s"]
         out.append({"variant": d.parent.name, "run": d.name,
                     "finished": "yes" if (d / FINISHED).exists() else f"no ({sm['episodes_done']:,} episodes)",

@@ -26,7 +26,7 @@ def run(args, capsys):
     (["--set", "max_experiences=-1"], "max_experiences must be an integer >= 1"),
     (["--set", "steps_per_round=-3"], "steps_per_round must be an integer >= 0"),
     (["--set", "colour=red"], "--set takes FIELD=VALUE"),
-    (["--set", "lr=fast"], "--set lr needs a float"),
+    (["--set", "lr=fast"], "--set lr needs a number"),
     (["--levels", "L7"], "unknown HSA level preset"),
     (["--device", "tpu"], "device must be auto, cpu or cuda"),
     (["--threads", "-1"], "--threads must be >= 0"),

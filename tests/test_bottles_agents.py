@@ -106,7 +106,7 @@ def run(args, capsys):
     (["--families", "round,round"], "families must name bottle families"),
     (["--levels", "L123"], "invalid choice"),
     (["--set", "world_settings=set_size=0"], "set_size must be an integer >= 1"),
-    (["--set", "world_settings=n_bottles=x"], "cannot read 'x' as a int"),
+    (["--set", "world_settings=n_bottles=x"], "cannot read 'x' as an integer"),
     (["--preset", "gpu"], "unknown preset 'gpu'"),
 ])
 def test_bad_bottles_inputs_exit_2_with_one_line_and_write_nothing(args, needle, capsys, tmp_path):

@@ -51,17 +51,25 @@ def test_finished_marker_records_the_run(tmp_path):
     assert sorted(p.name for p in (tmp_path / "demo" / "r0000").iterdir()) == [FINISHED, "draws.parquet"]
 
 
-def test_a_failing_task_keeps_what_finished_and_resume_completes(tmp_path):
-    tasks = _demo([3, 3, -1, 3], range(4))          # a negative size makes realization 2 fail
-    with pytest.raises(RuntimeError, match="realization 2 of demo failed"):
+def test_a_failing_task_keeps_what_finished_and_resume_completes(tmp_path, monkeypatch):
+    import analysis.runner as runner
+    real = runner.example_task
+
+    def flaky(ctx):                                 # realization 2 fails (in this process: jobs=1)
+        if ctx.dir.name == "r0002":
+            raise ZeroDivisionError("boom")
+        return real(ctx)
+
+    tasks = _demo([3, 3, 3, 3], range(4))
+    monkeypatch.setattr(runner, "example_task", flaky)
+    with pytest.raises(RuntimeError, match="realization 2 of demo failed: ZeroDivisionError: boom"):
         run_tasks(tasks, tmp_path, progress=False)
+    monkeypatch.setattr(runner, "example_task", real)
     d = tmp_path / "demo"
     assert (d / "r0000" / FINISHED).exists() and (d / "r0001" / FINISHED).exists()
     assert list((d / "r0002").iterdir()) == []      # nothing half-written
     stamp = os.stat(d / "r0000" / FINISHED).st_mtime_ns
-    fixed = _demo([3, 3, 3, 3], range(4))
-    fixed[2:] = _demo([3, 3], [2, 3])
-    report = run_tasks(fixed, tmp_path, resume=True, progress=False)
+    report = run_tasks(tasks, tmp_path, resume=True, progress=False)
     assert (report["ran"], report["skipped"]) == (2, 2)
     assert os.stat(d / "r0000" / FINISHED).st_mtime_ns == stamp
     assert all((d / f"r{r:04d}" / FINISHED).exists() for r in range(4))

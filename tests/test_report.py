@@ -1,0 +1,228 @@
+"""hsa report: every claim has a row, reproduced rows come from records, the report regenerates
+byte for byte, and no number in the "ours" column is typed by hand.
+
+The exact tools at the paper's m = 16, n = 3 take seconds; here :class:`analysis.report.Context`
+runs them at m = 4, n = 1 instead (``fast``), which changes those rows' numbers, not the logic.
+"""
+import importlib
+import json
+import re
+import shutil
+import tomllib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import report as R
+
+RECORD_PREFIXES = ("tabular_", "upright_", "bottles_")
+"""Sources that read run records (every other source calls an exact tool, or says it cannot)."""
+
+
+def _small(fn):
+    def small(self, m, n, *a, **k):
+        return fn(self, min(m, 4), min(n, 1), *a, **k)
+    return small
+
+
+@pytest.fixture(scope="module")
+def fast():
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(R.Context, "counts", _small(R.Context.counts))
+        mp.setattr(R.Context, "verify", _small(R.Context.verify))
+        yield mp
+
+
+@pytest.fixture(scope="module")
+def rep(fast):
+    return R.build()
+
+
+def _record_source(row_id: str) -> bool:
+    c = {c["id"]: c for c in R.load_claims()}[row_id]
+    return c["source"].startswith(RECORD_PREFIXES)
+
+
+def test_every_claim_in_the_file_has_one_row(rep):
+    raw = tomllib.loads(R.CLAIMS.read_text())["claims"]
+    assert [c["id"] for c in raw] == [r["id"] for r in rep["rows"]]
+    assert sum(rep["counts"].values()) == len(raw) >= 80
+    assert all(r["status"] in R.STATUSES and r["reason"] and r["section"] for r in rep["rows"])
+    assert all(r["command"] for r in rep["rows"])
+
+
+def test_reproduced_rows_name_their_records_or_tools(rep):
+    data = R.DATA.resolve()
+    for r in rep["rows"]:
+        if r["status"] != "reproduced":
+            continue
+        assert r["evidence"], r["id"]
+        files = [e for e in r["evidence"] if not e.startswith("tool: ")]
+        if _record_source(r["id"]):
+            assert files, f"{r['id']} reads run records but names none"
+        for f in files:
+            path = (R.ROOT / f).resolve()
+            assert path.is_file() and data in path.parents, (r["id"], f)
+        for e in r["evidence"]:
+            if e.startswith("tool: "):   # an importable module attribute of ours
+                name = re.match(r"tool: ([\w.]+)", e).group(1).split(".")
+                for k in range(len(name), 0, -1):
+                    try:
+                        obj = importlib.import_module(".".join(name[:k]))
+                        break
+                    except ImportError:
+                        continue
+                for part in name[k:]:
+                    obj = getattr(obj, part)
+
+
+def test_robot_rows_are_not_reproducible_and_bottles_rows_wait_for_runs(rep):
+    rows = {r["id"]: r for r in rep["rows"]}
+    for k in ("ur5-attempts", "ur5-success", "pp-task", "time-6dof", "bot-3dnet"):
+        assert rows[k]["status"] == "not reproducible here" and rows[k]["ours_text"] == "-"
+    assert "58.8" in rows["ur5-success"]["reason"]   # 0.98 x 60, from the paper's own numbers
+    if not (R.DATA / "bottles").exists():
+        for k in ("time-bottles", "bot-realizations", "bot-cross-no-clutter", "bot-cross-clutter", "bot-topn-p"):
+            assert rows[k]["status"] == "no run yet" and "in progress" in rows[k]["reason"]
+
+
+def _mutate(data, variants_dir):
+    """Halve every return, double every wall time and drop realization r0002 of every variant."""
+    for v in (p for p in variants_dir.iterdir() if p.is_dir()):
+        shutil.rmtree(v / "r0002", ignore_errors=True)
+        for d in (p for p in v.iterdir() if p.is_dir()):
+            ep = pd.read_parquet(d / "episodes.parquet")
+            ep["return"] = ep["return"] * 0.5
+            ep.to_parquet(d / "episodes.parquet", index=False)
+            s = json.loads((d / "summary.json").read_text())
+            s["wall_s"] *= 2
+            (d / "summary.json").write_text(json.dumps(s))
+
+
+def test_record_rows_follow_the_records(rep, fast, tmp_path):
+    data = tmp_path / "data"
+    shutil.copytree(R.DATA / "upright", data / "upright")
+    _mutate(data, data / "upright")
+    other = {r["id"]: r for r in R.build(data=data)["rows"]}
+    upright = [r for r in rep["rows"] if any("/data/upright/" in f"/{e}" for e in r["evidence"])]
+    assert len(upright) >= 15
+    for r in upright:
+        assert other[r["id"]]["ours_text"] != r["ours_text"], r["id"]
+    assert other["up-zd-mu-small"]["status"] == "differs"   # 2.68 / 2 no longer near 2.69
+    for r in rep["rows"]:   # rows of exact tools do not move with the records
+        if r["evidence"] and all(e.startswith("tool: ") for e in r["evidence"]):
+            assert other[r["id"]]["ours_text"] == r["ours_text"], r["id"]
+
+
+def test_no_records_and_no_tools_leave_no_number_in_ours(tmp_path):
+    def missing(ctx, **_):
+        raise R.Missing("stubbed")
+    tools = {k: missing for k in R.SOURCES if not k.startswith(RECORD_PREFIXES) and k not in ("robot", "absent")}
+    (tmp_path / "empty").mkdir()
+    rep = R.build(data=tmp_path / "empty", sources=tools)
+    assert rep["counts"]["reproduced"] == rep["counts"]["differs"] == 0
+    for r in rep["rows"]:
+        assert not re.search(r"\d", r["ours_text"]), (r["id"], r["ours_text"])
+    assert R.SOURCES["theorem"] is not missing   # the stubs are gone after the build
+
+
+def test_report_regenerates_identically(fast, tmp_path):
+    from analysis.cli import main
+    out = tmp_path / "report"
+    assert main(["report", "--out", str(out)]) == 0
+    first = {f: (out / f).read_bytes() for f in R.FILES}
+    assert main(["report", "--out", str(out), "--json"]) == 0
+    assert {f: (out / f).read_bytes() for f in R.FILES} == first
+    md, page = first["REPORT.md"].decode(), first["report.html"].decode()
+    assert md.count("\n| **") == len(R.load_claims())
+    assert page.count("data:image/png;base64,") == sum(f["exists"] for f in R.build()["figures"])
+    assert not re.search(r"<(script|link)\b|src=\"(?!data:)", page)   # readable offline: nothing fetched
+
+
+def test_report_refuses_a_folder_not_its_own(tmp_path, capsys):
+    from analysis.cli import main
+    (tmp_path / "x.txt").write_text("someone's")
+    assert main(["report", "--out", str(tmp_path)]) == 2
+    assert "not written by hsa-toolkit" in capsys.readouterr().err
+
+
+def test_compare_rules():
+    assert R.compare("equal", [5.625, 5.625], 5.625)[0]
+    assert not R.compare("equal", [64, 3], [64, 3, 1])[0]
+    assert R.compare("order", 4.67e16, 1e17)[0] and not R.compare("order", 1.65e12, 1e11)[0]
+    assert R.compare("at_least", 53_084_160, 53_000_000)[0] and not R.compare("at_least", 52e6, 53e6)[0]
+    assert R.compare("holds", False, False)[0] and not R.compare("holds", True, False)[0]
+    assert not R.compare("abs", 3.895, 2.83, 0.1)[0]
+    assert R.compare("equal", ["7x7 stride 2 -> 32x32x32 ReLU"], ["7x7 stride 2 -> 32x32x32 ReLU"])[0]
+
+
+def test_claims_file_checks(tmp_path):
+    bad = tmp_path / "claims.toml"
+    bad.write_text('[[claims]]\nid = "a"\ngroup = "g"\nsection = "s"\nstatement = "x"\npaper = 1\n'
+                   'source = "nope"\nrule = "equal"\n')
+    with pytest.raises(ValueError, match="unknown source"):
+        R.load_claims(bad)
+    bad.write_text('[[claims]]\nid = "a"\ngroup = "g"\nsection = "s"\nstatement = "x"\npaper = 1\n'
+                   'source = "optimum"\nrule = "holds"\n')
+    with pytest.raises(ValueError, match="holds needs"):
+        R.load_claims(bad)
+
+
+# ------------------------------------------------------------------ rows that wait for records, given some
+def test_tabular_rows_read_tabular_records(fast, tmp_path):
+    from analysis.runner import run_tasks
+    from analysis.tabular import tabular_tasks
+    from hsa_theory.learners import TabularConfig
+    cfgs = [TabularConfig(m=4, n=2, episodes=1000), TabularConfig(m=4, n=2, sensor="faulty", episodes=1000),
+            TabularConfig(variant="lookahead", m=4, n=2, episodes=200),
+            TabularConfig(variant="deictic", m=4, n=2, episodes=200)]
+    run_tasks(tabular_tasks(cfgs, range(2)), tmp_path / "tabular", jobs=1, progress=False)
+    rows = {r["id"]: r for r in R.build(data=tmp_path)["rows"]}
+    for k in ("tab-reduced-optimal", "tab-faulty-below", "tab-lookahead-deictic-faster", "tab-realizations"):
+        assert rows[k]["status"] in ("reproduced", "differs"), (k, rows[k]["reason"])
+        assert any("tabular/" in e for e in rows[k]["evidence"])
+    assert rows["tab-realizations"]["ours"] == [2, 2, 2, 2]
+    assert rows["time-tabular"]["status"] == "not reproducible here" and "h" in rows["time-tabular"]["ours_text"]
+
+
+def _bottles_run(d, clutter: int, placed: float, hours: float):
+    from hsa_full.agents.config import preset
+    cfg = preset("tiny", domain="bottles")
+    config = cfg.to_dict()
+    if clutter:
+        config["world_settings"] = config["world_settings"] + [f"n_clutter={clutter}"]
+    d.mkdir(parents=True)
+    (d / "task.json").write_text(json.dumps({"config": config}))
+    (d / "config.json").write_text(json.dumps({"config": {"train": config}}))
+    (d / "summary.json").write_text(json.dumps({"episodes_done": cfg.n_episodes, "wall_s": hours * 3600,
+                                                "timers_s": {"wall": hours * 3600}}))
+    n = cfg.n_episodes
+    pd.DataFrame({"episode": np.arange(n), "grasped": np.full(n, 2.0), "placed": np.full(n, placed),
+                  "return": np.full(n, 2.0 + placed)}).to_parquet(d / "episodes.parquet", index=False)
+
+
+def test_bottles_rows_read_bottles_records(fast, tmp_path):
+    b = tmp_path / "bottles"
+    _bottles_run(b / "standard-bottles-cpu" / "r0000", 0, 1.5, 2.0)
+    _bottles_run(b / "standard-bottles-cpu" / "r0001", 0, 1.7, 2.2)
+    _bottles_run(b / "standard-bottles-n_clutter3-cpu" / "r0000", 3, 1.4, 2.4)
+    (b / "bottles_cross.json").write_text(json.dumps([
+        {"trained": "no clutter", "tested": "clutter", "realization": r, "placed_mean": 1.2 + r / 10,
+         "grasped_mean": 1.9, "return_mean": 3.0, "episodes": 500} for r in (0, 1)]))
+    shutil.copytree(R.DATA / "upright" / "standard-L123-cpu", tmp_path / "upright" / "standard-L123-cpu")
+    rows = {r["id"]: r for r in R.build(data=tmp_path)["rows"]}
+    assert rows["bot-realizations"]["ours"] == 2 and rows["bot-realizations"]["status"] == "differs"
+    assert rows["bot-cross-no-clutter"]["ours"] == pytest.approx(1.25)
+    assert rows["bot-cross-no-clutter"]["status"] == "reproduced"
+    assert rows["bot-cross-clutter"]["ours"] == pytest.approx(1.4)   # greedy phase of the clutter runs
+    assert rows["bot-clutter-slightly-lower"]["ours"] is True      # 3.4 vs 3.6
+    assert rows["bot-below-upright"]["ours"] is True               # 3.6 vs 3.87
+    assert rows["time-bottles"]["ours"] == pytest.approx(2.1) and rows["time-bottles"]["status"] == "not reproducible here"
+    assert rows["bot-topn-p"]["status"] == "no run yet"
+
+
+def test_docstring_examples():
+    import doctest
+    result = doctest.testmod(R, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
