@@ -171,7 +171,8 @@ def _cross_rows(groups: dict, clutter: dict) -> list[dict]:
         if g is None:
             return {"trained": trained, "tested": tested, "realizations": why, "episodes": "-",
                     "placed": why, "grasped": "-", "return": "-", "paper placed": paper, "source": source}
-        return {"trained": trained, "tested": tested, "realizations": _list(g["realizations"]),
+        return {"trained": trained, "tested": tested,
+                "realizations": ", ".join(f"r{r:04d}" for r in g["realizations"]),
                 "episodes": _list(g["episodes"]), **{m: _pm(g[m]) for m in METRICS}, "paper placed": paper,
                 "source": source}
     p124 = f"{PAPER['placed_trained_no_clutter_tested_clutter']['value']:.2f}"

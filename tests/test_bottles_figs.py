@@ -124,8 +124,8 @@ def test_cross_test_file_is_tabulated_beside_the_paper(runs, tmp_path):
     assert bottles_table.main([str(runs), "--out", str(tmp_path), "--cross", str(f)]) == 0
     md = (tmp_path / "bottles_table.md").read_text()
     sd = np.std([1.1, 1.3], ddof=1)
-    assert f"| no clutter | clutter | 0, 1 | 200, 200 | 1.500 +- 0.000 | 1.200 +- {sd:.3f} | 2.000 +- 0.000 | 1.24 | --cross |" in md
-    assert "| no clutter | novel family | 0 | 200 | 1.200 (one realization) | 0.900 (one realization)" in md
+    assert f"| no clutter | clutter | r0000, r0001 | 200, 200 | 1.500 +- 0.000 | 1.200 +- {sd:.3f} | 2.000 +- 0.000 | 1.24 | --cross |" in md
+    assert "| no clutter | novel family | r0000 | 200 | 1.200 (one realization) | 0.900 (one realization)" in md
     assert f"| placed, trained without clutter, tested in clutter | 1.200 +- {sd:.3f} | 1.24 |" in md
     f.write_text(json.dumps([{**recs[0], "tested": "moon"}]))
     with pytest.raises(ValueError, match="cross.json: record 0"):
