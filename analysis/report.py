@@ -33,7 +33,7 @@ import math
 import os
 import time
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -263,7 +263,7 @@ def levels_grid(ctx: Context, preset: str) -> Ours:
     v = [l.samples for l in lv.levels] + [o.samples for o in lv.orientations] + \
         [_r(math.degrees(o.d), 6) for o in lv.orientations]
     return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.levels.preset({preset!r})"],
-                f"samples per axis per position level, then orientation samples and their range in degrees")
+                "samples per axis per position level, then orientation samples and their range in degrees")
 
 
 @source
@@ -397,7 +397,7 @@ def networks(ctx: Context, domain: str, levels: str) -> Ours:
 def _layers(net, x) -> list[str]:
     import torch
     from torch import nn
-    out, relu = [], []
+    out = []
     with torch.no_grad():
         for m in net:
             y = m(x)

@@ -19,7 +19,40 @@ from .levels import HSALevels
 from .world import Batch
 
 
-class UprightPegsEnv(gym.Env):
+class BatchEnv(gym.Env):
+    """One scene of a batched world (``self.batch``, one row) as a Gymnasium env: what both domains share.
+
+    A subclass sets ``batch``, ``action_space``, ``observation_space`` and writes :meth:`_info`.
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+    _act: np.ndarray
+
+    def _obs(self) -> dict:
+        b = self.batch
+        return {"image": b.images[0].copy(), "level": int(b.level[0]), "holding": int(b.held[0] >= 0),
+                "t": int(b.t[0])}
+
+    def _info(self) -> dict:
+        raise NotImplementedError
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.batch.reset(self.np_random)
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.batch.done[0]:
+            raise RuntimeError("episode is over; call reset()")
+        a = int(action)
+        if not 0 <= a < self.action_space.n:
+            raise ValueError(f"action must lie in 0..{self.action_space.n - 1}, got {action!r}")
+        self._act[0] = a
+        r = float(self.batch.step(self._act)[0])
+        return self._obs(), r, bool(self.batch.done[0]), False, self._info()
+
+
+class UprightPegsEnv(BatchEnv):
     """The sense-move-effect MDP of upright pegs on disks with HSA constraints (paper, "Upright Pegs on Disks").
 
     * Action: ``Discrete(max_i n_i^3)``, the grid index of the current level's cell
@@ -34,8 +67,6 @@ class UprightPegsEnv(gym.Env):
     * End: ``terminated`` when the ``tmax``-th (4th) overt stage is done; never truncated.
     * ``info``: ``focus`` (crop centre), ``placed`` (pegs on disks) and ``action_mask``.
     """
-
-    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, levels: HSALevels | str = "L123", world: WorldConfig | None = None,
                  render_mode: str | None = None):
@@ -59,27 +90,10 @@ class UprightPegsEnv(gym.Env):
             m[: self.levels.n_cells(lv)] = 1
             self._masks.append(m)
 
-    def _obs(self) -> dict:
-        b = self.batch
-        return {"image": b.images[0].copy(), "level": int(b.level[0]), "holding": int(b.held[0] >= 0),
-                "t": int(b.t[0])}
-
     def _info(self) -> dict:
         b = self.batch
         return {"focus": b.focus[0].copy(), "placed": int(b.placed()[0]),
                 "action_mask": self._masks[int(b.level[0])].copy()}
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self.batch.reset(self.np_random)
-        return self._obs(), self._info()
-
-    def step(self, action):
-        if self.batch.done[0]:
-            raise RuntimeError("episode is over; call reset()")
-        self._act[0] = int(action)
-        r = float(self.batch.step(self._act)[0])
-        return self._obs(), r, bool(self.batch.done[0]), False, self._info()
 
     def render(self):
         if self.render_mode != "rgb_array":

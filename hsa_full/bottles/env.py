@@ -8,16 +8,16 @@
 """
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..env import BatchEnv
 from ..levels import HSALevels
 from .config import BottlesConfig
 from .world import BottlesBatch
 
 
-class BottlesEnv(gym.Env):
+class BottlesEnv(BatchEnv):
     """The sense-move-effect MDP of bottles on coasters with HSA constraints (paper, "Bottles on Coasters").
 
     Each overt stage takes 4 decisions (``levels="bottles"`` or ``"bottles404"``): three position
@@ -121,11 +121,6 @@ class BottlesEnv(gym.Env):
         b = self.batch
         return self._counts[int(b.level[0])][int(b.held[0] >= 0)]
 
-    def _obs(self) -> dict:
-        b = self.batch
-        return {"image": b.images[0].copy(), "level": int(b.level[0]), "holding": int(b.held[0] >= 0),
-                "t": int(b.t[0])}
-
     def _info(self) -> dict:
         b, n = self.batch, self.n_actions
         mask = np.zeros(self.action_space.n, np.int8)
@@ -133,20 +128,6 @@ class BottlesEnv(gym.Env):
         return {"n_actions": n, "action_mask": mask, "focus": b.focus[0].copy(), "placed": int(b.placed()[0]),
                 "stage": "place" if b.held[0] >= 0 else "grasp"}
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self.batch.reset(self.np_random)
-        return self._obs(), self._info()
-
-    def step(self, action):
-        if self.batch.done[0]:
-            raise RuntimeError("episode is over; call reset()")
-        a = int(action)
-        if not 0 <= a < self.action_space.n:
-            raise ValueError(f"action must lie in 0..{self.action_space.n - 1}, got {action!r}")
-        self._act[0] = a
-        r = float(self.batch.step(self._act)[0])
-        return self._obs(), r, bool(self.batch.done[0]), False, self._info()
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -54,7 +54,6 @@ from ..levels import HSALevels, preset
 from ..world import BatchBase
 from . import hand
 from .config import BottlesConfig
-from .objects import BOTTLE
 from .scene import build_cloud, empty_scenes, heightmaps, object_sets, pools, sample_scene
 
 PLACE_ROTATIONS = np.array([
