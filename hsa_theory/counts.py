@@ -22,36 +22,12 @@ import time
 import numpy as np
 
 from .grid import Grid
-from .solve import reachable_orbits
-
-
-def reachable_ground_states(grid: Grid, per_t: bool = False):
-    """Number of reachable ground states at decision times, by counting orbits.
-
-    A state of orbit ``(h, j)`` is fixed by its disk set, which ``j`` disks carry a peg and where
-    the ``n - h - j`` unplaced pegs stand among the ``m^3 - n`` cells without a disk.
-    """
-    N, n, T = grid.n_cells, grid.n, grid.tmax
-    reach = reachable_orbits(grid)
-    out = []
-    for t in range(T):
-        k = 0
-        for h in (0, 1):
-            for j in range(n + 1 - h):
-                if reach[h, j, t]:
-                    k += math.comb(n, j) * math.comb(N - n, n - h - j)
-        out.append(math.comb(N, n) * k)
-    return out if per_t else sum(out)
-
-
-def n_foci(grid: Grid) -> int:
-    """Foci over all levels, ``sum_l 8^(l-1)``: augmented states per ground state."""
-    return sum(8 ** (l - 1) for l in range(1, grid.L + 1))
+from .records import SIGMA, check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
+from .solve import n_foci, reachable_ground_states  # defined in solve (records needs them); still served from here
 
 
 def observation_counts(rows) -> tuple[int, int]:
     """Distinct ``full`` and ``reduced`` observations among decision records."""
-    from .verify import SIGMA
     full = np.unique(np.column_stack([rows.h, rows.t, rows.l, rows.S]), axis=0).shape[0]
     red = np.unique(np.column_stack([rows.h, rows.t, rows.l, SIGMA["reduced"][rows.S]]), axis=0).shape[0]
     return int(full), int(red)
@@ -64,7 +40,6 @@ def counts(m: int, n: int, method: str = "auto") -> dict:
     ``"formula"`` (orbit counting and orbit enumeration, any grid) or ``"auto"`` (both where
     enumeration is cheap, so that they can be compared).
     """
-    from .records import check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
     if method not in ("auto", "enumerate", "formula"):
         raise ValueError(f"unknown counting method {method!r}; choose auto, enumerate or formula")
     g = Grid(m, n)

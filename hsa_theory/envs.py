@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .draw import draw_state
 from .grid import HAND, Grid
 from .sensors import CHANNELS, SENSORS, masks
 from .world import hsa_step, move_effect, sample_initial
@@ -64,7 +65,6 @@ class GroundEnv(gym.Env):
         return self._obs(), float(r), self.t >= self.grid.tmax, False, {}
 
     def render(self):
-        from .draw import draw_state
         return draw_state(self.grid, self.pegs, self.disks)
 
 
@@ -123,5 +123,4 @@ class HSAEnv(gym.Env):
         return self._obs(), float(r), self.t >= self.grid.tmax, False, self._info()
 
     def render(self):
-        from .draw import draw_state
         return draw_state(self.grid, self.pegs, self.disks, level=self.level, prefix=self.prefix)

@@ -31,10 +31,19 @@ import numpy as np
 from numba import njit, prange
 
 from .grid import HAND, Grid
-from .solve import (INVALID, binomials, explicit_q, explicit_successors, reachable_orbits, type_counts,
-                    type_q, unrank_set)
+from .limits import memory_budget, require_memory
+from .solve import (INVALID, binomials, explicit_q, explicit_successors, reachable_ground_states, reachable_orbits,
+                    type_counts, type_q, unrank_set)
 
 _MARK = np.int64(1) << np.int64(62)
+
+_TYPE_SETS = np.arange(16)
+SIGMA = {
+    "full": _TYPE_SETS,
+    "reduced": _TYPE_SETS & 3,
+    "faulty": ((_TYPE_SETS & 5) > 0).astype(np.int64) | (((_TYPE_SETS & 6) > 0).astype(np.int64) << 1),
+}
+"""Each standard sensor's bits of one octant as a function of the octant's type set ``S[a]``."""
 
 
 @dataclass(frozen=True)
@@ -242,7 +251,6 @@ def _exhaustive_kernel(N, n, L, tmax, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t):
 
 def exhaustive_cost(grid: Grid) -> float:
     """Rough work of :func:`exhaustive_records`: reachable ground states times cells."""
-    from .counts import reachable_ground_states
     return float(reachable_ground_states(grid)) * grid.n_cells
 
 
@@ -449,10 +457,9 @@ def check_records_memory(grid: Grid, what: str = "enumerating the decision recor
     >>> try:
     ...     check_records_memory(Grid(16, 10), "verifying")
     ... except TooLarge as e:
-    ...     print(e)
-    verifying m=16, n=10 would need more than ... of memory (more than ... decision records), over the ...
+    ...     print(e)  # doctest: +ELLIPSIS
+    verifying m=16, n=10 would need about ... of memory (about ... decision records), over the ...
     """
-    from .limits import memory_budget, require_memory
     rows, exact = records_bound(grid, stop=memory_budget() / RECORD_BYTES)
     require_memory(rows * RECORD_BYTES, f"{what} m={grid.m}, n={grid.n}",
                    f"{'about' if exact else 'more than'} {rows:.2g} decision records", at_least=not exact)

@@ -29,6 +29,8 @@ Cell **types** (one per cell, in the order of the ``full`` sensor's channels):
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -135,6 +137,30 @@ def reachable_orbits(grid: Grid) -> np.ndarray:
                         h2, j2, _ = successor(h, j, typ)
                         reach[h2, j2, t + 1] = True
     return reach
+
+
+def reachable_ground_states(grid: Grid, per_t: bool = False):
+    """Number of reachable ground states at decision times, by counting orbits.
+
+    A state of orbit ``(h, j)`` is fixed by its disk set, which ``j`` disks carry a peg and where
+    the ``n - h - j`` unplaced pegs stand among the ``m^3 - n`` cells without a disk.
+    """
+    N, n, T = grid.n_cells, grid.n, grid.tmax
+    reach = reachable_orbits(grid)
+    out = []
+    for t in range(T):
+        k = 0
+        for h in (0, 1):
+            for j in range(n + 1 - h):
+                if reach[h, j, t]:
+                    k += math.comb(n, j) * math.comb(N - n, n - h - j)
+        out.append(math.comb(N, n) * k)
+    return out if per_t else sum(out)
+
+
+def n_foci(grid: Grid) -> int:
+    """Foci over all levels, ``sum_l 8^(l-1)``: augmented states per ground state."""
+    return sum(8 ** (l - 1) for l in range(1, grid.L + 1))
 
 
 def closed_form_value(grid: Grid, h: int, t: int) -> int:

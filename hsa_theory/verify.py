@@ -30,24 +30,16 @@ import time
 import numpy as np
 from numba import njit
 
-from .counts import n_foci, reachable_ground_states
 from .draw import draw_state
 from .grid import HAND, Grid, cell_xyz
-from .records import CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize, symmetry_records
-from .solve import TYPE_NAMES, q_cells, q_values
+from .records import (SIGMA, CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize,
+                      symmetry_records)
+from .solve import TYPE_NAMES, n_foci, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import SENSORS
 
 ABSTRACTIONS = SENSORS + ("lookahead", "deictic")
 EXHAUSTIVE_LIMIT = 2e9
 """Largest ``reachable ground states x cells`` that ``method="auto"`` enumerates explicitly."""
-
-_TYPE_SETS = np.arange(16)
-SIGMA = {
-    "full": _TYPE_SETS,
-    "reduced": _TYPE_SETS & 3,
-    "faulty": ((_TYPE_SETS & 5) > 0).astype(np.int64) | (((_TYPE_SETS & 6) > 0).astype(np.int64) << 1),
-}
-"""Each standard sensor's bits of one octant as a function of the octant's type set."""
 
 
 # ----------------------------------------------------------------------------- generic class checks
@@ -216,7 +208,6 @@ def _standard_state(grid: Grid, rows: Records, r: int) -> dict:
 
 
 def _cell_state(grid: Grid, cells: CellRecords, r: int) -> tuple[dict, np.ndarray, np.ndarray]:
-    from .solve import type_counts
     h, j, t = int(cells.h[r]), int(cells.j[r]), int(cells.t[r])
     cnt = type_counts(grid, h, j)
     ty = np.repeat(np.arange(4), cnt)
