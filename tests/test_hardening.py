@@ -516,6 +516,10 @@ def test_workers_exit_when_the_driver_is_killed(tmp_path):
 def test_ctrl_c_is_one_line_and_130(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = tmp_path / "runs"
+    # compile (and cache) the kernels first: an interrupt that lands inside numba's compiler, as it can on
+    # a fresh clone, is reported by llvmlite's callback, outside our handler (a known gap, see the issue note)
+    subprocess.run([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "10",
+                    "--out", str(tmp_path / "warm")], env=env, capture_output=True, check=True, timeout=300)
     p = subprocess.Popen([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "5000000",
                           "--realizations", "0-3", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env=env)
