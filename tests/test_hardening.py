@@ -518,7 +518,7 @@ def test_ctrl_c_is_one_line_and_130(tmp_path):
     out = tmp_path / "runs"
     # compile (and cache) the kernels first: an interrupt that lands inside numba's compiler, as it can on
     # a fresh clone, is reported by llvmlite's callback, outside our handler (a known gap, see the issue note)
-    subprocess.run([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "10",
+    subprocess.run([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "300000",
                     "--out", str(tmp_path / "warm")], env=env, capture_output=True, check=True, timeout=300)
     p = subprocess.Popen([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "5000000",
                           "--realizations", "0-3", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
