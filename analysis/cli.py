@@ -12,8 +12,12 @@ import json
 import os
 import re
 import sys
+import time
 from pathlib import Path
 from typing import Callable
+
+COUNT_METHODS = ("auto", "enumerate", "formula", "closed")
+"""`hsa counts --method` choices (hsa_theory.counts.METHODS; a test keeps the two equal, importing it here costs numba)."""
 
 MAX_REALIZATIONS = 100_000
 """Most realizations one run may name (``--realizations``); ranges are counted before they are expanded."""
@@ -38,7 +42,24 @@ def _emit(result, as_json: bool, text: Callable[[object], str]) -> None:
 # --------------------------------------------------------------------------------- theory commands
 def _cmd_counts(a) -> None:
     from hsa_theory.counts import counts, format_counts
-    _emit(counts(a.m, a.n, method=a.method), a.json, format_counts)   # refuses grids too large for memory first
+    if len(a.m) == len(a.n) == len(a.tmax or [None]) == 1 and not a.out and not a.learn:
+        _emit(counts(a.m[0], a.n[0], method=a.method, tmax=(a.tmax or [None])[0]), a.json, format_counts)
+        return   # (refuses grids too large for memory before enumerating)
+    from analysis import count_sweep
+    if a.out:
+        from analysis.results import check_results_dir
+        check_results_dir(a.out)   # before any work: nothing is written into a folder we would refuse
+    t0 = time.perf_counter()
+    rows = count_sweep.sweep(a.m, a.n, a.tmax, method=a.method, learn=a.learn, seed=a.seed, progress=not a.json)
+    if a.out:
+        command = " ".join(["hsa counts", f"--m {','.join(map(str, a.m))}", f"--n {','.join(map(str, a.n))}"]
+                           + ([f"--tmax {','.join(map(str, a.tmax))}"] if a.tmax else [])
+                           + [f"--method {a.method}"] + ([f"--learn {a.learn} --seed {a.seed}"] if a.learn else [])
+                           + [f"--out {a.out}"])
+        count_sweep.write(rows, a.out, {"command": command, "m": a.m, "n": a.n, "tmax": a.tmax,
+                                        "method": a.method, "learn": a.learn, "seed": a.seed,
+                                        "seconds": round(time.perf_counter() - t0, 3)})
+    _emit(rows, a.json, count_sweep.summary)
 
 
 def _cmd_verify(a) -> None:
@@ -102,8 +123,8 @@ def _ints(s: str) -> list[int]:
     return v
 
 
-def _seed(s: str) -> int:
-    """A root seed: an integer >= 0."""
+def _nonnegative(s: str) -> int:
+    """A root seed or a count: an integer >= 0."""
     try:
         v = int(s)
     except ValueError:
@@ -117,6 +138,31 @@ def _seed(s: str) -> int:
 _INDEX = re.compile(r"[0-9]{1,100}")
 
 
+def _spans(s: str, example: str, cap: int, what: str) -> list[int]:
+    """``"2,4,8"`` or ``"1-4"`` or a mix -> the integers in order, without repeats; counted before
+    expanding, at most ``cap``."""
+    spans, total = [], 0
+    for part in s.split(","):
+        lo, dash, hi = part.strip().partition("-")
+        if not _INDEX.fullmatch(lo) or (dash and not _INDEX.fullmatch(hi)) or int(hi or lo) < int(lo):
+            raise argparse.ArgumentTypeError(f"expected {what} like {example}, got {s!r}")
+        a, b = int(lo), int(hi or lo)
+        spans.append((a, b))
+        total += b - a + 1
+    if total > cap:
+        raise argparse.ArgumentTypeError(f"{s!r} names {total:,} {what}; at most {cap:,}")
+    return list(dict.fromkeys(r for a, b in spans for r in range(a, b + 1)))
+
+
+def _sweep(what: str) -> Callable[[str], list[int]]:
+    """Parser of a ``--m`` / ``--n`` / ``--tmax`` value: one integer or a sweep (at most 64 values).
+
+    >>> _sweep("grid sides")("2,4,8-8")
+    [2, 4, 8]
+    """
+    return lambda s: _spans(s, "2,4,8 or 1-4", 64, what)
+
+
 def _realizations(s: str) -> list[int]:
     """``"0-29"``, ``"4"`` or ``"0,3,7-9"`` -> the realization indices; counted before expanding, at most
     :data:`MAX_REALIZATIONS`.
@@ -124,18 +170,7 @@ def _realizations(s: str) -> list[int]:
     >>> _realizations("0-2,5,1")
     [0, 1, 2, 5]
     """
-    spans, total = [], 0
-    for part in s.split(","):
-        lo, dash, hi = part.strip().partition("-")
-        if not _INDEX.fullmatch(lo) or (dash and not _INDEX.fullmatch(hi)) or int(hi or lo) < int(lo):
-            raise argparse.ArgumentTypeError(f"expected realizations like 0-29 or 0,3,7-9, got {s!r}")
-        a, b = int(lo), int(hi or lo)
-        spans.append((a, b))
-        total += b - a + 1
-    if total > MAX_REALIZATIONS:
-        raise argparse.ArgumentTypeError(f"{s!r} names {total:,} realizations; one run takes at most "
-                                         f"{MAX_REALIZATIONS:,}")
-    return list(dict.fromkeys(r for a, b in spans for r in range(a, b + 1)))
+    return _spans(s, "0-29 or 0,3,7-9", MAX_REALIZATIONS, "realizations")
 
 
 def _cmd_train_tabular(a) -> None:
@@ -174,7 +209,7 @@ def _add_train(sub):
     p.add_argument("--gamma", type=float, default=1.0, help="discount in [0, 1] (default 1)")
     p.add_argument("--epsilon", type=float, default=0.0, help="random-action probability (default 0: greedy)")
     p.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-29 (default 0)")
-    p.add_argument("--seed", type=_seed, default=0, help="root seed, an integer >= 0 (default 0)")
+    p.add_argument("--seed", type=_nonnegative, default=0, help="root seed, an integer >= 0 (default 0)")
     p.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
     p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
@@ -353,7 +388,7 @@ def _add_run_options(u) -> None:
     u.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a protocol field, e.g. n_episodes=20000 (repeatable)")
     u.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-2 (default 0)")
-    u.add_argument("--seed", type=_seed, default=0, help="root seed, an integer >= 0 (default 0)")
+    u.add_argument("--seed", type=_nonnegative, default=0, help="root seed, an integer >= 0 (default 0)")
     u.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
     u.add_argument("--resume", action="store_true", help="keep finished realizations, continue the rest from checkpoints")
     u.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
@@ -370,10 +405,21 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     c = sub.add_parser("counts", help="state and action counts: the paper's formulas next to exact counts")
-    c.add_argument("--m", type=int, default=16, help="grid side, a power of two (default 16)")
-    c.add_argument("--n", type=int, default=3, help="number of pegs and of disks (default 3)")
-    c.add_argument("--method", choices=["auto", "enumerate", "formula"], default="auto",
-                   help="exact counts by enumeration, by the orbit-counting method, or auto (default)")
+    c.add_argument("--m", type=_sweep("grid sides"), default=[16],
+                   help="grid side, a power of two, or a sweep like 2,4,8,16 (default 16)")
+    c.add_argument("--n", type=_sweep("peg counts"), default=[3],
+                   help="number of pegs and of disks, or a sweep like 1-4 (default 3)")
+    c.add_argument("--tmax", type=_sweep("tmax values"), default=None,
+                   help="overt stages per episode, or a sweep like 2-8 (default 2n for each grid)")
+    c.add_argument("--method", choices=list(COUNT_METHODS), default="auto",
+                   help="closed forms always; formula adds orbit counting, enumerate explicit enumeration, "
+                        "auto both where cheap (default); closed alone answers any grid")
+    c.add_argument("--learn", type=_nonnegative, default=0,
+                   help="also train a standard-HSA Sarsa learner (reduced sensor) for this many episodes per "
+                        "grid with tmax = 2n and report the table entries it holds (default 0: no learner)")
+    c.add_argument("--seed", type=_nonnegative, default=0, help="the learner's seed (default 0)")
+    c.add_argument("--out", type=Path, default=None,
+                   help="write counts.csv, counts.md, counts.png and config.json into this folder")
     c.add_argument("--json", action="store_true", help="machine-readable output")
     c.set_defaults(func=_cmd_counts)
 

@@ -5,13 +5,16 @@
 * Sense-move-effect MDP, paper's bound: ``|S| <= 2^33 log2(m) tmax`` (four 8-bit grids and the
   hand bit, per level and decision time), ``|A| = 8``.
 * Exact: ground states reachable from some initial state under some policy at decision times
-  ``t = 0..tmax-1`` (pegs unlabelled, as in the formula), by orbit counting
-  (:func:`reachable_ground_states`) or by explicit enumeration; and the number of distinct
-  observations the ``full`` and ``reduced`` sensors produce over all reachable augmented states.
+  ``t = 0..tmax-1`` (pegs unlabelled, as in the formula), and the number of distinct
+  observations each standard sensor (``full``, ``reduced``, ``faulty``) produces over all
+  reachable augmented states, by up to three independent methods: closed forms
+  (:mod:`hsa_theory.closed_forms`, any grid, observations where a closed form exists), orbit
+  counting (:func:`reachable_ground_states`, :func:`~hsa_theory.records.symmetry_records`) and
+  explicit enumeration (small grids).
 
 >>> from hsa_theory.grid import Grid
 >>> c = counts(16, 3, method="formula")
->>> f"{c['paper_ground_state_actions']:.2e}", f"{c['paper_abstract_bound']:.2e}"
+>>> f"{sci(c['paper_ground_state_actions'], 2)}", f"{sci(c['paper_abstract_bound'], 2)}"
 ('3.22e+24', '2.06e+11')
 """
 from __future__ import annotations
@@ -21,63 +24,104 @@ import time
 
 import numpy as np
 
+from . import closed_forms
 from .grid import Grid
 from .records import SIGMA, check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
 from .solve import n_foci, reachable_ground_states  # defined in solve (records needs them); still served from here
 
 
-def observation_counts(rows) -> tuple[int, int]:
-    """Distinct ``full`` and ``reduced`` observations among decision records."""
-    full = np.unique(np.column_stack([rows.h, rows.t, rows.l, rows.S]), axis=0).shape[0]
-    red = np.unique(np.column_stack([rows.h, rows.t, rows.l, SIGMA["reduced"][rows.S]]), axis=0).shape[0]
-    return int(full), int(red)
+METHODS = ("auto", "enumerate", "formula", "closed")
+"""Counting methods: closed forms always; ``formula`` adds orbit counting, ``enumerate`` explicit
+enumeration, ``auto`` both where enumeration is cheap; ``closed`` alone answers any grid without
+refusing for memory."""
+SENSOR_NAMES = tuple(SIGMA)
 
 
-def counts(m: int, n: int, method: str = "auto") -> dict:
+def observation_counts(rows) -> dict[str, int]:
+    """Distinct observations of each standard sensor among decision records."""
+    return {s: int(np.unique(np.column_stack([rows.h, rows.t, rows.l, SIGMA[s][rows.S]]), axis=0).shape[0])
+            for s in SENSOR_NAMES}
+
+
+def _observation_keys(obs: dict) -> dict:
+    return {f"reachable_observations_{s}": obs[s] for s in SENSOR_NAMES}
+
+
+def check(m: int, n: int, method: str = "auto", tmax: int | None = None) -> Grid:
+    """The grid, once every refusal :func:`counts` would make is passed (bad grid or method,
+    memory, enumeration cost): a sweep checks all its grids before counting any."""
+    if method not in METHODS:
+        raise ValueError(f"unknown counting method {method!r}; choose {', '.join(METHODS)}")
+    g = Grid(m, n, tmax)
+    if method != "closed":
+        check_records_memory(g, "counting")  # before any enumeration (refusal, one line)
+        if method == "enumerate" and exhaustive_cost(g) > 3e9:
+            raise ValueError(f"enumerating m={m}, n={n} would visit {exhaustive_cost(g):.2g} state-cells; "
+                             "use --method formula")
+    return g
+
+
+def counts(m: int, n: int, method: str = "auto", tmax: int | None = None) -> dict:
     """Paper formulas and exact counts for an ``m^3`` grid with ``n`` pegs and disks.
 
-    ``method``: ``"enumerate"`` (explicit enumeration of reachable states, small grids),
-    ``"formula"`` (orbit counting and orbit enumeration, any grid) or ``"auto"`` (both where
-    enumeration is cheap, so that they can be compared).
+    ``tmax``: overt stages per episode (default the paper's ``2 n``).  ``method``: see
+    :data:`METHODS`.  Every answer holds the closed forms (``closed_form``); with orbit counting
+    the reported counts are its, and ``closed_form["agrees"]`` compares the two.
+
+    >>> c = counts(64, 3, method="closed")
+    >>> f"{sci(c['reachable_ground_states'], 3)}", c["reachable_observations_reduced"]
+    ('5.409e+31', 372075)
     """
-    if method not in ("auto", "enumerate", "formula"):
-        raise ValueError(f"unknown counting method {method!r}; choose auto, enumerate or formula")
-    g = Grid(m, n)
-    check_records_memory(g, "counting")  # before any enumeration (refusal, one line)
-    cost = exhaustive_cost(g)
-    if method == "enumerate" and cost > 3e9:
-        raise ValueError(f"enumerating m={m}, n={n} would visit {cost:.2g} state-cells; use --method formula")
-    do_enum = method == "enumerate" or (method == "auto" and cost <= 2e8)
+    g = check(m, n, method, tmax)
     N, T, L = g.n_cells, g.tmax, g.L
     t0 = time.perf_counter()
     ground = math.comb(N + 1, n) * math.comb(N, n) * T
     bound = 2**33 * L * T
-    reach_t = reachable_ground_states(g, per_t=True)
-    sym_rows, _, _ = symmetry_records(g)
-    full, red = observation_counts(sym_rows)
+    closed_t = closed_forms.ground_states(m, n, T, per_t=True)
+    closed_obs = {s: closed_forms.observations(m, n, s, T) for s in SENSOR_NAMES}
     out = {
         "m": m, "n": n, "tmax": T, "levels": L,
         "paper_ground_states": ground,
         "paper_ground_state_actions": ground * N,
         "paper_abstract_bound": bound,
         "paper_abstract_state_actions": bound * 8,
-        "reachable_ground_states": sum(reach_t),
-        "reachable_ground_states_per_t": reach_t,
-        "reachable_augmented_states": sum(reach_t) * n_foci(g),
-        "reachable_observations_full": full,
-        "reachable_observations_reduced": red,
-        "method": "orbit counting",
+        "reachable_ground_states": sum(closed_t),
+        "reachable_ground_states_per_t": closed_t,
+        "reachable_augmented_states": sum(closed_t) * n_foci(g),
+        **_observation_keys(closed_obs),
+        "closed_form": {"reachable_ground_states": sum(closed_t), "observations": closed_obs},
+        "method": "closed forms",
     }
-    if do_enum:
-        rows, _, per_t = exhaustive_records(g)
-        ef, er = observation_counts(rows)
-        out["enumerated"] = {"reachable_ground_states": int(per_t.sum()),
-                             "reachable_observations_full": ef, "reachable_observations_reduced": er,
-                             "agrees": int(per_t.sum()) == out["reachable_ground_states"] and (ef, er) == (full, red)}
-        out["method"] = "orbit counting, checked by enumeration"
+    if method != "closed":
+        reach_t = reachable_ground_states(g, per_t=True)
+        obs = observation_counts(symmetry_records(g)[0])
+        out.update(reachable_ground_states=sum(reach_t), reachable_ground_states_per_t=reach_t,
+                   reachable_augmented_states=sum(reach_t) * n_foci(g), **_observation_keys(obs),
+                   method="orbit counting")
+        out["closed_form"]["agrees"] = reach_t == closed_t and closed_obs == obs
+        if method == "enumerate" or (method == "auto" and exhaustive_cost(g) <= 2e8):
+            rows, _, per_t = exhaustive_records(g)
+            enum_obs = observation_counts(rows)
+            out["enumerated"] = {"reachable_ground_states": int(per_t.sum()), **_observation_keys(enum_obs),
+                                 "agrees": per_t.tolist() == reach_t and enum_obs == obs}
+            out["method"] = "orbit counting, checked by enumeration"
     out["notes"] = notes(out)
     out["seconds"] = round(time.perf_counter() - t0, 3)
     return out
+
+
+def sci(v: int | float, digits: int = 2) -> str:
+    """``v`` in scientific notation, also for integers beyond floating point (``10^400``).
+
+    >>> sci(3 * 10**400), sci(1234.0, 3)
+    ('3.00e+400', '1.234e+03')
+    """
+    if isinstance(v, int) and abs(v) >= 10**300:
+        d = str(abs(v))
+        mant = round(int(d[:digits + 2]) / 10 ** (digits + 1), digits)
+        exp = len(d) - 1 + (mant >= 10)
+        return f"{'-' if v < 0 else ''}{mant / 10 if mant >= 10 else mant:.{digits}f}e+{exp}"
+    return f"{v:.{digits}e}"
 
 
 def notes(c: dict) -> list[str]:
@@ -85,35 +129,39 @@ def notes(c: dict) -> list[str]:
     out = []
     if (c["m"], c["n"]) == (16, 3):
         out.append("The paper's '10^24' for m=16, n=3 is a state-action count (|S| x m^3 = "
-                   f"{c['paper_ground_state_actions']:.2e}); its '10^11' is the abstract *state* bound "
-                   f"2^33 log2(m) tmax = {c['paper_abstract_bound']:.2e}, whose state-action count is "
-                   f"{c['paper_abstract_state_actions']:.2e}: the two figures compare unlike with like.")
-    out.append(f"Like with like: ground states {c['paper_ground_states']:.2e} vs abstract states "
-               f"{c['paper_abstract_bound']:.2e}; state-actions {c['paper_ground_state_actions']:.2e} vs "
-               f"{c['paper_abstract_state_actions']:.2e}.")
+                   f"{sci(c['paper_ground_state_actions'], 2)}); its '10^11' is the abstract *state* bound "
+                   f"2^33 log2(m) tmax = {sci(c['paper_abstract_bound'], 2)}, whose state-action count is "
+                   f"{sci(c['paper_abstract_state_actions'], 2)}: the two figures compare unlike with like.")
+    out.append(f"Like with like: ground states {sci(c['paper_ground_states'], 2)} vs abstract states "
+               f"{sci(c['paper_abstract_bound'], 2)}; state-actions {sci(c['paper_ground_state_actions'], 2)} vs "
+               f"{sci(c['paper_abstract_state_actions'], 2)}.")
     out.append("The ground formula counts every peg and disk layout, pegs on disks at t=0 included; "
-               f"{c['reachable_ground_states']:.4g} ground states are reachable "
+               f"{sci(c['reachable_ground_states'], 3)} ground states are reachable "
                f"({c['reachable_ground_states'] / c['paper_ground_states']:.2%} of the formula).")
-    out.append(f"The abstract bound allows 2^33 grid patterns per level and time; "
-               f"{c['reachable_observations_full']:,} full and {c['reachable_observations_reduced']:,} reduced "
-               f"observations occur.")
+    obs = ", ".join(f"{c[f'reachable_observations_{s}']:,} {s}" for s in SENSOR_NAMES)
+    out.append(f"The abstract bound allows 2^33 grid patterns per level and time; {obs} observations occur.")
     return out
 
 
 def format_counts(c: dict) -> str:
     lines = [f"m={c['m']} n={c['n']} (tmax={c['tmax']}, L={c['levels']})  [{c['method']}]",
-             f"  paper ground |S|            {c['paper_ground_states']:.4e}   x m^3 actions = "
-             f"{c['paper_ground_state_actions']:.4e}",
+             f"  paper ground |S|            {sci(c['paper_ground_states'], 4)}   x m^3 actions = "
+             f"{sci(c['paper_ground_state_actions'], 4)}",
              f"  reachable ground states     {c['reachable_ground_states']:,}",
              f"  reachable augmented states  {c['reachable_augmented_states']:,}",
-             f"  paper abstract bound        {c['paper_abstract_bound']:.4e}   x 8 actions   = "
-             f"{c['paper_abstract_state_actions']:.4e}",
-             f"  reachable observations      full {c['reachable_observations_full']:,}, "
-             f"reduced {c['reachable_observations_reduced']:,}"]
+             f"  paper abstract bound        {sci(c['paper_abstract_bound'], 4)}   x 8 actions   = "
+             f"{sci(c['paper_abstract_state_actions'], 4)}",
+             "  reachable observations      " + ", ".join(f"{s} {c[f'reachable_observations_{s}']:,}"
+                                                           for s in SENSOR_NAMES)]
+    cf = c["closed_form"]
+    if "agrees" in cf:
+        lines.append(f"  closed forms                ground {cf['reachable_ground_states']:,}, "
+                     + ", ".join(f"{s} {v:,}" for s, v in cf["observations"].items())
+                     + f" -> {'agrees' if cf['agrees'] else 'DISAGREES'}")
     if "enumerated" in c:
         e = c["enumerated"]
-        lines.append(f"  enumeration                 ground {e['reachable_ground_states']:,}, full "
-                     f"{e['reachable_observations_full']:,}, reduced {e['reachable_observations_reduced']:,}"
-                     f" -> {'agrees' if e['agrees'] else 'DISAGREES'}")
+        lines.append(f"  enumeration                 ground {e['reachable_ground_states']:,}, "
+                     + ", ".join(f"{s} {e[f'reachable_observations_{s}']:,}" for s in SENSOR_NAMES)
+                     + f" -> {'agrees' if e['agrees'] else 'DISAGREES'}")
     lines += [f"  * {s}" for s in c["notes"]]
     return "\n".join(lines)

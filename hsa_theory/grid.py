@@ -40,9 +40,11 @@ class Grid:
     """Grid side; a power of two, at least 2."""
     n: int
     """Number of pegs (and of disks); at least 1 and ``2 n <= m^3``."""
+    tmax: int | None = None
+    """Number of overt stages per episode; ``None`` means the paper's ``2 n`` (the counts explore others)."""
 
     def __post_init__(self) -> None:
-        m, n = self.m, self.n
+        m, n, tmax = self.m, self.n, self.tmax
         if not isinstance(m, (int, np.integer)) or m < 2 or (m & (m - 1)) != 0:
             raise ValueError(f"grid side m must be a power of two >= 2, got m={m}")
         if m > MAX_SIDE:
@@ -51,6 +53,10 @@ class Grid:
             raise ValueError(f"number of pegs n must be >= 1, got n={n}")
         if 2 * n > m**3:
             raise ValueError(f"2n = {2 * n} objects do not fit on {m}^3 = {m**3} cells")
+        if tmax is None:
+            object.__setattr__(self, "tmax", 2 * n)
+        elif not isinstance(tmax, (int, np.integer)) or isinstance(tmax, bool) or not 1 <= tmax <= 1_000:
+            raise ValueError(f"tmax (overt stages per episode) must be an integer in 1..1000, got tmax={tmax}")
 
     @property
     def L(self) -> int:
@@ -60,11 +66,6 @@ class Grid:
     @property
     def n_cells(self) -> int:
         return self.m**3
-
-    @property
-    def tmax(self) -> int:
-        """Number of overt stages per episode, ``2 n``."""
-        return 2 * self.n
 
     def n_foci(self, level: int) -> int:
         """Number of possible foci at ``level`` (``8^(level-1)``)."""

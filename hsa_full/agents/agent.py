@@ -18,6 +18,7 @@ reward of that stage.
 from __future__ import annotations
 
 import time
+import warnings
 from collections import defaultdict
 
 import numpy as np
@@ -50,6 +51,17 @@ class Timers(defaultdict):
         return t
 
 
+def bfloat16_is_native(device: torch.device) -> bool:
+    """Whether bfloat16 autocast runs in hardware on ``device``: CUDA, or a CPU with AVX-512 BF16 / AMX.
+
+    Without them oneDNN emulates bfloat16 and the ``cpu`` presets' training steps slow down
+    about 14-fold instead of speeding up 3-6-fold (``benchmarks/bench_agent.py`` times both).
+    """
+    if device.type == "cuda":
+        return True
+    return device.type == "cpu" and bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
 class Agent:
     """The networks, optimizers and experience lists of one realization (see the module doc)."""
 
@@ -57,6 +69,10 @@ class Agent:
                  generator: torch.Generator, channels=((0,), (0, 1))):
         """``channels[h]``: the world image channels the grasp (h = 0) and place (h = 1) networks see."""
         self.cfg, self.levels, self.device = cfg, levels, device
+        if cfg.precision == "bfloat16" and not bfloat16_is_native(device):
+            warnings.warn("bfloat16 autocast on a CPU without native bfloat16 (AVX-512 BF16 or AMX): training "
+                          "steps run about 14x slower than float32 here (measured on an AMD EPYC); pass "
+                          "--set precision=float32", RuntimeWarning, stacklevel=2)
         self.lookahead = cfg.variant == "lookahead"
         self.channels = tuple(tuple(c) for c in channels)
         P = levels.image_px

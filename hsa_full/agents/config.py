@@ -213,7 +213,8 @@ CPU_CHANGES = {
                        "(greedy 3.39 at 30,000 episodes); with 10,000 the same seed ended at 3.87 (20,000: slower, stopped)",
     "steps_per_round": "79 minibatches of 64 per network per round (about half the 10,000-list) instead of a "
                        "full epoch: the gradient budget of a full epoch over 5,000, which fits the hour",
-    "precision": "bfloat16 autocast (AMX on this CPU): 3-6x faster training steps, float32 output layer and Adam",
+    "precision": "bfloat16 autocast (AMX on the CPU it was tuned on): 3-6x faster training steps, float32 output "
+                 "layer and Adam; a CPU without AVX-512 BF16 / AMX emulates it ~14x slower: there, precision=float32",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds up to ~0.8 GB of replay",
 }
@@ -241,7 +242,8 @@ BOTTLES_CPU_CHANGES = {
                        "episodes instead of ~12,500 (a random grasp succeeds about once in 400 tries)",
     "steps_per_round": "79 minibatches of 64 per network per round instead of a full epoch (upright cpu preset)",
     "min_experiences": "500 = train_every * tmax / 2, the authors' rule for their 2,000 at train_every 1,000",
-    "precision": "bfloat16 autocast (AMX on this CPU), float32 output layer and Adam",
+    "precision": "bfloat16 autocast (AMX on the CPU it was tuned on), float32 output layer and Adam; emulated "
+                 "~14x slower without AVX-512 BF16 / AMX: there, precision=float32",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5",
 }
