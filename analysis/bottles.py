@@ -5,7 +5,8 @@ the top ``n = 200`` e.e. poses by ``p_L`` and executes the first one the UR5 can
 :func:`topn_study` plays that in simulation with a realization's trained networks: the arm is
 :class:`hsa_full.bottles.reach.Reach` (near and far limits, height, approach direction, random
 motion-planning failures), the poses come from :meth:`hsa_full.agents.agent.Agent.top_n` ranked
-by ``p`` (the paper) or by the raw ``Q`` of each level (the authors' code, reference notes A11),
+by ``p`` (the paper) or by the raw ``Q`` of each level (the authors' code; docs/bottles.md, Top-n
+sampling and reach),
 and every (n, ranking) plays the same seeded scenes and the same stream of planning failures.
 
 A stage whose ``n`` poses are all unreachable does nothing (reward 0, the stage is used up).  A

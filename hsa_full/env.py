@@ -36,6 +36,11 @@ class BatchEnv(gym.Env):
     def _info(self) -> dict:
         raise NotImplementedError
 
+    @property
+    def episode_steps(self) -> int:
+        """Steps of every episode: one decision per level per overt stage."""
+        return self.world.tmax * self.levels.n_levels
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self.batch.reset(self.np_random)
@@ -53,19 +58,41 @@ class BatchEnv(gym.Env):
 
 
 class UprightPegsEnv(BatchEnv):
-    """The sense-move-effect MDP of upright pegs on disks with HSA constraints (paper, "Upright Pegs on Disks").
+    """The sense-move-effect MDP of upright pegs on disks with HSA constraints (paper, "Upright Pegs on
+    Disks"; ``gymnasium.make("hsa/UprightPegs-v0")``).
 
-    * Action: ``Discrete(max_i n_i^3)``, the grid index of the current level's cell
-      (:mod:`hsa_full.levels`); at a level with fewer cells the index is taken modulo its count,
-      ``info["action_mask"]`` marks the valid ones.
-    * Observation: ``image`` float32 ``(2, P, P)`` in [0, 1] - channel 0 the current sense image,
-      channel 1 the hand-contents image of the last grasp (zeros when the hand is empty);
-      ``level`` (0-based), ``holding`` (e.e. status) and ``t`` (overt stages done).
-    * Reward: at the last level, +1 grasping an unplaced peg, -1 grasping a placed peg, +1 placing a
-      peg on an unoccupied disk, 0 otherwise; 0 at other levels.  The best return is 4.
-    * Start: 2 pegs then 2 disks drawn as in :mod:`hsa_full.scene` from ``self.np_random``.
-    * End: ``terminated`` when the ``tmax``-th (4th) overt stage is done; never truncated.
-    * ``info``: ``focus`` (crop centre), ``placed`` (pegs on disks) and ``action_mask``.
+    ## Action Space
+
+    ``Discrete(max_i n_i^3)``: the grid index of the current level's cell (:mod:`hsa_full.levels`);
+    at a level with fewer cells the index is taken modulo its count, ``info["action_mask"]`` marks
+    the valid ones.
+
+    ## Observation Space
+
+    ``image`` float32 ``(2, P, P)`` in [0, 1] - channel 0 the current sense image, channel 1 the
+    hand-contents image of the last grasp (zeros when the hand is empty); ``level`` (0-based),
+    ``holding`` (e.e. status) and ``t`` (overt stages done).
+
+    ## Starting State
+
+    2 pegs then 2 disks drawn as in :mod:`hsa_full.scene` from ``self.np_random``; hand empty.
+
+    ## Rewards
+
+    At the last level, +1 grasping an unplaced peg, -1 grasping a placed peg, +1 placing a peg on
+    an unoccupied disk, 0 otherwise; 0 at other levels.  The best return is 4.
+
+    ## Episode End
+
+    ``terminated`` when the ``tmax``-th (4th) overt stage is done (``episode_steps`` = 12
+    decisions with ``L123``); never truncated.
+
+    ## Arguments
+
+    ``levels`` (a preset name, default ``"L123"``, or :class:`~hsa_full.levels.HSALevels`),
+    ``world`` (:class:`~hsa_full.config.WorldConfig`), ``render_mode`` (``None`` or
+    ``"rgb_array"``).  ``info``: ``focus`` (crop centre), ``placed`` (pegs on disks) and
+    ``action_mask``.
     """
 
     def __init__(self, levels: HSALevels | str = "L123", world: WorldConfig | None = None,

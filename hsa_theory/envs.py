@@ -21,14 +21,33 @@ from .world import hsa_step, move_effect, sample_initial
 
 
 class GroundEnv(gym.Env):
-    """The ground MDP of tabular pegs on disks.
+    """The ground MDP of tabular pegs on disks (``gymnasium.make("hsa/TabularGroundPegs-v0")``).
 
-    * Action: ``Discrete(m^3)``, the Morton index of the cell to move-effect at.
-    * Observation: ``{"pegs": MultiDiscrete, "disks": MultiDiscrete, "t": Discrete}``; a held peg
-      is reported as ``m^3``.
-    * Reward: +1 placing on an unoccupied disk, -1 removing a placed peg, 0 otherwise.
-    * Start: disks on distinct cells, then pegs on distinct cells holding no disk, ``t = 0``.
-    * End: ``terminated`` when ``t`` reaches ``tmax = 2 n``; never truncated.
+    ## Action Space
+
+    ``Discrete(m^3)``: the Morton index of the cell to move-effect at (:mod:`hsa_theory.grid`).
+
+    ## Observation Space
+
+    ``{"pegs": MultiDiscrete, "disks": MultiDiscrete, "t": Discrete}``: peg and disk cells (a held
+    peg is reported as ``m^3``) and the overt stages done.
+
+    ## Starting State
+
+    Disks on distinct cells, then pegs on distinct cells holding no disk, hand empty, ``t = 0``.
+
+    ## Rewards
+
+    +1 placing on an unoccupied disk, -1 removing a placed peg, 0 otherwise.
+
+    ## Episode End
+
+    ``terminated`` when ``t`` reaches ``tmax = 2 n`` (``episode_steps``); never truncated.
+
+    ## Arguments
+
+    ``m`` (grid side, a power of two, default 16), ``n`` (pegs and disks, default 3),
+    ``render_mode`` (``None`` or ``"ansi"``).
     """
 
     metadata = {"render_modes": ["ansi"]}
@@ -46,6 +65,11 @@ class GroundEnv(gym.Env):
         self.pegs = np.zeros(n, np.int64)
         self.disks = np.zeros(n, np.int64)
         self.t = 0
+
+    @property
+    def episode_steps(self) -> int:
+        """Steps of every episode: one per overt stage."""
+        return self.grid.tmax
 
     def _obs(self) -> dict:
         pegs = np.where(self.pegs == HAND, self.grid.n_cells, self.pegs)
@@ -69,14 +93,36 @@ class GroundEnv(gym.Env):
 
 
 class HSAEnv(gym.Env):
-    """The sense-move-effect MDP with HSA constraints, observed through a sensor.
+    """The sense-move-effect MDP with HSA constraints, observed through a sensor
+    (``gymnasium.make("hsa/TabularHSAPegs-v0")``).
 
-    * Action: ``Discrete(8)``, an octant of the current focus (see :mod:`hsa_theory.grid`).
-    * Observation: ``level`` (0-based, ``l - 1``), ``t``, ``holding`` and ``grids``, a
-      ``(channels, 8)`` bit array of the sensor (``full``, ``reduced`` or ``faulty``).
-    * Reward: 0 at levels below ``L``; at level ``L`` the ground reward of the chosen cell.
-    * End: ``terminated`` when the ``tmax``-th overt stage is done.
-    * ``info`` carries the ground state (``pegs``, ``disks``) and the focus ``prefix``.
+    ## Action Space
+
+    ``Discrete(8)``: an octant of the current focus (see :mod:`hsa_theory.grid`).
+
+    ## Observation Space
+
+    ``level`` (0-based, ``l - 1``), ``t``, ``holding`` and ``grids``, a ``(channels, 8)`` bit array
+    of the sensor (``full``, ``reduced`` or ``faulty``, :mod:`hsa_theory.sensors`).
+
+    ## Starting State
+
+    As :class:`GroundEnv`, at level 1 with the whole grid in focus.
+
+    ## Rewards
+
+    0 at levels below ``L``; at level ``L`` the ground reward of the chosen cell.
+
+    ## Episode End
+
+    ``terminated`` when the ``tmax``-th overt stage is done, after ``episode_steps = 2 n L``
+    decisions; never truncated.
+
+    ## Arguments
+
+    ``m`` (default 16), ``n`` (default 3), ``sensor`` (default ``"reduced"``), ``render_mode``
+    (``None`` or ``"ansi"``).  ``info`` carries the ground state (``pegs``, ``disks``) and the
+    focus ``prefix``.
     """
 
     metadata = {"render_modes": ["ansi"]}
@@ -97,6 +143,11 @@ class HSAEnv(gym.Env):
         self.pegs = np.zeros(n, np.int64)
         self.disks = np.zeros(n, np.int64)
         self.t, self.level, self.prefix = 0, 1, 0
+
+    @property
+    def episode_steps(self) -> int:
+        """Steps of every episode: ``L`` decisions per overt stage."""
+        return self.grid.tmax * self.grid.L
 
     def _obs(self) -> dict:
         ms = masks(self.sensor, self.pegs, self.disks, self.level, self.prefix, self.grid.L)

@@ -11,7 +11,7 @@ variant        state                                       action -> table entry
 ``ground``     ``(sorted pegs, sorted disks, t)``          the cell                         ``m^3``
 =============  ==========================================  ===============================  ==========
 
-The authors' protocol is the default (see ``shared/notes/reference-implementation.md``): step size
+The authors' protocol is the default (``docs/tabular.md``, Learner and Protocol): step size
 0.02, no discount, greedy with ties broken uniformly at random (``epsilon`` = 0), and a never-seen
 entry starts at the optimistic ``ceil((tmax - t) / 2)``, the places still possible with ``t``
 counted from 0.  Between levels the reward is 0 and a level bootstraps from the next level; the

@@ -77,10 +77,11 @@ DOMAINS: tuple[Domain, ...] = (
     Domain("bottles", "Bottles on coasters", 0.36, 0.00375, 6, (60,), 180.0, 0.0,
            # sec. Bottles on Coasters: 3.75 mm and 60 orientations (fig. bottlesOnCoastersCnn), a 6x6x6
            # grid over +-18 cm in x, y and +-90 deg about the approach (fig. hsaExample); "over 53 million"
-           # = 96^3 * 60 counts a 36 cm cube (notes bottles-and-6dof.md, A8).  The paper's "6 deg" target
+           # = 96^3 * 60 counts a 36 cm cube (docs/bottles.md, Levels and images).  The paper's "6 deg" target
            # would be 30 samples over +-90 deg; its counts use 60, so the spacing here is 3 deg.
            "paper, sec. Bottles on Coasters (3.75 mm, 60 orientations over +-90 deg, i.e. 3 deg where the "
-           "text says 6 deg, 6^3 grid, 708 and 404 vs over 53 million); 36 cm cube as 96^3 x 60 implies (notes A8)",
+           "text says 6 deg, 6^3 grid, 708 and 404 vs over 53 million); 36 cm cube as 96^3 x 60 implies "
+           "(docs/bottles.md)",
            per_level_samples=(6, 4, 4)),
     Domain("6dof", "6-DoF pick-place", 1.0, 0.001, 10, (360, 360, 360), 360.0, 0.0,
            # sec. 6-DoF Pick-Place gives only L = 6 (3 position levels, 1 per Euler angle): no workspace,

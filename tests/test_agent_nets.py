@@ -24,8 +24,8 @@ def test_q_network_matches_the_layer_table(n, in_ch, shape, strides):
     assert q(torch.zeros(2, in_ch, 64, 64)).shape == (2, *shape)
 
 
-def test_parameter_and_mac_counts_match_the_reference_notes():
-    # notes 5b / 9: about 259k parameters per L123 level, about 353k for L1; 34.6 M / 36.2 M MACs
+def test_parameter_and_mac_counts_match_the_originals():
+    # docs/upright.md, Networks: about 259k parameters per L123 level, about 353k for L1; 34.6 M / 36.2 M MACs
     assert abs(parameter_count(q_network(1, 4)) - 259_000) < 1_000
     assert abs(parameter_count(q_network(2, 64)) - 353_000) < 2_000
     assert abs(macs(q_network(1, 4), 1) / 1e6 - 34.6) < 0.5

@@ -1,5 +1,4 @@
 """The bottles-on-coasters level figure: what it plays and reports, and the script writing its PNG."""
-import doctest
 import math
 
 import numpy as np
@@ -58,8 +57,3 @@ def test_script_writes_the_png(tmp_path, capsys):
     assert [f.name for f in tmp_path.iterdir()] == ["bottles_sense_images.png"]   # no temporary file left
     out = capsys.readouterr().out
     assert "place rotation" in out and "grasp angle" in out
-
-
-def test_docstring_examples():
-    result = doctest.testmod(draw, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

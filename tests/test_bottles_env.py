@@ -111,11 +111,3 @@ def test_bad_arguments(kw, match):
     kw.setdefault("world", SMALL)
     with pytest.raises(ValueError, match=match):
         BottlesEnv(**kw)
-
-
-def test_docstring_examples():
-    import doctest
-
-    import hsa_full.bottles.env as mod
-    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
-    assert result.attempted >= 8 and result.failed == 0

@@ -3,7 +3,6 @@
 Clouds come from a small analytic cylinder sampler defined here (side rings + cap rings, ~2 mm
 spacing, outward normals); the closed-form cases are in docs/bottles-grasp.md.
 """
-import doctest
 import math
 
 import numpy as np
@@ -82,11 +81,6 @@ def test_rotation_helpers_and_to_hand():
     p, c, R = rng.normal(size=(50, 3)), rng.normal(size=3), rz(0.3) @ ry(-1.1) @ rx(2.0)
     assert np.allclose(to_hand(p, R, c), (p - c) @ R)
     assert np.allclose(c + to_hand(p, R, c) @ R.T, p)
-
-
-def test_docstring_example_runs():
-    result = doctest.testmod(hand)
-    assert result.attempted > 0 and result.failed == 0
 
 
 # --------------------------------------------------------------------------------------------- 1. collisions

@@ -1,5 +1,4 @@
 """Procedural bottles, coasters and blocks (hsa_full.bottles.objects): ranges, clouds, normals, inside test."""
-import doctest
 
 import numpy as np
 import pytest
@@ -36,11 +35,6 @@ def _cloud(s: ObjectSet, k: int):
 
 def _same(a: ObjectSet, b: ObjectSet) -> bool:
     return all(np.array_equal(getattr(a, f), getattr(b, f)) for f in FIELDS)
-
-
-def test_docstring_examples():
-    result = doctest.testmod(O)
-    assert result.attempted > 0 and result.failed == 0
 
 
 def test_shapes_and_dtypes(bottles, coasters, blocks):

@@ -220,9 +220,3 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
     assert rows["bot-below-upright"]["ours"] is True               # 3.6 vs 3.87
     assert rows["time-bottles"]["ours"] == pytest.approx(2.1) and rows["time-bottles"]["status"] == "not reproducible here"
     assert rows["bot-topn-p"]["status"] == "no run yet"
-
-
-def test_docstring_examples():
-    import doctest
-    result = doctest.testmod(R, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

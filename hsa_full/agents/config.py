@@ -1,6 +1,6 @@
 """The training protocol of one realization (frozen) and its presets ``paper``, ``cpu`` and ``tiny``.
 
-``paper`` is the authors' published protocol (reference notes, sections 5 and 6): 80,000 episodes,
+``paper`` is the authors' published protocol (docs/upright.md, Training protocol): 80,000 episodes,
 greedy from episode 75,000, a round every 1,000 episodes of one full epoch of minibatches of 64
 over each network's FIFO list of at most 50,000 experiences, Adam at 1e-4, L2 1e-4 (1.5e-4 for the
 lookahead critics), epsilon_min 0.04, one scene at a time.  ``cpu`` is the budgeted protocol for

@@ -1,7 +1,7 @@
 """The paper's CNNs for upright pegs on disks (PyTorch), with TensorFlow "same" padding.
 
-**Q-map network** (standard HSA, one per level and e.e. status; paper's layer table, reference
-notes 5b): five 7x7 convolutions with (32, 64, 32, 32, n) output channels; the first three are
+**Q-map network** (standard HSA, one per level and e.e. status; paper's layer table,
+docs/upright.md, Networks): five 7x7 convolutions with (32, 64, 32, 32, n) output channels; the first three are
 followed by ReLU, conv-4 and conv-5 are linear (as in the original).  The first ``k`` of conv-1..4
 have stride 2 so that a ``P``-pixel image becomes an ``n x n`` map with ``n`` channels: the
 ``n^3`` action values of the level, rows x, columns y, channels z (the layout of
@@ -9,7 +9,7 @@ have stride 2 so that a ``P``-pixel image becomes an ``n x n`` map with ``n`` ch
 (L12 level 2) -> 2,2,1,1; ``n = 64`` (L1, DQN) -> all 1.  Grasp networks see 1 channel (the
 sense image), place networks 2 (plus the hand-contents image).
 
-**Lookahead critic** (reference notes 5c): 7x7/s4 32 ReLU, 7x7/s2 64 ReLU, 7x7/s2 32 ReLU,
+**Lookahead critic** (docs/upright.md, Networks): 7x7/s4 32 ReLU, 7x7/s2 64 ReLU, 7x7/s2 32 ReLU,
 7x7/s2 32 linear, then a ``P/32``-sized convolution to one value (2x2/s2 for ``P = 64``).
 
 Initialisation is Keras's: Glorot-uniform kernels, zero biases.  TF "same" padding pads

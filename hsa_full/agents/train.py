@@ -1,6 +1,7 @@
 """One realization of HSA training on upright pegs on disks, as a resumable state machine.
 
-:class:`Trainer` follows the paper's Algorithm 1 with the original's choices (reference notes 5):
+:class:`Trainer` follows the paper's Algorithm 1 with the original's choices (docs/upright.md,
+Training protocol):
 episodes of ``tmax`` overt stages, ``L`` sense decisions each; every level's experience of a stage
 gets the stage's reward as its Monte Carlo target (gamma = 0); a training round after every
 ``train_every`` episodes; epsilon per network from the size of its list, 0 from ``greedy_from`` on.

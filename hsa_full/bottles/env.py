@@ -18,7 +18,8 @@ from .world import BottlesBatch
 
 
 class BottlesEnv(BatchEnv):
-    """The sense-move-effect MDP of bottles on coasters with HSA constraints (paper, "Bottles on Coasters").
+    """The sense-move-effect MDP of bottles on coasters with HSA constraints (paper, "Bottles on
+    Coasters"; ``gymnasium.make("hsa/BottlesOnCoasters-v0")``).
 
     Each overt stage takes 4 decisions (``levels="bottles"`` or ``"bottles404"``): three position
     levels that move the sensor's focus to a cell of a 3-d grid around it, then an orientation level
@@ -65,8 +66,8 @@ class BottlesEnv(BatchEnv):
 
     ## Episode End
 
-    ``terminated`` when the ``tmax``-th overt stage is done (``t == tmax``, 16 decisions by
-    default); never truncated.  Stepping a finished episode raises ``RuntimeError``.
+    ``terminated`` when the ``tmax``-th overt stage is done (``t == tmax``, ``episode_steps`` = 16
+    decisions by default); never truncated.  Stepping a finished episode raises ``RuntimeError``.
 
     ## Arguments
 

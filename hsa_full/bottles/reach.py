@@ -1,6 +1,6 @@
 """Which e.e. poses a simulated UR5-like arm can reach: the stand-in for the paper's IK and motion-plan checks.
 
-In simulation the hand floats and reaches every pose (reference notes A12).  The paper's robot
+In simulation the hand floats and reaches every pose (docs/bottles.md, Top-n sampling and reach).  The paper's robot
 did not: "a pose can still sometimes be unreachable due to obstacles, motion planning failure, or
 IK failure" (Section Top-n Sampling), so on the UR5 the top ``n = 200`` poses of top-n sampling
 were "checked for IK and motion plan solution in descending order of p_L", and the coasters were
