@@ -27,7 +27,7 @@ import numpy as np
 from . import closed_forms
 from .grid import Grid
 from .records import SIGMA, check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
-from .solve import n_foci, reachable_ground_states  # defined in solve (records needs them); still served from here
+from .solve import foci_per_ground_state, reachable_ground_states  # defined in solve (records needs them); still served from here
 
 
 METHODS = ("auto", "enumerate", "formula", "closed")
@@ -87,7 +87,7 @@ def counts(m: int, n: int, method: str = "auto", tmax: int | None = None) -> dic
         "paper_abstract_state_actions": bound * 8,
         "reachable_ground_states": sum(closed_t),
         "reachable_ground_states_per_t": closed_t,
-        "reachable_augmented_states": sum(closed_t) * n_foci(g),
+        "reachable_augmented_states": sum(closed_t) * foci_per_ground_state(g),
         **_observation_keys(closed_obs),
         "closed_form": {"reachable_ground_states": sum(closed_t), "observations": closed_obs},
         "method": "closed forms",
@@ -96,7 +96,7 @@ def counts(m: int, n: int, method: str = "auto", tmax: int | None = None) -> dic
         reach_t = reachable_ground_states(g, per_t=True)
         obs = observation_counts(symmetry_records(g)[0])
         out.update(reachable_ground_states=sum(reach_t), reachable_ground_states_per_t=reach_t,
-                   reachable_augmented_states=sum(reach_t) * n_foci(g), **_observation_keys(obs),
+                   reachable_augmented_states=sum(reach_t) * foci_per_ground_state(g), **_observation_keys(obs),
                    method="orbit counting")
         out["closed_form"]["agrees"] = reach_t == closed_t and closed_obs == obs
         if method == "enumerate" or (method == "auto" and exhaustive_cost(g) <= 2e8):

@@ -158,8 +158,9 @@ def reachable_ground_states(grid: Grid, per_t: bool = False):
     return out if per_t else sum(out)
 
 
-def n_foci(grid: Grid) -> int:
-    """Foci over all levels, ``sum_l 8^(l-1)``: augmented states per ground state."""
+def foci_per_ground_state(grid: Grid) -> int:
+    """Foci over all levels, ``sum_l 8^(l-1)``: augmented states per ground state (per level:
+    :meth:`Grid.n_foci`)."""
     return sum(8 ** (l - 1) for l in range(1, grid.L + 1))
 
 

@@ -34,7 +34,7 @@ from .draw import draw_state
 from .grid import HAND, Grid, cell_xyz
 from .records import (SIGMA, CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize,
                       symmetry_records)
-from .solve import TYPE_NAMES, n_foci, q_cells, q_values, reachable_ground_states, type_counts
+from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import SENSORS
 
 ABSTRACTIONS = SENSORS + ("lookahead", "deictic")
@@ -276,7 +276,7 @@ def decision_records(grid: Grid, method: str):
     if method == "exhaustive":
         rows, cells, per_t = exhaustive_records(grid)
         ground = int(per_t.sum())
-        return rows, cells, {"augmented": ground * n_foci(grid), "ground": ground}
+        return rows, cells, {"augmented": ground * foci_per_ground_state(grid), "ground": ground}
     rows, cells, reps = symmetry_records(grid)
     return rows, cells, {"augmented": reps, "ground": len(cells)}
 
@@ -313,7 +313,8 @@ def verify(m: int, n: int, sensor: str, method: str = "auto", records=None) -> d
         "a_star_irrelevant": {"pairwise": c["v_const"] and c["pi_pair"], "class": c["v_const"] and c["pi_class"]},
         "pi_star_irrelevant": {"pairwise": c["pi_pair"], "class": c["pi_class"]},
         "states_checked": int(checked["ground" if sensor == "deictic" else "augmented"]),
-        "reachable_decision_states": int(reachable_ground_states(grid)) * (1 if sensor == "deictic" else n_foci(grid)),
+        "reachable_decision_states": int(reachable_ground_states(grid))
+        * (1 if sensor == "deictic" else foci_per_ground_state(grid)),
         "observation_classes": c["classes"],
         "distinct_records": len(src),
     }
