@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from hsa_theory.sensors import ENCODINGS, SENSORS
+
 COUNT_METHODS = ("auto", "enumerate", "formula", "closed")
 """`hsa counts --method` choices (hsa_theory.counts.METHODS; a test keeps the two equal, importing it here costs numba)."""
 
@@ -200,7 +202,8 @@ def _add_train(sub):
     tp.set_defaults(func=lambda a: tp.error(f"name what to train: {', '.join(t.choices)} (hsa train WHAT --help)"))
     p = t.add_parser("tabular", help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
     p.add_argument("--variant", default="standard", help="standard (default), lookahead, deictic or ground")
-    p.add_argument("--sensor", default=None, help="standard HSA only: reduced (default; the paper's), full or faulty")
+    p.add_argument("--sensor", default=None, help="standard HSA only: reduced (default; the paper's) or "
+                   + ", ".join(s for s in SENSORS if s != "reduced"))
     p.add_argument("--learner", default="sarsa", help="sarsa (default), qlearning or mc")
     p.add_argument("--m", type=int, default=16, help="grid side, a power of two (default 16)")
     p.add_argument("--n", type=int, default=3, help="number of pegs and of disks (default 3)")
@@ -257,8 +260,8 @@ def _cmd_levels(a) -> None:
 
 
 def _add_full_commands(sub) -> None:
-    from hsa_full.levels import PRESETS
-    presets = f"HSA level list (default L123): {', '.join(PRESETS)}"
+    from hsa_full.levels import presets_help
+    presets = f"HSA level list (default L123): {presets_help()}"
     r = sub.add_parser("render", help="picture of a scene and what each HSA level sees (PNG)")
     r.add_argument("--preset", default="L123", help=presets)
     r.add_argument("--seed", type=int, default=8, help="scene seed (default 8)")
@@ -360,22 +363,21 @@ def _format_train(r: dict) -> str:
 
 
 def _add_train_upright(train) -> None:
+    from hsa_full.levels import presets_help, presets_of
     u = train.add_parser("upright", help="CNN HSA agents on upright pegs on disks (standard, lookahead, deictic)")
     u.add_argument("--preset", default="cpu",
                    help="protocol: paper (published, for a GPU), cpu (budgeted, default) or tiny (tests)")
     u.add_argument("--variant", choices=["standard", "lookahead"], default="standard", help="agent (default standard)")
-    u.add_argument("--levels", default=None,
-                   help="HSA level preset: L1, L12, L123, small, ideal, large, lookahead, deictic "
-                        "(default L123; lookahead for --variant lookahead)")
+    u.add_argument("--levels", default=None, choices=presets_of("upright"),
+                   help=f"HSA level preset: {presets_help('upright')}; lookahead for --variant lookahead")
     u.add_argument("--grid", type=_ints, default=None, help="samples per axis, one per level (e.g. 16 for deictic)")
     _add_run_options(u)
     u.set_defaults(func=_cmd_train_upright, domain="upright")
     b = train.add_parser("bottles", help="CNN HSA agents on bottles on coasters (standard HSA, 4 levels)")
     b.add_argument("--preset", default="cpu",
                    help="protocol: paper (the authors', for a GPU), cpu (budgeted, default) or tiny (tests)")
-    b.add_argument("--levels", default=None, choices=["bottles", "bottles404"],
-                   help="HSA level preset: bottles (the authors' code, 708 outputs; default) or bottles404 "
-                        "(the paper's non-redundant 4 x 4 x 6, 404 outputs)")
+    b.add_argument("--levels", default=None, choices=presets_of("bottles"),
+                   help=f"HSA level preset: {presets_help('bottles')}")
     b.add_argument("--clutter", type=int, default=None, help="clutter blocks per scene (the paper's variant: 3; default 0)")
     b.add_argument("--families", default=None,
                    help="bottle families the scenes draw from, comma-separated: round, flask (default round)")
@@ -427,7 +429,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--m", type=int, default=4, help="grid side, a power of two (default 4)")
     v.add_argument("--n", type=int, default=2, help="number of pegs and of disks (default 2)")
     v.add_argument("--sensor", action="append", required=True,
-                   choices=["full", "reduced", "faulty", "lookahead", "deictic"],
+                   choices=[*SENSORS, *ENCODINGS],
                    help="abstraction to check; repeat to check several from one solve")
     v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default="auto",
                    help="enumerate every reachable state, reduce by symmetry, or auto (default)")

@@ -12,9 +12,12 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from hsa_theory.sensors import ENCODINGS, SENSORS as _STANDARD
+
 from .results import markdown_table, prepare_results_dir, versions, write_json, write_text
 
-SENSORS = ("full", "reduced", "faulty", "lookahead", "deictic")
+SENSORS = _STANDARD + ENCODINGS
+"""Every abstraction the verdicts cover: the standard sensors, then the two encodings."""
 
 
 @dataclass(frozen=True)

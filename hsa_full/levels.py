@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import Callable
 
 import numpy as np
 
@@ -283,36 +284,66 @@ def _bottles(samples: tuple[int, int, int], d: tuple) -> dict:
                                                             samples=GRASP_ORIENTATIONS, place=3),))
 
 
-PRESETS = ("L1", "L12", "L123", "small", "ideal", "large", "lookahead", "deictic", "bottles", "bottles404")
-"""Upright pegs: ``L1`` .. ``deictic``; bottles on coasters: ``bottles`` (the authors' code, 708 outputs)
-and ``bottles404`` (the paper's non-redundant 4 x 4 x 6 cells per axis, 404 outputs)."""
+@dataclass(frozen=True)
+class LevelPreset:
+    """A named level list: its domain, one line for help texts, and the fields of its :class:`HSALevels`."""
+
+    domain: str
+    """``"upright"`` (pegs on disks) or ``"bottles"`` (bottles on coasters)."""
+    about: str
+    build: Callable[[], dict]
+
+
+def _upright(levels, variant: str = "standard") -> Callable[[], dict]:
+    return lambda: dict(levels=levels() if callable(levels) else levels, variant=variant)
+
+
+LEVEL_PRESETS = {
+    "L1": LevelPreset("upright", "one level of 64^3 cells", _upright((_lv(_W, _W, 64),))),
+    "L12": LevelPreset("upright", "4^3 then 16^3 cells", _upright((_lv(_W, _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 16)))),
+    "L123": LevelPreset("upright", "4^3 cells per level, 3 levels (the paper's; default)",
+                        _upright(lambda: _l123(0.09, 0.09, 0.09, 0.0225))),
+    "small": LevelPreset("upright", "L123 with smaller crops (the z-d table)", _upright(lambda: _l123(0.06, 0.06, 0.06, 0.015))),
+    "ideal": LevelPreset("upright", "L123 (the z-d table's ideal)", _upright(lambda: _l123(0.09, 0.09, 0.09, 0.0225))),
+    "large": LevelPreset("upright", "L123 with larger crops (the z-d table)", _upright(lambda: _l123(0.12, 0.12, 0.12, 0.03))),
+    "lookahead": LevelPreset("upright", "lookahead HSA, 3 levels of 4^3 candidates",
+                             _upright((_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4),
+                                       _lv(_NEAR, (0.0225,) * 3, 4)), "lookahead")),
+    "deictic": LevelPreset("upright", "Deictic Image Mapping: one level, 64^3 candidates",
+                           _upright((_lv(_NEAR, _W, 64),), "lookahead")),
+    # the authors' windows d_i = w / 4^(i-1) with 6 samples per axis (redundant: 708 outputs)
+    "bottles": LevelPreset("bottles", "the authors' 6^3 cells per level, 708 outputs (default)",
+                           lambda: _bottles((6, 6, 6), (_BOTTLE_W, (0.09, 0.09, 0.09), (0.0225,) * 3))),
+    # the paper's non-redundant factorisation 96 = 4 * 4 * 6 cells per axis (404 outputs)
+    "bottles404": LevelPreset("bottles", "the paper's non-redundant 4 x 4 x 6, 404 outputs",
+                              lambda: _bottles((4, 4, 6), (_BOTTLE_W, tuple(w / 4 for w in _BOTTLE_W),
+                                                           tuple(w / 16 for w in _BOTTLE_W)))),
+}
+"""**The one table of level presets**: ``preset(name)``, :data:`PRESETS`, the trainers' checks and
+the command line's choices and help all read it; a new preset is one entry here (its test:
+``tests/test_full_levels.py``)."""
+PRESETS = tuple(LEVEL_PRESETS)
+
+
+def presets_of(domain: str) -> tuple[str, ...]:
+    """The preset names of a domain, in table order.
+
+    >>> presets_of("bottles")
+    ('bottles', 'bottles404')
+    """
+    return tuple(n for n, p in LEVEL_PRESETS.items() if p.domain == domain)
+
+
+def presets_help(domain: str | None = None) -> str:
+    """``name (about), ...`` for a help text."""
+    return ", ".join(f"{n} ({p.about})" for n, p in LEVEL_PRESETS.items() if domain in (None, p.domain))
 
 
 def preset(name: str, **changes) -> HSALevels:
-    """A named level list (see the module doc); ``changes`` replace fields, e.g. ``image_px=32``."""
-    table = {
-        "L1": (_lv(_W, _W, 64),),
-        "L12": (_lv(_W, _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 16)),
-        "L123": _l123(0.09, 0.09, 0.09, 0.0225),
-        "ideal": _l123(0.09, 0.09, 0.09, 0.0225),
-        "small": _l123(0.06, 0.06, 0.06, 0.015),
-        "large": _l123(0.12, 0.12, 0.12, 0.03),
-        "lookahead": (_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4), _lv(_NEAR, (0.0225,) * 3, 4)),
-        "deictic": (_lv(_NEAR, _W, 64),),
-    }
-    bottles = {
-        # the authors' windows d_i = w / 4^(i-1) with 6 samples per axis (redundant: 708 outputs)
-        "bottles": _bottles((6, 6, 6), (_BOTTLE_W, (0.09, 0.09, 0.09), (0.0225,) * 3)),
-        # the paper's non-redundant factorisation 96 = 4 * 4 * 6 cells per axis (404 outputs)
-        "bottles404": _bottles((4, 4, 6), (_BOTTLE_W, tuple(w / 4 for w in _BOTTLE_W),
-                                           tuple(w / 16 for w in _BOTTLE_W))),
-    }
-    if name in bottles:
-        return replace(HSALevels(**bottles[name], name=name), **changes)
-    if name not in table:
+    """A named level list (:data:`LEVEL_PRESETS`); ``changes`` replace fields, e.g. ``image_px=32``."""
+    if name not in LEVEL_PRESETS:
         raise ValueError(f"unknown HSA preset {name!r}; choose one of {', '.join(PRESETS)}")
-    variant = "lookahead" if name in ("lookahead", "deictic") else "standard"
-    return replace(HSALevels(levels=table[name], variant=variant, name=name), **changes)
+    return replace(HSALevels(**LEVEL_PRESETS[name].build(), name=name), **changes)
 
 
 def describe(lv: HSALevels) -> dict:

@@ -32,18 +32,11 @@ from numba import njit, prange
 
 from .grid import HAND, Grid
 from .limits import memory_budget, require_memory
+from .sensors import SIGMA  # each sensor's bits of one octant, by its type set (the sensor table)
 from .solve import (INVALID, binomials, explicit_q, explicit_successors, reachable_ground_states, reachable_orbits,
                     type_counts, type_q, unrank_set)
 
 _MARK = np.int64(1) << np.int64(62)
-
-_TYPE_SETS = np.arange(16)
-SIGMA = {
-    "full": _TYPE_SETS,
-    "reduced": _TYPE_SETS & 3,
-    "faulty": ((_TYPE_SETS & 5) > 0).astype(np.int64) | (((_TYPE_SETS & 6) > 0).astype(np.int64) << 1),
-}
-"""Each standard sensor's bits of one octant as a function of the octant's type set ``S[a]``."""
 
 
 @dataclass(frozen=True)

@@ -26,11 +26,33 @@ from numba import njit
 from .grid import HAND
 from .world import has_disk as has_object  # any of these cells (pegs or disks) is ``cell``
 
-SENSORS = ("full", "reduced", "faulty")
-"""Standard-HSA observation functions."""
+G_P, G_D, G_PD, G_E = 1, 2, 4, 8
+"""The four full masks (cell types: unplaced peg, unoccupied disk, placed peg, empty), as bits."""
+SENSOR_TABLE = {
+    # name:    (channel name, the full masks OR-ed into it) per channel
+    "full":    (("G_p", G_P), ("G_d", G_D), ("G_pd", G_PD), ("G_e", G_E)),
+    "reduced": (("G_p", G_P), ("G_d", G_D)),
+    "faulty":  (("peg", G_P | G_PD), ("disk", G_D | G_PD)),
+}
+"""**The one place that defines a standard sensor**: what each of its channels shows, as an OR
+of the full masks.  The kernel (:func:`channels`), the names, the per-octant rule of the exact
+tools (:data:`SIGMA`) and every CLI choice derive from it: a new sensor is one row here (its
+tests: ``tests/test_sensors.py``)."""
+SENSORS = tuple(SENSOR_TABLE)
+"""Standard-HSA observation functions; a sensor's code in the kernels is its index here."""
+FULL, REDUCED, FAULTY = (SENSORS.index(s) for s in ("full", "reduced", "faulty"))
 ENCODINGS = ("lookahead", "deictic")
 """State-action encodings."""
-CHANNELS = {"full": ("G_p", "G_d", "G_pd", "G_e"), "reduced": ("G_p", "G_d"), "faulty": ("peg", "disk")}
+CHANNELS = {name: tuple(c for c, _ in chans) for name, chans in SENSOR_TABLE.items()}
+_MIX = np.zeros((len(SENSORS), 4), np.int64)
+for _k, _chans in enumerate(SENSOR_TABLE.values()):
+    for _c, (_, _bits) in enumerate(_chans):
+        _MIX[_k, _c] = _bits
+_TYPE_SETS = np.arange(16)
+SIGMA = {name: sum((((_TYPE_SETS & bits) > 0).astype(np.int64) << c) for c, (_, bits) in enumerate(chans))
+         for name, chans in SENSOR_TABLE.items()}
+"""Each sensor's bits of one octant as a function of the octant's type set ``S`` (bit ``x`` of
+``S``: a cell of type ``x`` lies in the octant), for the exact tools (:mod:`hsa_theory.records`)."""
 
 
 @njit(cache=True)
@@ -81,28 +103,32 @@ def full_masks(pegs: np.ndarray, disks: np.ndarray, level: int, prefix: int, L: 
 
 
 @njit(cache=True)
+def _mixed(bits: int, gp: int, gd: int, gpd: int, ge: int) -> int:
+    """OR of the full masks that ``bits`` selects (branch-free: hot loops call it 4 times a decision)."""
+    return (gp * (bits & 1)) | (gd * ((bits >> 1) & 1)) | (gpd * ((bits >> 2) & 1)) | (ge * (bits >> 3))
+
+
+@njit(cache=True)
 def channels(sensor: int, gp: int, gd: int, gpd: int, ge: int) -> tuple[int, int, int, int]:
-    """The masks sensor number ``sensor`` (its index in :data:`SENSORS`) shows, from the full masks.
+    """The masks sensor number ``sensor`` (its index in :data:`SENSORS`) shows, from the full masks,
+    by :data:`SENSOR_TABLE`.
 
     Unused channels are 0.  Hot loops call :func:`full_masks` and then this (one call level
     less than the named wrappers below, which matters at tens of nanoseconds per decision).
     """
-    if sensor == 0:  # full
-        return gp, gd, gpd, ge
-    if sensor == 1:  # reduced
-        return gp, gd, 0, 0
-    return gp | gpd, gd | gpd, 0, 0  # faulty
+    return (_mixed(_MIX[sensor, 0], gp, gd, gpd, ge), _mixed(_MIX[sensor, 1], gp, gd, gpd, ge),
+            _mixed(_MIX[sensor, 2], gp, gd, gpd, ge), _mixed(_MIX[sensor, 3], gp, gd, gpd, ge))
 
 
 @njit(cache=True)
 def reduced_masks(pegs, disks, level, prefix, L):
-    c = channels(1, *full_masks(pegs, disks, level, prefix, L))
+    c = channels(REDUCED, *full_masks(pegs, disks, level, prefix, L))
     return c[0], c[1]
 
 
 @njit(cache=True)
 def faulty_masks(pegs, disks, level, prefix, L):
-    c = channels(2, *full_masks(pegs, disks, level, prefix, L))
+    c = channels(FAULTY, *full_masks(pegs, disks, level, prefix, L))
     return c[0], c[1]
 
 
@@ -128,10 +154,7 @@ def cell_code(pegs: np.ndarray, disks: np.ndarray, cell: int) -> int:
 
 def masks(sensor: str, pegs: np.ndarray, disks: np.ndarray, level: int, prefix: int, L: int) -> tuple[int, ...]:
     """The sensor's masks, by name (``full``, ``reduced`` or ``faulty``)."""
-    if sensor == "full":
-        return full_masks(pegs, disks, level, prefix, L)
-    if sensor == "reduced":
-        return reduced_masks(pegs, disks, level, prefix, L)
-    if sensor == "faulty":
-        return faulty_masks(pegs, disks, level, prefix, L)
+    if sensor in SENSOR_TABLE:
+        k = SENSORS.index(sensor)
+        return tuple(int(x) for x in channels(k, *full_masks(pegs, disks, level, prefix, L))[: len(CHANNELS[sensor])])
     raise ValueError(f"unknown sensor {sensor!r}; choose one of {', '.join(SENSORS)}")

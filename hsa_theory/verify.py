@@ -35,9 +35,9 @@ from .grid import HAND, Grid, cell_xyz
 from .records import (SIGMA, CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize,
                       symmetry_records)
 from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
-from .sensors import SENSORS
+from .sensors import ENCODINGS, SENSORS
 
-ABSTRACTIONS = SENSORS + ("lookahead", "deictic")
+ABSTRACTIONS = SENSORS + ENCODINGS
 EXHAUSTIVE_LIMIT = 2e9
 """Largest ``reachable ground states x cells`` that ``method="auto"`` enumerates explicitly."""
 

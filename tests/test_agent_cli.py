@@ -27,7 +27,7 @@ def run(args, capsys):
     (["--set", "steps_per_round=-3"], "steps_per_round must be an integer >= 0"),
     (["--set", "colour=red"], "--set takes FIELD=VALUE"),
     (["--set", "lr=fast"], "--set lr needs a number"),
-    (["--levels", "L7"], "unknown HSA level preset"),
+    (["--levels", "L7"], "invalid choice"),
     (["--device", "tpu"], "device must be auto, cpu or cuda"),
     (["--threads", "-1"], "--threads must be >= 0"),
     (["--realizations", "3-1"], "expected realizations like"),

@@ -269,7 +269,7 @@ CASES = [
      None, _immutable(f"runs/{TV}")),
     # ---------------------------------------------------------------- train upright, fresh folder
     ("up-preset", UP + ["--preset", "gpu", "--out", "runs"], "unknown preset 'gpu'"),
-    ("up-levels", UP + ["--levels", "L7", "--out", "runs"], "unknown HSA level preset"),
+    ("up-levels", UP + ["--levels", "L7", "--out", "runs"], "invalid choice"),
     ("up-set-field", UP + ["--set", "colour=red", "--out", "runs"], "--set takes FIELD=VALUE"),
     ("up-set-float", UP + ["--set", "lr=fast", "--out", "runs"], "--set lr needs a number, got 'fast'"),
     ("up-set-int", UP + ["--set", "n_episodes=x", "--out", "runs"], "--set n_episodes needs an integer"),

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 from ..levels import PRESETS as LEVEL_PRESETS
+from ..levels import presets_of
 from ..levels import HSALevels
 from ..levels import preset as level_preset
 
@@ -28,7 +29,7 @@ VARIANTS = ("standard", "lookahead")
 DOMAINS = ("upright", "bottles")
 """``upright``: upright pegs on disks (:class:`hsa_full.world.Batch`); ``bottles``: bottles on coasters
 (:class:`hsa_full.bottles.world.BottlesBatch`)."""
-BOTTLE_LEVELS = ("bottles", "bottles404")
+BOTTLE_LEVELS = presets_of("bottles")
 PRECISIONS = ("float32", "bfloat16")
 WORLDS = ("default", "original")
 
@@ -88,7 +89,7 @@ class TrainConfig:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}")
         if self.levels not in LEVEL_PRESETS:
             raise ValueError(f"unknown HSA level preset {self.levels!r}; choose one of {', '.join(LEVEL_PRESETS)}")
-        allowed = BOTTLE_LEVELS if self.domain == "bottles" else tuple(p for p in LEVEL_PRESETS if p not in BOTTLE_LEVELS)
+        allowed = presets_of(self.domain)
         if self.levels not in allowed:
             raise ValueError(f"level preset {self.levels!r} is not one of the {self.domain} domain's: {', '.join(allowed)}")
         if self.domain == "bottles" and self.variant != "standard":
