@@ -116,6 +116,14 @@ def channels(sensor: int, gp: int, gd: int, gpd: int, ge: int) -> tuple[int, int
     Unused channels are 0.  Hot loops call :func:`full_masks` and then this (one call level
     less than the named wrappers below, which matters at tens of nanoseconds per decision).
     """
+    # the table's three rows written out (measured: the generic OR costs ~20% of a tabular episode);
+    # tests/test_sensor_table.py checks them against the table; a new row takes the generic path
+    if sensor == FULL:
+        return gp, gd, gpd, ge
+    if sensor == REDUCED:
+        return gp, gd, 0, 0
+    if sensor == FAULTY:
+        return gp | gpd, gd | gpd, 0, 0
     return (_mixed(_MIX[sensor, 0], gp, gd, gpd, ge), _mixed(_MIX[sensor, 1], gp, gd, gpd, ge),
             _mixed(_MIX[sensor, 2], gp, gd, gpd, ge), _mixed(_MIX[sensor, 3], gp, gd, gpd, ge))
 

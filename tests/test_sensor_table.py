@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hsa_theory.records import SIGMA as RECORDS_SIGMA
-from hsa_theory.sensors import CHANNELS, FAULTY, FULL, REDUCED, SENSOR_TABLE, SENSORS, SIGMA, channels, masks
+from hsa_theory.sensors import _MIX, CHANNELS, FAULTY, FULL, REDUCED, SENSOR_TABLE, SENSORS, SIGMA, _mixed, channels, masks
 
 S = np.arange(16)   # type sets: bit 0 unplaced peg, 1 free disk, 2 placed peg, 3 empty
 
@@ -23,6 +23,8 @@ def test_kernel_channels_follow_the_table(gp, gd, gpd, ge):
     assert channels(FULL, gp, gd, gpd, ge) == (gp, gd, gpd, ge)
     assert channels(REDUCED, gp, gd, gpd, ge) == (gp, gd, 0, 0)
     assert channels(FAULTY, gp, gd, gpd, ge) == (gp | gpd, gd | gpd, 0, 0)
+    for k in range(len(SENSORS)):   # the written-out rows equal the table's generic path
+        assert channels(k, gp, gd, gpd, ge) == tuple(_mixed(_MIX[k, c], gp, gd, gpd, ge) for c in range(4))
 
 
 def test_masks_by_name_agree_with_the_octant_rule():
