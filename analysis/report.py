@@ -529,7 +529,7 @@ def closed_form(ctx: Context, m: int, n: int) -> Ours:
     ok = bad == 0
     return Ours(ok, f"{'yes' if ok else 'no'}: equal on all {checked} reachable (h, j, t) orbits" if ok else
                 f"no: {bad} of {checked} reachable orbits differ",
-                "python -m pytest tests/test_solve.py -k closed", [f"tool: hsa_theory.solve.closed_form_value vs overt_values({m}, {n})"],
+                "python -m pytest tests/theory/test_solve.py -k closed", [f"tool: hsa_theory.solve.closed_form_value vs overt_values({m}, {n})"],
                 f"it fails on {unreach_bad} unreachable orbits (e.g. pegs on disks at t = 0)")
 
 

@@ -321,7 +321,7 @@ LEVEL_PRESETS = {
 }
 """**The one table of level presets**: ``preset(name)``, :data:`PRESETS`, the trainers' checks and
 the command line's choices and help all read it; a new preset is one entry here (its test:
-``tests/test_full_levels.py``)."""
+``tests/full/test_full_levels.py``)."""
 PRESETS = tuple(LEVEL_PRESETS)
 
 

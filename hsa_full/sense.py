@@ -22,7 +22,7 @@
 computed from the object table, each object a solid column ``[z, z + top(x, y)]`` sampled at
 pixel centres; a column reaching above the crop reads 1 (the solid fills the crop to its top face,
 the original's saturation), the table is a solid below ``image_table_z``.  Both agree on pixels
-covered by one top face or by bare table inside the crop (``tests/test_full_sense.py``).
+covered by one top face or by bare table inside the crop (``tests/full/test_full_sense.py``).
 
 Array layouts (all C-contiguous): ``points (M, 3)`` float64, ``starts (S + 1,)`` int64 (scene
 ``s`` owns ``points[starts[s]:starts[s + 1]]``), ``scene_of (K,)`` int64, ``poses (K, 4, 4)`` or

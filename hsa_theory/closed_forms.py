@@ -1,7 +1,7 @@
 """Closed forms for the exact counts of tabular pegs on disks: finite sums, nothing enumerated.
 
 Derivations in ``docs/counts.md``; :mod:`hsa_theory.counts` reports them beside enumeration and
-the orbit-counting method, and ``tests/test_closed_forms.py`` checks them on every small grid.
+the orbit-counting method, and ``tests/theory/test_closed_forms.py`` checks them on every small grid.
 
 Notation: ``N = m^3`` cells, ``n`` pegs and disks, ``T = tmax`` overt stages.  Orbit ``(h, j)``: a
 peg in hand (``h``) and ``j`` pegs on disks; its cells hold ``C = (U, D, PD, E) = (n-h-j, n-j, j,

@@ -37,7 +37,7 @@ SENSOR_TABLE = {
 """**The one place that defines a standard sensor**: what each of its channels shows, as an OR
 of the full masks.  The kernel (:func:`channels`), the names, the per-octant rule of the exact
 tools (:data:`SIGMA`) and every CLI choice derive from it: a new sensor is one row here (its
-tests: ``tests/test_sensors.py``)."""
+tests: ``tests/theory/test_sensor_table.py``)."""
 SENSORS = tuple(SENSOR_TABLE)
 """Standard-HSA observation functions; a sensor's code in the kernels is its index here."""
 FULL, REDUCED, FAULTY = (SENSORS.index(s) for s in ("full", "reduced", "faulty"))
@@ -117,7 +117,7 @@ def channels(sensor: int, gp: int, gd: int, gpd: int, ge: int) -> tuple[int, int
     less than the named wrappers below, which matters at tens of nanoseconds per decision).
     """
     # the table's three rows written out (measured: the generic OR costs ~20% of a tabular episode);
-    # tests/test_sensor_table.py checks them against the table; a new row takes the generic path
+    # tests/theory/test_sensor_table.py checks them against the table; a new row takes the generic path
     if sensor == FULL:
         return gp, gd, gpd, ge
     if sensor == REDUCED:

@@ -19,7 +19,7 @@ import pytest
 
 from analysis.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TAB = ["train", "tabular", "--m", "4", "--n", "1", "--episodes", "1000"]
 UP = ["train", "upright", "--preset", "tiny", "--set", "n_episodes=16", "--set", "greedy_from=16", "--device", "cpu"]
 TV = "standard-reduced-sarsa"          # the tabular variant folder

@@ -151,7 +151,7 @@ def test_killed_run_continues_to_the_same_numbers(tmp_path):
     """A process killed with SIGKILL mid-run continues from its last checkpoint to identical numbers."""
     cfg = preset("tiny", n_episodes=400, greedy_from=320, checkpoint_every=2)
     d = tmp_path / "killed"
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     p = subprocess.Popen([sys.executable, "-c", _KILLED_RUN, str(d)], env=env)
     try:
         t0 = time.time()

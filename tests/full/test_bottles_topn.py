@@ -23,7 +23,7 @@ from hsa_full.bottles.world import PLACE_ROTATIONS, BottlesBatch
 from paper_figs import bottles_topn
 
 torch.set_num_threads(1)
-BOTTLE, COASTER, COASTER2 = 0, 4, 5          # objects of a set of size 4 (tests/test_bottles_world.py)
+BOTTLE, COASTER, COASTER2 = 0, 4, 5          # objects of a set of size 4 (tests/full/test_bottles_world.py)
 EVERYWHERE = Reach(r_min=0.0, r_max=10.0, z_min=-1.0, z_max=10.0, side_angle_deg=180.0, p_fail=0.0)
 
 
@@ -112,7 +112,7 @@ def _lying(psi, w, k=BOTTLE):
 
 
 def _holding_world(levels):
-    """One scene holding a lying bottle after a grasp known to succeed (tests/test_bottles_world.py)."""
+    """One scene holding a lying bottle after a grasp known to succeed (tests/full/test_bottles_world.py)."""
     w = BottlesBatch(1, levels, BottlesConfig(set_size=4))
     psi = 0.3
     slots = [(BOTTLE, *_lying(psi, w)), (1, np.eye(3), [-0.15, -0.15, 0.0931])]
