@@ -285,30 +285,13 @@ def _add_full_commands(sub) -> None:
 def _train_config(a):
     """The TrainConfig of ``hsa train upright|bottles`` arguments (ValueError on anything bad)."""
     import dataclasses
-    from hsa_full.agents.config import TrainConfig, preset
+
+    from hsa_full.agents.config import preset
+    from hsa_full.config import apply_settings
+    # one world FIELD=VALUE per --set world_settings=... (a value may hold commas: ranges lo,hi)
+    world = [item.partition("=")[2] for item in a.set if item.partition("=")[0].strip() == "world_settings"]
+    rest = [item for item in a.set if item.partition("=")[0].strip() != "world_settings"]
     changes: dict = {}
-    world: list[str] = []
-    fixed = ("domain", "variant", "levels", "grid")
-    fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
-    for item in a.set:
-        name, eq, value = item.partition("=")
-        if not eq or name not in fields or name in fixed:
-            raise ValueError(f"--set takes FIELD=VALUE with FIELD one of "
-                             f"{', '.join(n for n in fields if n not in fixed)}; got {item!r}")
-        if name == "world_settings":   # one world FIELD=VALUE per --set world_settings=...
-            world.append(value)
-            continue
-        kind = type(getattr(TrainConfig, name))
-        try:
-            if kind is bool:
-                if value.lower() not in ("true", "false", "1", "0"):
-                    raise ValueError
-                changes[name] = value.lower() in ("true", "1")
-            else:
-                changes[name] = kind(value) if kind is not int else int(value)
-        except ValueError:
-            what = {bool: "true or false", int: "an integer", float: "a number", str: "a name"}.get(kind, kind.__name__)
-            raise ValueError(f"--set {name} needs {what}, got {value!r}") from None
     domain = getattr(a, "domain", "upright")
     if domain == "bottles":
         if a.clutter is not None:
@@ -322,6 +305,8 @@ def _train_config(a):
     if a.grid:
         changes["grid"] = tuple(a.grid)
     cfg = preset(a.preset, domain=domain, variant=getattr(a, "variant", "standard"), **changes)
+    # the --set fields, typed by TrainConfig's (the world's parser; options of their own stay fixed)
+    cfg = apply_settings(cfg, rest, what="--set", fixed=("domain", "variant", "levels", "grid", "world_settings"))
     if world:   # after the preset's own world settings (tiny: a small object set)
         cfg = dataclasses.replace(cfg, world_settings=cfg.world_settings + tuple(world))
     return cfg

@@ -109,22 +109,24 @@ class WorldConfig:
                        float(self.place_below), float(self.place_above), bool(self.settle))
 
 
-def apply_settings(cfg, assignments):
-    """A copy of the frozen dataclass ``cfg`` with ``FIELD=VALUE`` strings applied, each typed by the field.
+def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple = ()):
+    """A copy of the frozen dataclass ``cfg`` with ``FIELD=VALUE`` strings applied, each typed by the field:
+    the one ``--set`` parser of every config (world, bottles, training).
 
     Booleans read ``true``/``false``/``1``/``0``, tuples ``a,b`` (of numbers, or of names where the
-    field holds names), ``none`` clears an optional number.
+    field holds names), ``none`` clears an optional number.  ``what`` names the settings in
+    errors; ``fixed`` fields cannot be set this way (they have their own options).
 
     >>> apply_settings(WorldConfig(), ["settle=false"]).settle
     False
     """
     changes = {}
-    names = [f.name for f in fields(cfg)]
+    names = [f.name for f in fields(cfg) if f.name not in fixed]
     for a in assignments:
         name, eq, text = a.partition("=")
         name = name.strip().replace("-", "_")
         if not eq or name not in names:
-            raise ValueError(f"world setting must be FIELD=VALUE with FIELD one of {', '.join(names)}; got {a!r}")
+            raise ValueError(f"{what} must be FIELD=VALUE with FIELD one of {', '.join(names)}; got {a!r}")
         old = getattr(cfg, name)
         kind = {bool: "true or false", int: "an integer", float: "a number", str: "a name",
                 tuple: "comma-separated values"}.get(type(old), "a number or none")
@@ -140,14 +142,14 @@ def apply_settings(cfg, assignments):
                 kind = "comma-separated names" if words else "comma-separated numbers"
                 changes[name] = tuple(x.strip() if words else float(x) for x in text.split(",") if x.strip())
                 if not words and len(old) == 2 and len(changes[name]) != 2:
-                    raise ValueError(f"world setting {name} is a range: two numbers lo,hi (e.g. "
+                    raise ValueError(f"{what} {name} is a range: two numbers lo,hi (e.g. "
                                      f"{name}={old[0]:g},{old[1]:g}); got {text!r}")
             elif isinstance(old, str):
                 changes[name] = text
             else:   # float, or None for an optional number
                 changes[name] = None if text.lower() == "none" else float(text)
         except ValueError as e:
-            if str(e).startswith("world setting"):
+            if str(e).startswith(what):
                 raise
-            raise ValueError(f"world setting {name}: cannot read {text!r} as {kind}") from None
+            raise ValueError(f"{what} {name}: cannot read {text!r} as {kind}") from None
     return replace(cfg, **changes)
