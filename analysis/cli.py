@@ -228,13 +228,13 @@ def _cmd_render(a) -> None:
     from analysis.results import check_results_dir, prepare_results_dir, write_figure
     from hsa_full.config import WorldConfig
     from hsa_full.draw import levels_figure
-    from hsa_full.levels import preset
+    from hsa_full.levels import level_preset
     if a.out.suffix.lower() != ".png":
         raise ValueError(f"picture path must end in .png, got {str(a.out)!r}")
     if a.out.is_dir():
         raise ValueError(f"picture path {a.out} is a folder; name the PNG to write, e.g. {a.out / 'levels.png'}")
     check_results_dir(a.out.parent)
-    levels = preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))
+    levels = level_preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))
     if levels.orientations:   # bottles on coasters
         from hsa_full.bottles.config import BottlesConfig
         from hsa_full.bottles.draw import levels_figure as bottles_figure
@@ -254,8 +254,8 @@ def _cmd_render(a) -> None:
 
 
 def _cmd_levels(a) -> None:
-    from hsa_full.levels import describe, format_levels, preset
-    _emit(describe(preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))), a.json,
+    from hsa_full.levels import describe, format_levels, level_preset
+    _emit(describe(level_preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))), a.json,
           format_levels)
 
 

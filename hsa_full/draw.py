@@ -16,7 +16,7 @@ import numpy as np
 from . import shapes
 from .config import WorldConfig
 from .expert import expert_actions
-from .levels import HSALevels, preset
+from .levels import HSALevels, level_preset
 from .scene import DISK, KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
 from .world import Batch
 
@@ -86,7 +86,7 @@ def levels_figure(levels: HSALevels | str = "L123", seed: int = 0, world: WorldC
     """The paper-style level figure of one grasp and one place stage; returns ``(figure, info)``."""
     if not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    w = Batch(1, preset(levels) if isinstance(levels, str) else levels, world)
+    w = Batch(1, level_preset(levels) if isinstance(levels, str) else levels, world)
     w.reset(np.random.default_rng(seed))
     L, ws = w.levels.L, w.world.workspace_xy
     name = w.levels.name or "custom"

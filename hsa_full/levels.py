@@ -27,7 +27,7 @@ All start at ``T_s^1 = (0, 0, 0.06875)`` (the crop of level 1 spans z in [0, 0.1
 hand-contents image crop is (.09 .09 .2375) at the e.e. pose.  The paper's table varies only the
 x, y sizes; the depth sizes stay those of ``L123``.
 
->>> lv = preset("L123")
+>>> lv = level_preset("L123")
 >>> lv.L, [lv.n_cells(i) for i in range(lv.L)], lv.outputs_per_decision, lv.leaf_actions
 (3, [64, 64, 64], 192, 262144)
 >>> [round(float(v), 5) for v in lv.offsets(1)[[0, -1], 0]]
@@ -185,7 +185,7 @@ class HSALevels:
     def cell_of(self, level: int, index: int) -> tuple[int, int, int]:
         """Action index -> grid cell ``(i, j, k)``.
 
-        >>> preset("L12").cell_of(1, 4095)
+        >>> level_preset("L12").cell_of(1, 4095)
         (15, 15, 15)
         """
         n = self.levels[level].samples
@@ -196,7 +196,7 @@ class HSALevels:
     def index_of(self, level: int, offset) -> int:
         """The action index whose offset is nearest ``offset`` (per axis; clipped to the grid).
 
-        >>> lv = preset("L1"); lv.index_of(0, lv.offsets(0)[12345])
+        >>> lv = level_preset("L1"); lv.index_of(0, lv.offsets(0)[12345])
         12345
         """
         lv = self.levels[level]
@@ -319,7 +319,7 @@ LEVEL_PRESETS = {
                               lambda: _bottles((4, 4, 6), (_BOTTLE_W, tuple(w / 4 for w in _BOTTLE_W),
                                                            tuple(w / 16 for w in _BOTTLE_W)))),
 }
-"""**The one table of level presets**: ``preset(name)``, :data:`PRESETS`, the trainers' checks and
+"""**The one table of level presets**: ``level_preset(name)``, :data:`PRESETS`, the trainers' checks and
 the command line's choices and help all read it; a new preset is one entry here (its test:
 ``tests/full/test_full_levels.py``)."""
 PRESETS = tuple(LEVEL_PRESETS)
@@ -339,7 +339,7 @@ def presets_help(domain: str | None = None) -> str:
     return ", ".join(f"{n} ({p.about})" for n, p in LEVEL_PRESETS.items() if domain in (None, p.domain))
 
 
-def preset(name: str, **changes) -> HSALevels:
+def level_preset(name: str, **changes) -> HSALevels:
     """A named level list (:data:`LEVEL_PRESETS`); ``changes`` replace fields, e.g. ``image_px=32``."""
     if name not in LEVEL_PRESETS:
         raise ValueError(f"unknown HSA preset {name!r}; choose one of {', '.join(PRESETS)}")
@@ -349,7 +349,7 @@ def preset(name: str, **changes) -> HSALevels:
 def describe(lv: HSALevels) -> dict:
     """A plain summary of a level list: per-level z, d, grid, plus counts and coverage.
 
-    >>> describe(preset("L12"))["outputs_per_decision"]
+    >>> describe(level_preset("L12"))["outputs_per_decision"]
     4160
     """
     return {

@@ -42,7 +42,7 @@ from numba import njit
 
 from .config import WorldConfig
 from .gripper import move_effect
-from .levels import HSALevels, preset
+from .levels import HSALevels, level_preset
 from .scene import LINK, N_FIELDS, PEG, PRESENT, ROLE, sample_rows, sampler_args
 from .sense import check_size, heightmap, heightmaps
 
@@ -133,7 +133,7 @@ class Batch(BatchBase):
     def __init__(self, n_scenes: int, levels: HSALevels | str = "L123", world: WorldConfig | None = None):
         if not isinstance(n_scenes, (int, np.integer)) or n_scenes < 1:
             raise ValueError(f"number of scenes must be >= 1, got {n_scenes!r}")
-        self.levels = preset(levels) if isinstance(levels, str) else levels
+        self.levels = level_preset(levels) if isinstance(levels, str) else levels
         if self.levels.orientations:
             raise ValueError("upright pegs on disks selects positions only; drop the orientation levels")
         self.world = WorldConfig() if world is None else world

@@ -58,8 +58,8 @@ def paper_protocol() -> dict:
 def action_counts() -> dict:
     """Q-values per decision of the ``bottles`` levels (the authors' code), of the non-redundant ``bottles404``
     factorisation, and the leaf actions of a flat DQN at the final precision (= bottles404's leaves)."""
-    from hsa_full.levels import preset
-    used, needed = preset("bottles"), preset("bottles404")
+    from hsa_full.levels import level_preset
+    used, needed = level_preset("bottles"), level_preset("bottles404")
     return {"used_grasp": used.outputs_per_decision, "used_place": used.outputs_per_place_decision,
             "needed_grasp": needed.outputs_per_decision, "needed_place": needed.outputs_per_place_decision,
             "dqn": needed.leaf_actions, "leaves_used": used.leaf_actions}

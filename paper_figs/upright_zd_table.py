@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from analysis.results import markdown_table, write_json, write_text
-from hsa_full.levels import preset as level_preset
+from hsa_full.levels import level_preset
 
 from ._upright import PAPER_ZD, curve
 from ._upright import main as figure_main

@@ -21,9 +21,7 @@ import math
 from dataclasses import dataclass
 
 from ..levels import PRESETS as LEVEL_PRESETS
-from ..levels import presets_of
-from ..levels import HSALevels
-from ..levels import preset as level_preset
+from ..levels import HSALevels, level_preset, presets_of
 
 VARIANTS = ("standard", "lookahead")
 DOMAINS = ("upright", "bottles")

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ..levels import HSALevels, preset
+from ..levels import HSALevels, level_preset
 from . import hand
 from .config import BottlesConfig
 from .expert import Expert
@@ -287,7 +287,7 @@ def levels_figure(levels: HSALevels | str = "bottles", seed: int = 0, world: Bot
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if stage not in ("grasp", "place"):
         raise ValueError(f"stage must be 'grasp' or 'place', got {stage!r}")
-    w = BottlesBatch(1, preset(levels) if isinstance(levels, str) else levels, world)
+    w = BottlesBatch(1, level_preset(levels) if isinstance(levels, str) else levels, world)
     w.reset(np.random.default_rng(int(seed)))
     ex = Expert(w)
     cos_up = math.cos(math.radians(w.world.place_angle_deg))

@@ -50,7 +50,7 @@ import math
 
 import numpy as np
 
-from ..levels import HSALevels, preset
+from ..levels import HSALevels, level_preset
 from ..world import BatchBase
 from . import hand
 from .config import BottlesConfig
@@ -73,7 +73,7 @@ class BottlesBatch(BatchBase):
     def __init__(self, n_scenes: int, levels: HSALevels | str = "bottles", world: BottlesConfig | None = None):
         if not isinstance(n_scenes, (int, np.integer)) or n_scenes < 1:
             raise ValueError(f"number of scenes must be >= 1, got {n_scenes!r}")
-        self.levels = preset(levels) if isinstance(levels, str) else levels
+        self.levels = level_preset(levels) if isinstance(levels, str) else levels
         if len(self.levels.orientations) != 1 or not self.levels.orientations[0].place:
             raise ValueError("bottles on coasters needs position levels and one orientation level with place "
                              "rotations (presets bottles, bottles404)")

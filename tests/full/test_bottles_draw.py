@@ -8,7 +8,7 @@ from hsa_full.bottles import draw
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.draw import PLACE_NAMES, hand_outline, levels_figure
 from hsa_full.bottles.world import BottlesBatch
-from hsa_full.levels import preset
+from hsa_full.levels import level_preset
 
 SMALL = BottlesConfig(set_size=8)
 
@@ -17,7 +17,7 @@ def test_levels_figure_info_matches_the_world():
     fig, info = levels_figure("bottles", seed=3, world=SMALL)
     assert [r["stage"] for r in info["rows"]] == ["grasp", "place"] and info["rewards"] == [1.0, 1.0]
     assert len(fig.axes) >= 12 and info["levels"] == "bottles" and len(info["bottles"]) == 2
-    lv = preset("bottles")
+    lv = level_preset("bottles")
     g, p = info["grasp"], info["place"]
     for r in (g, p):
         assert len(r["actions"]) == 4 and len(r["positions"]) == 3

@@ -273,8 +273,8 @@ def test_nearest_angle_wraps_half_turns():
 
 
 def test_level_presets_count_the_papers_actions():
-    from hsa_full.levels import describe, format_levels, preset
-    lv, nr = preset("bottles"), preset("bottles404")
+    from hsa_full.levels import describe, format_levels, level_preset
+    lv, nr = level_preset("bottles"), level_preset("bottles404")
     assert (lv.outputs_per_decision, lv.outputs_per_place_decision, lv.n_levels, lv.image_px) == (708, 651, 4, 48)
     assert (nr.outputs_per_decision, nr.leaf_actions) == (404, 96 ** 3 * 60) == (404, 53_084_160)
     assert [lv.n_actions(i, h) for i in range(4) for h in (False, True)] == [216] * 6 + [60, 3]

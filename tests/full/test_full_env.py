@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hsa_full.config import WorldConfig
 from hsa_full.env import UprightPegsEnv
 from hsa_full.expert import expert_actions
-from hsa_full.levels import preset
+from hsa_full.levels import level_preset
 from hsa_full.scene import DISK, PEG, PRM, ROLE, X, Y, Z, new_scenes
 from hsa_full.world import Batch
 
@@ -65,7 +65,7 @@ def test_gym_env_and_batch_give_identical_results(seeds, name, act_seed, origina
         w.reset(np.random.default_rng(s), rows=[b])
         assert np.array_equal(obs["image"], w.images[b])
     rng = np.random.default_rng(act_seed)
-    lv = preset(name)
+    lv = level_preset(name)
     steps = 0
     while not w.done.all():
         # half expert, half random actions, so that grasps and places actually happen

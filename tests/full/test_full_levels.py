@@ -7,51 +7,51 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from hsa_full.design import PositionLevel, position_levels
-from hsa_full.levels import PRESETS, HSALevels, OrientationLevel, preset
+from hsa_full.levels import PRESETS, HSALevels, OrientationLevel, level_preset
 
 
 def test_the_originals_grids():
-    l1 = preset("L1").coverage()
+    l1 = level_preset("L1").coverage()
     assert l1["x"]["max"] == pytest.approx(0.17719, abs=1e-5) and l1["x"]["spacing"] == pytest.approx(0.005625)
     assert l1["z"]["min"] == pytest.approx(0.00107, abs=1e-5) and l1["z"]["max"] == pytest.approx(0.1364, abs=1e-4)
     assert l1["z"]["spacing"] == pytest.approx(0.002148, abs=1e-6)
-    l12 = preset("L12")
+    l12 = level_preset("L12")
     assert np.unique(l12.offsets(0)[:, 2] + 0.06875).round(4).tolist() == [0.0172, 0.0516, 0.0859, 0.1203]
     assert l12.n_cells(1) == 4096 and np.abs(l12.offsets(1)).max() == pytest.approx(0.0421875)
-    l123 = preset("L123")
+    l123 = level_preset("L123")
     assert np.unique(np.abs(l123.offsets(1)[:, 0])).tolist() == pytest.approx([0.01125, 0.03375])
     assert np.unique(np.abs(l123.offsets(2)[:, 0])).tolist() == pytest.approx([0.0028125, 0.0084375])
     assert l123.coverage()["z"]["min"] == pytest.approx(-0.025) and l123.coverage()["z"]["max"] == pytest.approx(0.1625)
-    assert [preset(p).outputs_per_decision for p in ("L1", "L12", "L123")] == [262144, 4160, 192]
-    assert {preset(p).leaf_actions for p in ("L1", "L12", "L123")} == {4**9}
+    assert [level_preset(p).outputs_per_decision for p in ("L1", "L12", "L123")] == [262144, 4160, 192]
+    assert {level_preset(p).leaf_actions for p in ("L1", "L12", "L123")} == {4**9}
     assert [lv.z for lv in l123.levels] == [(0.36, 0.36, 0.1375)] + [(0.09, 0.09, 0.2375)] * 2
 
 
 def test_the_papers_table_of_z_and_d():
-    xy = {name: [(lv.z[0], lv.d[0]) for lv in preset(name).levels] for name in ("small", "ideal", "large")}
+    xy = {name: [(lv.z[0], lv.d[0]) for lv in level_preset(name).levels] for name in ("small", "ideal", "large")}
     assert xy["small"] == [(0.36, 0.36), (0.06, 0.06), (0.06, 0.015)]
     assert xy["ideal"] == [(0.36, 0.36), (0.09, 0.09), (0.09, 0.0225)]
     assert xy["large"] == [(0.36, 0.36), (0.12, 0.12), (0.12, 0.03)]
-    assert preset("ideal") == preset("L123")
-    small = preset("small").coverage()["x"]
+    assert level_preset("ideal") == level_preset("L123")
+    small = level_preset("small").coverage()["x"]
     assert small["largest_hole"] > 5 * small["spacing"]            # "small": parts are unreachable
-    assert preset("large").coverage()["x"]["spacing"] == pytest.approx(0.0075)   # "large": coarser
+    assert level_preset("large").coverage()["x"]["spacing"] == pytest.approx(0.0075)   # "large": coarser
 
 
 def test_rules_are_the_design_calculators():
     ruled = HSALevels.from_rules((0.36, 0.36, 0.1375), 0.005625, 4, largest_object=0.09)
     assert list(ruled.levels) == position_levels((0.36, 0.36, 0.1375), 0.005625, 4, 0.09)
-    ideal = preset("ideal")
+    ideal = level_preset("ideal")
     assert [(lv.z[:2], lv.d[:2], lv.samples) for lv in ruled.levels] == \
         [(lv.z[:2], lv.d[:2], lv.samples) for lv in ideal.levels]
     assert ruled.centre == (0.0, 0.0, 0.06875)
 
 
 @given(st.sampled_from(["L1", "L12", "L123", "small", "large"]).flatmap(
-    lambda p: st.tuples(st.just(p), st.integers(0, preset(p).L - 1), st.integers(0, 4**9 - 1))))
+    lambda p: st.tuples(st.just(p), st.integers(0, level_preset(p).L - 1), st.integers(0, 4**9 - 1))))
 def test_index_offset_roundtrip(args):
     name, level, a = args
-    lv = preset(name)
+    lv = level_preset(name)
     a %= lv.n_cells(level)
     n = lv.levels[level].samples
     i, j, k = lv.cell_of(level, a)
@@ -74,19 +74,19 @@ def test_index_offset_roundtrip(args):
 ])
 def test_bad_levels(change, msg):
     with pytest.raises(ValueError, match=msg):
-        dataclasses.replace(preset("L123"), **change)
+        dataclasses.replace(level_preset("L123"), **change)
 
 
 def test_presets_and_lookahead_semantics():
     assert set(PRESETS) >= {"L1", "L12", "L123", "small", "ideal", "large"}
     with pytest.raises(ValueError, match="unknown HSA preset"):
-        preset("L4")
-    deictic = preset("deictic")                        # crops smaller than d are fine for lookahead
+        level_preset("L4")
+    deictic = level_preset("deictic")                        # crops smaller than d are fine for lookahead
     assert deictic.variant == "lookahead" and deictic.levels[0].z[0] < deictic.levels[0].d[0]
     with pytest.raises(ValueError, match="cannot show"):
         dataclasses.replace(deictic, variant="standard")
     with pytest.raises(ValueError, match="cannot cover"):
-        dataclasses.replace(preset("L1"), workspace=(0.5, 0.36, 0.1375))
+        dataclasses.replace(level_preset("L1"), workspace=(0.5, 0.36, 0.1375))
 
 
 def test_orientation_angles_have_no_duplicate_end():
@@ -96,7 +96,7 @@ def test_orientation_angles_have_no_duplicate_end():
 
 
 def test_leaf_position_sums_offsets():
-    lv = preset("L123")
+    lv = level_preset("L123")
     p = lv.leaf_position([63, 0, 21])
     assert np.allclose(p, np.array(lv.centre) + lv.offsets(0)[63] + lv.offsets(1)[0] + lv.offsets(2)[21])
     with pytest.raises(ValueError, match="action index"):
