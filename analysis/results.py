@@ -30,9 +30,8 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
-def check_results_dir(path: Path) -> Path:
-    """Refuse (``ValueError``, writing nothing) a results path that :func:`prepare_results_dir` would not take:
-    a file, a path below a file, or a folder holding files not written by hsa-toolkit."""
+def check_folder_path(path: Path) -> Path:
+    """Refuse (``ValueError``) a path that cannot be a folder: a file, or a path below a file."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"results path {path} exists and is not a folder")
@@ -41,6 +40,14 @@ def check_results_dir(path: Path) -> Path:
             if not up.is_dir():
                 raise ValueError(f"results path {path} lies below {up}, which is a file, not a folder")
             break
+    return path
+
+
+def check_results_dir(path: Path) -> Path:
+    """Refuse (``ValueError``, writing nothing) a results path that :func:`prepare_results_dir` would not take:
+    a file, a path below a file (:func:`check_folder_path`), or a folder holding files not written by
+    hsa-toolkit."""
+    path = check_folder_path(path)
     if path.is_dir() and not (path / MARKER).exists() and any(path.iterdir()):
         raise ValueError(f"results folder {path} holds files not written by hsa-toolkit "
                          f"(no {MARKER} marker); choose another folder")

@@ -292,25 +292,26 @@ class LevelPreset:
     """``"upright"`` (pegs on disks) or ``"bottles"`` (bottles on coasters)."""
     about: str
     build: Callable[[], dict]
-
-
-def _upright(levels, variant: str = "standard") -> Callable[[], dict]:
-    return lambda: dict(levels=levels() if callable(levels) else levels, variant=variant)
+    """The :class:`HSALevels` fields other than ``variant`` and ``name`` (built on use)."""
+    variant: str = "standard"
 
 
 LEVEL_PRESETS = {
-    "L1": LevelPreset("upright", "one level of 64^3 cells", _upright((_lv(_W, _W, 64),))),
-    "L12": LevelPreset("upright", "4^3 then 16^3 cells", _upright((_lv(_W, _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 16)))),
+    "L1": LevelPreset("upright", "one level of 64^3 cells", lambda: dict(levels=(_lv(_W, _W, 64),))),
+    "L12": LevelPreset("upright", "4^3 then 16^3 cells",
+                       lambda: dict(levels=(_lv(_W, _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 16)))),
     "L123": LevelPreset("upright", "4^3 cells per level, 3 levels (the paper's; default)",
-                        _upright(lambda: _l123(0.09, 0.09, 0.09, 0.0225))),
-    "small": LevelPreset("upright", "L123 with smaller crops (the z-d table)", _upright(lambda: _l123(0.06, 0.06, 0.06, 0.015))),
-    "ideal": LevelPreset("upright", "L123 (the z-d table's ideal)", _upright(lambda: _l123(0.09, 0.09, 0.09, 0.0225))),
-    "large": LevelPreset("upright", "L123 with larger crops (the z-d table)", _upright(lambda: _l123(0.12, 0.12, 0.12, 0.03))),
+                        lambda: dict(levels=_l123(0.09, 0.09, 0.09, 0.0225))),
+    "small": LevelPreset("upright", "L123 with smaller crops (the z-d table)",
+                         lambda: dict(levels=_l123(0.06, 0.06, 0.06, 0.015))),
+    "ideal": LevelPreset("upright", "L123 (the z-d table's ideal)", lambda: dict(levels=_l123(0.09, 0.09, 0.09, 0.0225))),
+    "large": LevelPreset("upright", "L123 with larger crops (the z-d table)",
+                         lambda: dict(levels=_l123(0.12, 0.12, 0.12, 0.03))),
     "lookahead": LevelPreset("upright", "lookahead HSA, 3 levels of 4^3 candidates",
-                             _upright((_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4),
-                                       _lv(_NEAR, (0.0225,) * 3, 4)), "lookahead")),
+                             lambda: dict(levels=(_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4),
+                                                  _lv(_NEAR, (0.0225,) * 3, 4))), "lookahead"),
     "deictic": LevelPreset("upright", "Deictic Image Mapping: one level, 64^3 candidates",
-                           _upright((_lv(_NEAR, _W, 64),), "lookahead")),
+                           lambda: dict(levels=(_lv(_NEAR, _W, 64),)), "lookahead"),
     # the authors' windows d_i = w / 4^(i-1) with 6 samples per axis (redundant: 708 outputs)
     "bottles": LevelPreset("bottles", "the authors' 6^3 cells per level, 708 outputs (default)",
                            lambda: _bottles((6, 6, 6), (_BOTTLE_W, (0.09, 0.09, 0.09), (0.0225,) * 3))),
@@ -343,7 +344,8 @@ def level_preset(name: str, **changes) -> HSALevels:
     """A named level list (:data:`LEVEL_PRESETS`); ``changes`` replace fields, e.g. ``image_px=32``."""
     if name not in LEVEL_PRESETS:
         raise ValueError(f"unknown HSA preset {name!r}; choose one of {', '.join(PRESETS)}")
-    return replace(HSALevels(**LEVEL_PRESETS[name].build(), name=name), **changes)
+    p = LEVEL_PRESETS[name]
+    return replace(HSALevels(**p.build(), variant=p.variant, name=name), **changes)
 
 
 def describe(lv: HSALevels) -> dict:

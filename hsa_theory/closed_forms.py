@@ -31,7 +31,8 @@ from functools import lru_cache
 import numpy as np
 
 from .grid import Grid
-from .records import SIGMA
+from .sensors import SIGMA
+from .solve import type_counts
 
 U, D, PD, E = range(4)
 """Cell types, the bits of an octant's type set (as in :mod:`hsa_theory.records`)."""
@@ -40,11 +41,6 @@ U, D, PD, E = range(4)
 def j_max(n: int, h: int, t: int) -> int:
     """Most pegs on disks at overt time ``t`` with ``h`` pegs in hand (``-1``: no such state)."""
     return min(n - h, (t - h) // 2)
-
-
-def type_totals(N: int, n: int, h: int, j: int) -> tuple[int, int, int, int]:
-    """Cells of each type ``(U, D, PD, E)`` in orbit ``(h, j)``."""
-    return n - h - j, n - j, j, N - 2 * n + h + j
 
 
 def ground_states(m: int, n: int, tmax: int | None = None, per_t: bool = False) -> int | list[int]:
@@ -94,7 +90,7 @@ def _octant_multisets(B: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return contents, combos, combos @ per
 
 
-def _fillable(totals: tuple[int, ...], B: int) -> np.ndarray:
+def _fillable(totals: np.ndarray, B: int) -> np.ndarray:
     """Multisets of octant contents that an orbit with cells ``totals`` of each type can fill.
 
     Each octant holds one cell of each of its types, and the rest of its cells come from its
@@ -105,7 +101,7 @@ def _fillable(totals: tuple[int, ...], B: int) -> np.ndarray:
     the same test forces every cell to be used.
     """
     need = _octant_multisets(B)[2]
-    return (need <= np.array(totals, np.int64) @ _BITS.T).all(1)
+    return (need <= totals @ _BITS.T).all(1)
 
 
 _FACTORIAL = np.array([math.factorial(i) for i in range(9)], np.int64)
@@ -125,13 +121,13 @@ def _images(B: int, sensor: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 @lru_cache(maxsize=None)
-def _level_counts(N: int, n: int, h: int, B: int) -> dict[str, tuple[int, ...]]:
+def _level_counts(grid: Grid, h: int, B: int) -> dict[str, tuple[int, ...]]:
     """Distinct observations of each sensor at one level with hand ``h``, for pegs on disks
     ``0..jm``, indexed by ``jm`` (the orbits reachable by a time are those up to its ``jmax``)."""
     ok = np.zeros(len(_octant_multisets(B)[1]), bool)
     out: dict[str, list[int]] = {s: [] for s in SIGMA}
-    for j in range(n - h + 1):
-        ok |= _fillable(type_totals(N, n, h, j), B)
+    for j in range(grid.n - h + 1):
+        ok |= _fillable(type_counts(grid, h, j), B)
         for s in SIGMA:
             ids, weights = _images(B, s)
             shown = np.zeros(len(weights), bool)
@@ -156,5 +152,6 @@ def observations(m: int, n: int, sensor: str = "full", tmax: int | None = None) 
             if jm < 0:
                 continue
             for level in range(1, g.L + 1):
-                total += _level_counts(g.n_cells, n, h, g.cells_per_octant(level))[sensor][jm]
+                # (the counts do not depend on tmax: one cache entry per grid whatever the horizon)
+                total += _level_counts(Grid(m, n), h, g.cells_per_octant(level))[sensor][jm]
     return total

@@ -26,7 +26,8 @@ import numpy as np
 
 from . import closed_forms
 from .grid import Grid
-from .records import SIGMA, check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
+from .sensors import SIGMA
+from .records import check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
 from .solve import foci_per_ground_state, reachable_ground_states  # defined in solve (records needs them); still served from here
 
 

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.results import markdown_table, write_figure, write_json, write_text
+from analysis.results import check_folder_path, markdown_table, write_figure, write_json, write_text
 from hsa_full.design import design
 
 SPAN = 10.0
@@ -165,7 +165,7 @@ def _panel(ax, rows: list[dict], x: str, marks: list[dict], mark_x: float, xlabe
 
 def make(out: Path) -> dict:
     """Compute the sweeps, draw ``out/action_counts.png`` and write the ``.md`` and ``.json`` tables."""
-    out = _check_out(out)
+    out = check_folder_path(out)   # paper_figs/ itself holds our scripts: no marker check
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
@@ -236,16 +236,6 @@ def _markdown(result: dict) -> str:
             parts += [f"## {d['title']}: orientation spacing swept ({d['orientation_range_deg']:g} deg per level)\n",
                       markdown_table(result["orientation_sweep"][d["key"]], cols, fmt), ""]
     return "\n".join(parts)
-
-
-def _check_out(out: Path) -> Path:
-    """Refuse an output path that is a file or lies below one (``ValueError``, one line)."""
-    out = Path(out)
-    first = next((q for q in (out, *out.parents) if q.exists()), None)  # the nearest path that exists
-    if first is not None and not first.is_dir():
-        where = "is a file" if first == out else f"lies below {first}, which is a file"
-        raise ValueError(f"--out {out} {where}, not a folder")
-    return out
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,14 +20,13 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from ..levels import PRESETS as LEVEL_PRESETS
+from ..levels import PRESETS as LEVEL_PRESET_NAMES
 from ..levels import HSALevels, level_preset, presets_of
 
 VARIANTS = ("standard", "lookahead")
 DOMAINS = ("upright", "bottles")
 """``upright``: upright pegs on disks (:class:`hsa_full.world.Batch`); ``bottles``: bottles on coasters
 (:class:`hsa_full.bottles.world.BottlesBatch`)."""
-BOTTLE_LEVELS = presets_of("bottles")
 PRECISIONS = ("float32", "bfloat16")
 WORLDS = ("default", "original")
 
@@ -85,8 +84,8 @@ class TrainConfig:
             raise ValueError(f"domain must be one of {', '.join(DOMAINS)}, got {self.domain!r}")
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}")
-        if self.levels not in LEVEL_PRESETS:
-            raise ValueError(f"unknown HSA level preset {self.levels!r}; choose one of {', '.join(LEVEL_PRESETS)}")
+        if self.levels not in LEVEL_PRESET_NAMES:
+            raise ValueError(f"unknown HSA level preset {self.levels!r}; choose one of {', '.join(LEVEL_PRESET_NAMES)}")
         allowed = presets_of(self.domain)
         if self.levels not in allowed:
             raise ValueError(f"level preset {self.levels!r} is not one of the {self.domain} domain's: {', '.join(allowed)}")

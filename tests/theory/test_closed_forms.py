@@ -6,12 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hsa_theory.closed_forms import ground_states, j_max, observations, type_totals
+from hsa_theory.closed_forms import ground_states, j_max, observations
 from hsa_theory.counts import METHODS, check, counts, observation_counts
 from hsa_theory.limits import TooLarge
 from hsa_theory.grid import Grid
 from hsa_theory.records import exhaustive_records, symmetry_records
-from hsa_theory.solve import reachable_ground_states, reachable_orbits
+from hsa_theory.solve import reachable_ground_states, reachable_orbits, type_counts
 
 SENSORS = ("full", "reduced", "faulty")
 # grids whose explicit enumeration takes well under a second
@@ -73,7 +73,7 @@ def _product_form(m: int, n: int, sensor: str, tmax: int) -> int:
     """docs/counts.md's product forms (one cell per octant; octants larger than 2n cells), written
     independently of the Hall test: per level, sum over how many octants hold each type."""
     g = Grid(m, n, tmax)
-    N, f8 = g.n_cells, math.factorial(8)
+    f8 = math.factorial(8)
     total = 0
     for t, h in itertools.product(range(tmax), (0, 1)):
         js = range(j_max(n, h, t) + 1)
@@ -85,14 +85,14 @@ def _product_form(m: int, n: int, sensor: str, tmax: int) -> int:
                     if sum(c) != 8:
                         continue
                     if any(all((c[x] == C[x]) if whole else (c[x] <= C[x]) for x in range(4))
-                           for C in (type_totals(N, n, h, j) for j in js)):
+                           for C in (type_counts(g, h, j) for j in js)):
                         seen.add((c[0], c[1], c[2] + c[3]) if sensor == "reduced" else c)
                 total += sum(f8 // math.prod(math.factorial(x) for x in c) for c in seen)
             else:        # every octant shows empty space; type X is in k_X octants, chosen independently
                 assert B > 2 * n
                 ks = [(kU, kD, kP) for kU, kD, kP in itertools.product(range(9), repeat=3)
                       if any(all(k <= C and (not whole or k >= 1 or C == 0) for k, C in zip((kU, kD, kP), Ct[:3]))
-                             for Ct in (type_totals(N, n, h, j) for j in js))]
+                             for Ct in (type_counts(g, h, j) for j in js))]
                 if sensor == "full":
                     total += sum(math.comb(8, a) * math.comb(8, b) * math.comb(8, c) for a, b, c in ks)
                 elif sensor == "reduced":   # placed pegs unseen: only (k_U, k_D) matter
