@@ -16,10 +16,14 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from analysis.options import add_options, given
 from hsa_theory.sensors import ENCODINGS, SENSORS
 
 COUNT_METHODS = ("auto", "enumerate", "formula", "closed")
 """`hsa counts --method` choices (hsa_theory.counts.METHODS; a test keeps the two equal, importing it here costs numba)."""
+
+TABULAR_OPTIONS = ("variant", "sensor", "learner", "m", "n", "episodes", "alpha", "gamma", "epsilon")
+"""The ``TabularConfig`` fields ``hsa train tabular`` has options for: all of them (a test keeps it so)."""
 
 MAX_REALIZATIONS = 100_000
 """Most realizations one run may name (``--realizations``); ranges are counted before they are expanded."""
@@ -180,8 +184,7 @@ def _cmd_train_tabular(a) -> None:
     from analysis.runner import run_tasks
     from analysis.tabular import check_memory, tabular_tasks
     from hsa_theory.learners import TabularConfig
-    cfg = TabularConfig(variant=a.variant, sensor=a.sensor, learner=a.learner, m=a.m, n=a.n, episodes=a.episodes,
-                        alpha=a.alpha, gamma=a.gamma, epsilon=a.epsilon)
+    cfg = TabularConfig(**given(a, TabularConfig))
     check_memory(cfg, 1 if a.scheduler else min(a.jobs, len(a.realizations)))
     report = run_tasks(tabular_tasks([cfg], a.realizations), a.out, jobs=a.jobs, scheduler=a.scheduler,
                        resume=a.resume, seed=a.seed)
@@ -201,16 +204,8 @@ def _add_train(sub):
     t = tp.add_subparsers(dest="what", metavar="WHAT", parser_class=_Parser)
     tp.set_defaults(func=lambda a: tp.error(f"name what to train: {', '.join(t.choices)} (hsa train WHAT --help)"))
     p = t.add_parser("tabular", help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
-    p.add_argument("--variant", default="standard", help="standard (default), lookahead, deictic or ground")
-    p.add_argument("--sensor", default=None, help="standard HSA only: reduced (default; the paper's) or "
-                   + ", ".join(s for s in SENSORS if s != "reduced"))
-    p.add_argument("--learner", default="sarsa", help="sarsa (default), qlearning or mc")
-    p.add_argument("--m", type=int, default=16, help="grid side, a power of two (default 16)")
-    p.add_argument("--n", type=int, default=3, help="number of pegs and of disks (default 3)")
-    p.add_argument("--episodes", type=int, default=500_000, help="episodes per realization (default 500000)")
-    p.add_argument("--alpha", type=float, default=0.02, help="step size in (0, 1] (default 0.02)")
-    p.add_argument("--gamma", type=float, default=1.0, help="discount in [0, 1] (default 1)")
-    p.add_argument("--epsilon", type=float, default=0.0, help="random-action probability (default 0: greedy)")
+    from hsa_theory.learners import TabularConfig   # (imports numba; only for the options' texts)
+    add_options(p, TabularConfig, TABULAR_OPTIONS, defaults={"sensor": "reduced for standard"})
     p.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-29 (default 0)")
     p.add_argument("--seed", type=_nonnegative, default=0, help="root seed, an integer >= 0 (default 0)")
     p.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
@@ -288,25 +283,19 @@ def _train_config(a):
 
     from hsa_full.agents.config import preset
     from hsa_full.config import apply_settings
-    # one world FIELD=VALUE per --set world_settings=... (a value may hold commas: ranges lo,hi)
-    world = [item.partition("=")[2] for item in a.set if item.partition("=")[0].strip() == "world_settings"]
-    rest = [item for item in a.set if item.partition("=")[0].strip() != "world_settings"]
-    changes: dict = {}
-    domain = getattr(a, "domain", "upright")
-    if domain == "bottles":
-        if a.clutter is not None:
-            if a.clutter < 0:
-                raise ValueError(f"--clutter must be >= 0 blocks, got {a.clutter}")
-            world.append(f"n_clutter={a.clutter}")
-        if a.families:
-            world.append(f"families={a.families}")
-    if a.levels:
-        changes["levels"] = a.levels
-    if a.grid:
-        changes["grid"] = tuple(a.grid)
-    cfg = preset(a.preset, domain=domain, variant=getattr(a, "variant", "standard"), **changes)
+    # world.FIELD=VALUE addresses the domain's world config (a value may hold commas: ranges lo,hi)
+    world = [item.split(".", 1)[1] for item in a.set if item.partition("=")[0].strip().startswith("world.")]
+    rest = [item for item in a.set if not item.partition("=")[0].strip().startswith("world.")]
+    domain = a.domain
+    for name in ("n_clutter", "families"):
+        value = getattr(a, name, None)
+        if value is not None:
+            world.append(f"{name}={','.join(value) if isinstance(value, tuple) else value}")
+    changes = {k: v for k, v in (("levels", a.levels), ("grid", a.grid)) if v is not None}
+    cfg = preset(a.preset, domain=domain, variant=a.variant or "standard", **changes)
     # the --set fields, typed by TrainConfig's (the world's parser; options of their own stay fixed)
-    cfg = apply_settings(cfg, rest, what="--set", fixed=("domain", "variant", "levels", "grid", "world_settings"))
+    cfg = apply_settings(cfg, rest, what="--set", fixed=("domain", "variant", "levels", "grid", "world_settings"),
+                         hint="or world.FIELD")
     if world:   # after the preset's own world settings (tiny: a small object set)
         cfg = dataclasses.replace(cfg, world_settings=cfg.world_settings + tuple(world))
     return cfg
@@ -316,6 +305,13 @@ def _cmd_train_upright(a) -> None:
     from analysis.upright import collect, tasks
     from hsa_full.agents.nets import resolve_device
     cfg = _train_config(a)
+    if a.fields:
+        from analysis.options import fields_table
+        print(f"hsa train {a.domain} --preset {a.preset}: --set FIELD=VALUE\n{fields_table(cfg)}\n"
+              f"{fields_table(cfg.world_config(), prefix='world.')}")
+        return
+    if a.out is None:
+        raise ValueError("--out is required: the results folder (new, empty, or one of ours)")
     if a.threads < 0 or a.jobs < 1:
         raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
     from hsa_theory.limits import require_memory
@@ -348,35 +344,39 @@ def _format_train(r: dict) -> str:
 
 
 def _add_train_upright(train) -> None:
+    from hsa_full.agents.config import VARIANTS, TrainConfig
+    from hsa_full.bottles.config import BottlesConfig
     from hsa_full.levels import presets_help, presets_of
     u = train.add_parser("upright", help="CNN HSA agents on upright pegs on disks (standard, lookahead, deictic)")
     u.add_argument("--preset", default="cpu",
                    help="protocol: paper (published, for a GPU), cpu (budgeted, default) or tiny (tests)")
-    u.add_argument("--variant", choices=["standard", "lookahead"], default="standard", help="agent (default standard)")
-    u.add_argument("--levels", default=None, choices=presets_of("upright"),
-                   help=f"HSA level preset: {presets_help('upright')}; lookahead for --variant lookahead")
-    u.add_argument("--grid", type=_ints, default=None, help="samples per axis, one per level (e.g. 16 for deictic)")
+    add_options(u, TrainConfig, ["variant", "levels", "grid"], choices={"variant": VARIANTS, "levels": presets_of("upright")},
+                extra={"levels": f"Here: {presets_help('upright')}."},
+                defaults={"variant": "standard", "levels": "the variant's: L123, lookahead or deictic",
+                          "grid": "the preset's"})
     _add_run_options(u)
     u.set_defaults(func=_cmd_train_upright, domain="upright")
     b = train.add_parser("bottles", help="CNN HSA agents on bottles on coasters (standard HSA, 4 levels)")
     b.add_argument("--preset", default="cpu",
                    help="protocol: paper (the authors', for a GPU), cpu (budgeted, default) or tiny (tests)")
-    b.add_argument("--levels", default=None, choices=presets_of("bottles"),
-                   help=f"HSA level preset: {presets_help('bottles')}")
-    b.add_argument("--clutter", type=int, default=None, help="clutter blocks per scene (the paper's variant: 3; default 0)")
-    b.add_argument("--families", default=None,
-                   help="bottle families the scenes draw from, comma-separated: round, flask (default round)")
-    b.set_defaults(grid=None)
+    add_options(b, TrainConfig, ["levels"], choices={"levels": presets_of("bottles")},
+                extra={"levels": f"Here: {presets_help('bottles')}."}, defaults={"levels": "bottles"})
+    add_options(b, BottlesConfig, ["n_clutter", "families"], flags={"n_clutter": "--clutter"},
+                extra={"n_clutter": "The paper's clutter variant: 3."})
+    b.set_defaults(grid=None, variant="standard")
     _add_run_options(b)
     b.set_defaults(func=_cmd_train_upright, domain="bottles")
 
 
 def _add_run_options(u) -> None:
     u.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="change a protocol field, e.g. n_episodes=20000 (repeatable)")
+                   help="change a protocol field, e.g. n_episodes=20000, or a world field, e.g. world.tmax=6 "
+                        "(repeatable; --fields lists them all)")
+    u.add_argument("--fields", action="store_true",
+                   help="list every protocol and world field with its value under --preset and what it means; train nothing")
     u.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-2 (default 0)")
     u.add_argument("--seed", type=_nonnegative, default=0, help="root seed, an integer >= 0 (default 0)")
-    u.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
+    u.add_argument("--out", type=Path, default=None, help="results folder (new, empty, or one of ours); required")
     u.add_argument("--resume", action="store_true", help="keep finished realizations, continue the rest from checkpoints")
     u.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
     u.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")

@@ -384,13 +384,13 @@ def bottle_heights(ctx: Context) -> Ours:
 def networks(ctx: Context, domain: str, levels: str) -> Ours:
     import torch
 
-    from hsa_full.agents.agent import Agent
+    from hsa_full.agents.agent import make_agent
     from hsa_full.agents.config import preset
     cfg = preset("tiny", domain=domain, levels=levels)
-    agent = Agent(cfg, cfg.hsa_levels(), 4, torch.device("cpu"), torch.Generator().manual_seed(0))
+    agent = make_agent(cfg, cfg.hsa_levels(), 4, torch.device("cpu"), torch.Generator().manual_seed(0))
     v = sum(len(n) for n in agent.nets)
-    return Ours(v, str(v), f"python -c \"...Agent(preset('tiny', domain='{domain}', levels='{levels}'), ...).nets\"",
-                [f"tool: hsa_full.agents.agent.Agent(levels={levels!r}).nets"],
+    return Ours(v, str(v), f"python -c \"...make_agent(preset('tiny', domain='{domain}', levels='{levels}'), ...).nets\"",
+                [f"tool: hsa_full.agents.agent.make_agent(levels={levels!r}).nets"],
                 f"{len(agent.nets)} levels x {len(agent.nets[0])} e.e. statuses")
 
 

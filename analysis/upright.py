@@ -299,8 +299,8 @@ def variant_name(cfg, preset_name: str) -> str:
     """Folder label of a run: ``<variant>-<levels>[-g<grid>]-<preset>``, e.g. ``standard-L123-cpu``."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
     world = "" if cfg.world == "default" else f"-{cfg.world}"
-    for item in cfg.world_settings:   # e.g. n_clutter=3 -> -n_clutter3
-        world += "-" + "".join(ch if ch.isalnum() or ch == "_" else ("+" if ch == "," else "") for ch in item)
+    for item in cfg.world_settings:   # e.g. n_clutter=3 -> -n_clutter3, peg_height=0.05,0.08 -> -peg_height005x008
+        world += "-" + "".join(ch if ch.isalnum() or ch == "_" else ("x" if ch == "," else "") for ch in item)
     return f"{cfg.variant}-{cfg.levels}{grid}{world}-{preset_name}"
 
 

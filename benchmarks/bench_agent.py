@@ -22,7 +22,7 @@ import time
 import numpy as np
 import torch
 
-from hsa_full.agents.agent import Agent, Timers
+from hsa_full.agents.agent import Timers, make_agent
 from hsa_full.agents.config import preset
 from hsa_full.agents.nets import critic, macs, parameter_count, q_network
 from hsa_full.world import Batch
@@ -81,7 +81,7 @@ def decision(cfg, scenes: int, repeats: int) -> dict:
     """Fastest seconds of one greedy overt stage (all levels, sensing and scoring) for ``scenes`` scenes."""
     levels = cfg.hsa_levels()
     w = Batch(scenes, levels)
-    agent = Agent(cfg, levels, 4, torch.device("cpu"), torch.Generator().manual_seed(0))
+    agent = make_agent(cfg, levels, 4, torch.device("cpu"), torch.Generator().manual_seed(0))
     w.reset(np.random.default_rng(0))
     no = np.zeros(scenes, bool)
     zeros = np.zeros(scenes, np.int64)
@@ -97,7 +97,7 @@ def decision(cfg, scenes: int, repeats: int) -> dict:
             t0 = time.perf_counter()
             w.focus[:] += levels.offsets(int(w.level[0]))[acts]
             w.level[:] += 1
-            if w.level[0] < levels.L and not agent.lookahead:
+            if w.level[0] < levels.L and not agent.renders_own_images:
                 w.observe()
                 timers.add("sense", t0)
     timers.clear()
@@ -105,7 +105,7 @@ def decision(cfg, scenes: int, repeats: int) -> dict:
     evaluated = sum(levels.n_cells(i) for i in range(levels.L))
     return {"agent": f"{cfg.variant} {cfg.levels}" + (f" grid {cfg.grid[0]}^3" if cfg.grid else ""),
             "scenes": scenes, "values_per_decision": evaluated,
-            "images_per_decision": evaluated if agent.lookahead else levels.L,
+            "images_per_decision": evaluated if agent.renders_own_images else levels.L,
             "ms_per_decision_per_scene": 1e3 * t / scenes}
 
 
@@ -121,7 +121,7 @@ def main(argv=None) -> None:
     out = {"threads": a.threads, "networks": networks(a.repeats), "decisions": []}
     runs = [(preset("cpu", levels=lv), s) for lv in ("L123", "L12", "L1") for s in (1, 50)]
     runs += [(preset("cpu", variant="lookahead"), s) for s in (1, 50)]
-    runs += [(preset("cpu", variant="lookahead", levels="deictic", grid=(int(g),)), 1) for g in a.deictic.split(",")]
+    runs += [(preset("cpu", variant="deictic", grid=(int(g),)), 1) for g in a.deictic.split(",")]
     for cfg, scenes in runs:
         big = cfg.grid and cfg.grid[0] >= 32
         r = decision(cfg, scenes, 1 if big else max(2, a.repeats // (3 if cfg.levels == "L1" else 1)))

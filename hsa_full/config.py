@@ -109,13 +109,14 @@ class WorldConfig:
                        float(self.place_below), float(self.place_above), bool(self.settle))
 
 
-def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple = ()):
+def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple = (), hint: str = ""):
     """A copy of the frozen dataclass ``cfg`` with ``FIELD=VALUE`` strings applied, each typed by the field:
     the one ``--set`` parser of every config (world, bottles, training).
 
     Booleans read ``true``/``false``/``1``/``0``, tuples ``a,b`` (of numbers, or of names where the
     field holds names), ``none`` clears an optional number.  ``what`` names the settings in
-    errors; ``fixed`` fields cannot be set this way (they have their own options).
+    errors; ``fixed`` fields cannot be set this way (they have their own options); ``hint`` ends the
+    list of fields in the error for an unknown one (e.g. ``or world.FIELD``).
 
     >>> apply_settings(WorldConfig(), ["settle=false"]).settle
     False
@@ -126,7 +127,8 @@ def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple =
         name, eq, text = a.partition("=")
         name = name.strip().replace("-", "_")
         if not eq or name not in names:
-            raise ValueError(f"{what} must be FIELD=VALUE with FIELD one of {', '.join(names)}; got {a!r}")
+            raise ValueError(f"{what} must be FIELD=VALUE with FIELD one of {', '.join(names)}"
+                             f"{' ' + hint if hint else ''}; got {a!r}")
         old = getattr(cfg, name)
         kind = {bool: "true or false", int: "an integer", float: "a number", str: "a name",
                 tuple: "comma-separated values"}.get(type(old), "a number or none")

@@ -20,7 +20,7 @@ preset       levels ``z`` (crop) / ``d`` (sampling) / samples                   
 ``small``    ``L123`` with level 2 z = d = .06 and level 3 z = .06, d = .015 in x, y
 ``large``    ``L123`` with level 2 z = d = .12 and level 3 z = .12, d = .03 in x, y
 ``lookahead`` candidate crops (.90 .90 .2375), (.09 .09 .2375) x 2 around each candidate; d of L123
-``deictic``  lookahead with one level: (.09 .09 .2375) crops around 64^3 candidates     4^9 images
+``deictic``  one lookahead level: (.09 .09 .2375) crops around 64^3 candidates     4^9 images
 ============ ======================================================================== ============
 
 All start at ``T_s^1 = (0, 0, 0.06875)`` (the crop of level 1 spans z in [0, 0.1375]); the
@@ -44,7 +44,10 @@ import numpy as np
 
 from .design import PositionLevel, position_levels
 
-VARIANTS = ("standard", "lookahead")
+VARIANTS = ("standard", "lookahead", "deictic")
+"""The words of both halves (``hsa_theory.learners.VARIANTS`` less the ground MDP): ``standard`` images one
+crop per level at the focus; ``lookahead`` one crop per candidate; ``deictic`` (Deictic Image Mapping) is
+lookahead with a single level, every candidate of the workspace imaged at once."""
 _TOL = 1e-9
 
 
@@ -98,7 +101,8 @@ class HSALevels:
     image_px: int = 64
     """Pixels per image side (``n_x = n_y``)."""
     variant: str = "standard"
-    """``standard``: level ``i`` images one crop ``z_i`` at the focus; ``lookahead``: one crop ``z_i`` per candidate."""
+    """``standard``: level ``i`` images one crop ``z_i`` at the focus; ``lookahead``: one crop ``z_i`` per candidate;
+    ``deictic``: lookahead with exactly one level (:data:`VARIANTS`)."""
     orientations: tuple[OrientationLevel, ...] = ()
     """Orientation levels after the position levels (none for upright pegs)."""
     name: str = field(default="", compare=False)
@@ -109,6 +113,10 @@ class HSALevels:
             raise ValueError("HSA needs at least one position level")
         if self.variant not in VARIANTS:
             raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}")
+        if (self.variant == "deictic") != (self.variant != "standard" and len(self.levels) == 1):
+            raise ValueError("Deictic Image Mapping is lookahead with exactly one level: variant deictic takes one "
+                             f"level and a one-level lookahead is variant deictic; got {self.variant} with "
+                             f"{len(self.levels)} levels")
         if not isinstance(self.image_px, (int, np.integer)) or self.image_px < 1:
             raise ValueError(f"image size must be >= 1 pixel, got {self.image_px}")
         _vec(self.hand_crop, "hand-contents crop")
@@ -311,7 +319,7 @@ LEVEL_PRESETS = {
                              lambda: dict(levels=(_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4),
                                                   _lv(_NEAR, (0.0225,) * 3, 4))), "lookahead"),
     "deictic": LevelPreset("upright", "Deictic Image Mapping: one level, 64^3 candidates",
-                           lambda: dict(levels=(_lv(_NEAR, _W, 64),)), "lookahead"),
+                           lambda: dict(levels=(_lv(_NEAR, _W, 64),)), "deictic"),
     # the authors' windows d_i = w / 4^(i-1) with 6 samples per axis (redundant: 708 outputs)
     "bottles": LevelPreset("bottles", "the authors' 6^3 cells per level, 708 outputs (default)",
                            lambda: _bottles((6, 6, 6), (_BOTTLE_W, (0.09, 0.09, 0.09), (0.0225,) * 3))),

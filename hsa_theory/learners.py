@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -161,6 +161,37 @@ class Trace:
     """Action of each decision (octant, or cell for deictic and ground), ``[episodes, decisions]``."""
     rewards: np.ndarray
     """Reward after each decision, ``[episodes, decisions]``."""
+
+
+class Tables(NamedTuple):
+    """Every array a learner keeps, handed to the kernels as one argument (numba types it as a tuple)."""
+
+    slots: np.ndarray
+    """The state index's slots (:mod:`hsa_theory.tables`)."""
+    keys: np.ndarray
+    """The state index's keys, one row per state."""
+    imeta: np.ndarray
+    """The state index's row count."""
+    q: np.ndarray
+    """Value of each entry (float64): ``row * width + code``, or a ground state's chained entries."""
+    flags: np.ndarray
+    """Per entry: :data:`INSERTED` and :data:`UPDATED` bits (uint8)."""
+    head: np.ndarray
+    """Ground MDP: first entry of each state's chain (-1: none); empty for the HSA variants."""
+    nxt: np.ndarray
+    """Ground MDP: next entry in the chain."""
+    act: np.ndarray
+    """Ground MDP: the cell of each entry."""
+    counts: np.ndarray
+    """Counters: entries stored (ground), updated, inserted."""
+
+
+class Params(NamedTuple):
+    """A run's settings for the kernels: integers ``ip`` (layout ``_VARIANT``, ``_SENSOR``, ...) and
+    floats ``fp`` (alpha, gamma, epsilon)."""
+
+    ip: np.ndarray
+    fp: np.ndarray
 
 
 # ----------------------------------------------------------------------------------- numba kernels
@@ -312,15 +343,19 @@ def _learn(q, flags, counts, e, target, alpha) -> None:
 
 
 @njit(cache=True)
-def _episodes(ip, fp, slots, keys, imeta, q, flags, head, nxt, act, counts, rng, n_ep,
-              out_ret, out_placed, out_upd, out_ins, tr_pegs, tr_disks, tr_act, tr_rew) -> int:
+def _episodes(params, tables, rng, n_ep, out, trace) -> int:
     """Run up to ``n_ep`` episodes, learning online; returns how many ran (fewer when a table
-    needs to grow first).  Per-episode records go to ``out_*``; with non-empty ``tr_*`` arrays
-    the episodes are also traced.
+    needs to grow first).  ``params``: :class:`Params`; ``tables``: :class:`Tables`.  Per-episode
+    records go to ``out`` (returns, placed, entries updated, entries inserted); with non-empty
+    ``trace`` arrays (pegs, disks, actions, rewards) the episodes are also traced.
 
     Arrays are used here directly rather than through helpers with loops: numba keeps a
     reference-count pair per array argument of such a helper, which costs more than the rest
     of a decision."""
+    ip, fp = params
+    slots, keys, imeta, q, flags, head, nxt, act, counts = tables
+    out_ret, out_placed, out_upd, out_ins = out
+    tr_pegs, tr_disks, tr_act, tr_rew = trace
     variant, learner, L, n_cells, tmax = ip[_VARIANT], ip[_LEARNER], ip[_L], ip[_CELLS], ip[_TMAX]
     alpha, gamma, epsilon = fp[0], fp[1], fp[2]
     n = tr_pegs.shape[1]
@@ -422,9 +457,9 @@ def _episodes(ip, fp, slots, keys, imeta, q, flags, head, nxt, act, counts, rng,
 
 
 @njit(cache=True)
-def _peek(ip, pegs, disks, t, level, prefix, slots, keys, q, flags, head, nxt, act, counts, kbuf, items,
-          codes, vals) -> None:
+def _peek(ip, pegs, disks, t, level, prefix, tables, kbuf, items, codes, vals) -> None:
     """The current values of every action of a state into ``vals``, changing nothing."""
+    slots, keys, imeta, q, flags, head, nxt, act, counts = tables
     variant = ip[_VARIANT]
     hsa = variant == STANDARD or variant == LOOKAHEAD
     gp, gd, gpd, ge = full_masks(pegs, disks, level, prefix, ip[_L]) if hsa else (0, 0, 0, 0)
@@ -462,20 +497,18 @@ class TabularLearner:
         width = {STANDARD: 8, LOOKAHEAD: 4, DEICTIC: 4, GROUND: 0}[v]
         bits = int(g.n_cells).bit_length()  # cells and the hand code n_cells
         key_words = 1 if v != GROUND else math.ceil((2 * g.n + 1) / (63 // bits))
-        self._ip = np.array([v, SENSORS.index(config.sensor) if config.sensor else -1,
-                             LEARNERS.index(config.learner), g.L if self._hsa else 1, g.n_cells, g.tmax,
-                             width, bits], np.int64)
-        self._fp = np.array([config.alpha, config.gamma, config.epsilon], np.float64)
+        self._params = Params(np.array([v, SENSORS.index(config.sensor) if config.sensor else -1,
+                                        LEARNERS.index(config.learner), g.L if self._hsa else 1, g.n_cells, g.tmax,
+                                        width, bits], np.int64),
+                              np.array([config.alpha, config.gamma, config.epsilon], np.float64))
         rows = {STANDARD: 1 << 14, LOOKAHEAD: 64, DEICTIC: 16, GROUND: 1 << 12}[v]
-        self._slots, self._keys, self._imeta = new_index(key_words, rows)
-        rows = self._keys.shape[0]
+        slots, keys, imeta = new_index(key_words, rows)
+        rows = keys.shape[0]
         entries = rows * width if width else rows
-        self._q = np.zeros(entries, np.float64)
-        self._flags = np.zeros(entries, np.uint8)
-        self._head = np.full(rows if v == GROUND else 0, -1, np.int64)
-        self._nxt = np.zeros(entries if v == GROUND else 0, np.int64)
-        self._act = np.zeros(entries if v == GROUND else 0, np.int64)
-        self._counts = np.zeros(3, np.int64)
+        self._tables = Tables(slots, keys, imeta, q=np.zeros(entries, np.float64), flags=np.zeros(entries, np.uint8),
+                              head=np.full(rows if v == GROUND else 0, -1, np.int64),
+                              nxt=np.zeros(entries if v == GROUND else 0, np.int64),
+                              act=np.zeros(entries if v == GROUND else 0, np.int64), counts=np.zeros(3, np.int64))
         self.episodes_done = 0
 
     @property
@@ -484,19 +517,20 @@ class TabularLearner:
         return g.tmax * g.L if self._hsa else g.tmax
 
     def _make_room(self) -> None:
-        per = self.decisions_per_episode
-        if not has_room(self._slots, self._keys, self._imeta, per):
-            self._slots, self._keys = grown(self._slots, self._keys, self._imeta)
-            rows = self._keys.shape[0]
-            if self._ip[_VARIANT] == GROUND:
-                self._head = grow_rows(self._head, rows, -1)
+        per, t, ip = self.decisions_per_episode, self._tables, self._params.ip
+        if not has_room(t.slots, t.keys, t.imeta, per):
+            slots, keys = grown(t.slots, t.keys, t.imeta)
+            rows = keys.shape[0]
+            if ip[_VARIANT] == GROUND:
+                t = t._replace(slots=slots, keys=keys, head=grow_rows(t.head, rows, -1))
             else:
-                self._q = grow_rows(self._q, rows * self._ip[_WIDTH], 0.0)
-                self._flags = grow_rows(self._flags, rows * self._ip[_WIDTH], 0)
-        if self._ip[_VARIANT] == GROUND and self._counts[_ENTRIES] + per > self._q.shape[0]:
-            e = 2 * self._q.shape[0]
-            self._q, self._flags = grow_rows(self._q, e, 0.0), grow_rows(self._flags, e, 0)
-            self._nxt, self._act = grow_rows(self._nxt, e, -1), grow_rows(self._act, e, 0)
+                t = t._replace(slots=slots, keys=keys, q=grow_rows(t.q, rows * ip[_WIDTH], 0.0),
+                               flags=grow_rows(t.flags, rows * ip[_WIDTH], 0))
+        if ip[_VARIANT] == GROUND and t.counts[_ENTRIES] + per > t.q.shape[0]:
+            e = 2 * t.q.shape[0]
+            t = t._replace(q=grow_rows(t.q, e, 0.0), flags=grow_rows(t.flags, e, 0), nxt=grow_rows(t.nxt, e, -1),
+                           act=grow_rows(t.act, e, 0))
+        self._tables = t
 
     def run(self, episodes: int | None = None, progress: Callable[[int], None] | None = None,
             chunk: int = 10_000, trace: bool = False) -> EpisodeLog | tuple[EpisodeLog, Trace]:
@@ -514,10 +548,8 @@ class TabularLearner:
             todo = min(chunk, episodes - done)
             s = slice(done, done + todo)
             ts = s if trace else slice(0, 0)
-            got = _episodes(self._ip, self._fp, self._slots, self._keys, self._imeta, self._q, self._flags,
-                            self._head, self._nxt, self._act, self._counts, self.rng, todo,
-                            out[0][s], out[1][s], out[2][s], out[3][s],
-                            tr.pegs[ts], tr.disks[ts], tr.actions[ts], tr.rewards[ts])
+            got = _episodes(self._params, self._tables, self.rng, todo, tuple(o[s] for o in out),
+                            (tr.pegs[ts], tr.disks[ts], tr.actions[ts], tr.rewards[ts]))
             done += got
             self.episodes_done += got
             if got < todo:
@@ -535,18 +567,17 @@ class TabularLearner:
         pegs, disks = np.asarray(pegs, np.int64), np.asarray(disks, np.int64)
         na = 8 if self._hsa else self.config.grid.n_cells
         codes, vals = np.empty(na, np.int64), np.empty(na, np.float64)
-        kbuf, items = np.empty(self._keys.shape[1], np.int64), np.empty(2 * self.config.n + 1, np.int64)
-        _peek(self._ip, pegs, disks, int(t), int(level), int(prefix), self._slots, self._keys, self._q,
-              self._flags, self._head, self._nxt, self._act, self._counts, kbuf, items, codes, vals)
+        kbuf, items = np.empty(self._tables.keys.shape[1], np.int64), np.empty(2 * self.config.n + 1, np.int64)
+        _peek(self._params.ip, pegs, disks, int(t), int(level), int(prefix), self._tables, kbuf, items, codes, vals)
         return vals
 
     @property
     def n_states(self) -> int:
         """States in the table."""
-        return int(self._imeta[0])
+        return int(self._tables.imeta[0])
 
     @property
     def table_bytes(self) -> int:
         """Memory held by the tables (allocated capacity)."""
-        return sum(a.nbytes for a in (self._slots, self._keys, self._q, self._flags, self._head, self._nxt,
-                                      self._act))
+        t = self._tables
+        return sum(a.nbytes for a in (t.slots, t.keys, t.q, t.flags, t.head, t.nxt, t.act))

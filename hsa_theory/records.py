@@ -33,8 +33,9 @@ from numba import njit, prange
 from .grid import HAND, Grid
 from .limits import memory_budget, require_memory
 from .sensors import SIGMA  # each sensor's bits of one octant, by its type set (the sensor table)
-from .solve import (INVALID, binomials, explicit_q, explicit_successors, reachable_ground_states, reachable_orbits,
+from .solve import (INVALID, binomials, explicit_successors, reachable_ground_states, reachable_orbits, state_q,
                     type_counts, type_q, unrank_set)
+from .tables import EMPTY, find_or_insert, has_room
 
 _MARK = np.int64(1) << np.int64(62)
 
@@ -80,24 +81,16 @@ def _pack_key(h, j, t, l, low32):
     return _MARK | (np.int64(j) << 44) | (np.int64(h) << 43) | (np.int64(t) << 37) | (np.int64(l) << 32) | low32
 
 
-@njit(cache=True)
-def _insert(k1s, k2s, count, k1, k2) -> None:
-    cap = k1s.shape[0]
-    x = k1 * np.int64(-7046029254386353131) ^ (k2 * np.int64(-4417276706812531889))
-    x ^= x >> 31
-    i = x & (cap - 1)
-    while True:
-        if k1s[i] == 0:
-            if 10 * count[0] >= 7 * cap:  # full: the caller retries with a larger table
-                count[1] = 1
-                return
-            k1s[i] = k1
-            k2s[i] = k2
-            count[0] += 1
-            return
-        if k1s[i] == k1 and k2s[i] == k2:
-            return
-        i = (i + 1) & (cap - 1)
+@njit(cache=True, inline="always")
+def _insert(slots, keys, meta, kbuf, k1, k2) -> None:
+    """Add the record ``(k1, k2)`` to a set held in a :mod:`~hsa_theory.tables` index (rows: the records);
+    a full index sets ``meta[1]`` and the caller retries with a larger one."""
+    if not has_room(slots, keys, meta, 1):
+        meta[1] = 1
+        return
+    kbuf[0] = k1
+    kbuf[1] = k2
+    find_or_insert(slots, keys, meta, kbuf)
 
 
 def _unpack(k1: np.ndarray, k2: np.ndarray, width: int):
@@ -118,7 +111,7 @@ def _sort_rows(cols: list[np.ndarray]) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- exhaustive generator
 @njit(cache=True)
-def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, k1s, k2s, cnt, dk1s, dk2s, dcnt):
+def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, kbuf, index, dindex):
     """Insert the node records of every focus of one ground state, and its deictic record."""
     N = ty.shape[0]
     for c in range(N):
@@ -136,7 +129,7 @@ def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, k1s, k2s, cnt, dk1
                 k2 |= np.int64(units_q[8 * p + a] + 128) << np.int64(8 * a)
             k1 = _pack_key(h, j, t, l, low)
             if k1 != last1 or k2 != last2:  # neighbouring foci often repeat (e.g. all empty)
-                _insert(k1s, k2s, cnt, k1, k2)
+                _insert(index[0], index[1], index[2], kbuf, k1, k2)
                 last1, last2 = k1, k2
         for p in range(size // 8):
             s_ = 0
@@ -162,11 +155,11 @@ def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, k1s, k2s, cnt, dk1
         hi = qmax[typ] if present & (1 << typ) else 0
         k2 |= np.int64(lo + 128) << np.int64(8 * typ)
         k2 |= np.int64(hi + 128) << np.int64(8 * (typ + 4))
-    _insert(dk1s, dk2s, dcnt, _pack_key(h, j, t, 0, np.int64(present)), k2)
+    _insert(dindex[0], dindex[1], dindex[2], kbuf, _pack_key(h, j, t, 0, np.int64(present)), k2)
 
 
 @njit(cache=True)
-def _exhaustive_disk_set(dr, N, n, L, tmax, B, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t):
+def _exhaustive_disk_set(dr, N, n, L, tmax, B, index, dindex, per_t):
     """All reachable states with the ``dr``-th disk set: forward reachability, then backward
     induction over the reachable states (their successors are reachable), emitting records."""
     D = np.empty(n, np.int64)
@@ -189,6 +182,7 @@ def _exhaustive_disk_set(dr, N, n, L, tmax, B, k1s, k2s, cnt, dk1s, dk2s, dcnt, 
     us = np.empty(N, np.int64)
     uq = np.empty(N, np.int64)
     scratch = np.empty(8, np.int64)
+    kbuf = np.empty(2, np.int64)
     for r in range(n0):  # initial states: n pegs on distinct cells without a disk
         unrank_set(r, n, N, B, P)
         ok = True
@@ -217,29 +211,26 @@ def _exhaustive_disk_set(dr, N, n, L, tmax, B, k1s, k2s, cnt, dk1s, dk2s, dcnt, 
             for r in range(reach.shape[0]):
                 if not reach[r]:
                     continue
-                unrank_set(r, k, N, B, P)
-                explicit_successors(P, k, h, disk, B, tmp, nh, nr, rew, ty)
-                explicit_q(nh, nr, rew, W0[t + 1], W1[t + 1], q)
-                Wt[r] = q.max()
+                Wt[r] = state_q(r, k, h, disk, B, W0[t + 1], W1[t + 1], P, tmp, nh, nr, rew, ty, q)
                 j = 0
                 for i in range(k):
                     if disk[P[i]]:
                         j += 1
                 per_t[t] += 1
-                _emit_state(h, j, t, L, ty, q, us, uq, scratch, k1s, k2s, cnt, dk1s, dk2s, dcnt)
+                _emit_state(h, j, t, L, ty, q, us, uq, scratch, kbuf, index, dindex)
 
 
 @njit(cache=True, parallel=True)
-def _exhaustive_kernel(N, n, L, tmax, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t):
+def _exhaustive_kernel(N, n, L, tmax, slots, keys, meta, dslots, dkeys, dmeta, per_t):
     B = binomials(N, n)
     n_sets = B[N, n]
-    chunks = k1s.shape[0]
+    chunks = slots.shape[0]
     for ch in prange(chunks):
         for dr in range(ch, n_sets, chunks):
-            if cnt[ch, 1] or dcnt[ch, 1]:
+            if meta[ch, 1] or dmeta[ch, 1]:
                 break
-            _exhaustive_disk_set(dr, N, n, L, tmax, B, k1s[ch], k2s[ch], cnt[ch], dk1s[ch], dk2s[ch], dcnt[ch],
-                                 per_t[ch])
+            _exhaustive_disk_set(dr, N, n, L, tmax, B, (slots[ch], keys[ch], meta[ch]),
+                                 (dslots[ch], dkeys[ch], dmeta[ch]), per_t[ch])
 
 
 def exhaustive_cost(grid: Grid) -> float:
@@ -256,31 +247,27 @@ def exhaustive_records(grid: Grid, chunks: int = 2) -> tuple[Records, CellRecord
     """
     check_records_memory(grid)
     N, n, L, T = grid.n_cells, grid.n, grid.L, grid.tmax
-    cap = 1 << 16
+    rows = 1 << 15   # records per chunk; each set is a tables index of 2-word keys, meta = (rows used, full)
     while True:
-        k1s = np.zeros((chunks, cap), np.int64)
-        k2s = np.zeros((chunks, cap), np.int64)
-        dk1s = np.zeros((chunks, cap), np.int64)
-        dk2s = np.zeros((chunks, cap), np.int64)
-        cnt = np.zeros((chunks, 2), np.int64)
-        dcnt = np.zeros((chunks, 2), np.int64)
+        index = [np.full((chunks, 2 * rows), EMPTY, np.int64), np.zeros((chunks, rows, 2), np.int64),
+                 np.zeros((chunks, 2), np.int64)]
+        dindex = [np.full((chunks, 2 * rows), EMPTY, np.int64), np.zeros((chunks, rows, 2), np.int64),
+                  np.zeros((chunks, 2), np.int64)]
         per_t = np.zeros((chunks, T), np.int64)
-        _exhaustive_kernel(N, n, L, T, k1s, k2s, cnt, dk1s, dk2s, dcnt, per_t)
-        if not (cnt[:, 1].any() or dcnt[:, 1].any()):
+        _exhaustive_kernel(N, n, L, T, *index, *dindex, per_t)
+        if not (index[2][:, 1].any() or dindex[2][:, 1].any()):
             break
-        cap *= 4
-    recs = _distinct(k1s, k2s, 8)
-    h, j, t, l, S, Q = recs
+        rows *= 4
+    h, j, t, l, S, Q = _distinct(index[1], index[2], 8)
     rows = Records(h=h, j=j, t=t, l=l, S=S, Q=Q)
-    h, j, t, l, pres, q = _distinct(dk1s, dk2s, 1)
+    h, j, t, l, pres, q = _distinct(dindex[1], dindex[2], 1)
     cells = CellRecords(h=h, j=j, t=t, present=pres[:, 0], qmin=q[:, :4], qmax=q[:, 4:])
     return rows, cells, per_t.sum(axis=0)
 
 
-def _distinct(k1s: np.ndarray, k2s: np.ndarray, width: int):
-    k1, k2 = k1s.ravel(), k2s.ravel()
-    keep = k1 != 0
-    pairs = np.unique(np.stack([k1[keep], k2[keep]], axis=1), axis=0)
+def _distinct(keys: np.ndarray, meta: np.ndarray, width: int):
+    """The distinct records of every chunk's set (rows ``0..meta[ch, 0]`` of ``keys[ch]``), sorted."""
+    pairs = np.unique(np.concatenate([keys[ch, :meta[ch, 0]] for ch in range(keys.shape[0])]), axis=0)
     return _unpack(pairs[:, 0], pairs[:, 1], width)
 
 

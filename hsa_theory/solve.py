@@ -312,6 +312,19 @@ def explicit_q(nh: np.ndarray, nr: np.ndarray, rew: np.ndarray, W0n: np.ndarray,
 
 
 @njit(cache=True)
+def state_q(r: int, k: int, h: int, disk: np.ndarray, B: np.ndarray, W0n: np.ndarray, W1n: np.ndarray,
+            P: np.ndarray, tmp: np.ndarray, nh: np.ndarray, nr: np.ndarray, rew: np.ndarray, ty: np.ndarray,
+            q: np.ndarray) -> int:
+    """One step of the backward induction: ``q[c]`` of every cell of the explicit state of rank ``r`` (``k``
+    pegs on the grid, ``h`` in hand) from ``V*`` at ``t + 1``; returns ``max q``.  ``P`` gets the pegs,
+    ``ty`` each cell's type; the rest is scratch.  :func:`explicit_dp` and the exhaustive records share it."""
+    unrank_set(r, k, disk.shape[0], B, P)
+    explicit_successors(P, k, h, disk, B, tmp, nh, nr, rew, ty)
+    explicit_q(nh, nr, rew, W0n, W1n, q)
+    return q.max()
+
+
+@njit(cache=True)
 def explicit_dp(disk: np.ndarray, n: int, tmax: int, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """V* over every explicit ground state with disk mask ``disk`` (bool per cell).
 
@@ -333,10 +346,7 @@ def explicit_dp(disk: np.ndarray, n: int, tmax: int, B: np.ndarray) -> tuple[np.
             k = n - h
             Wt = W0[t] if h == 0 else W1[t]
             for r in range(Wt.shape[0]):
-                unrank_set(r, k, N, B, P)
-                explicit_successors(P, k, h, disk, B, tmp, nh, nr, rew, ty)
-                explicit_q(nh, nr, rew, W0[t + 1], W1[t + 1], q)
-                Wt[r] = q.max()
+                Wt[r] = state_q(r, k, h, disk, B, W0[t + 1], W1[t + 1], P, tmp, nh, nr, rew, ty, q)
     return W0, W1
 
 

@@ -62,8 +62,30 @@ def bfloat16_is_native(device: torch.device) -> bool:
     return device.type == "cpu" and bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
 
 
+def make_agent(cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.device, generator: torch.Generator,
+               channels=((0,), (0, 1))) -> "Agent":
+    """The agent of ``cfg.variant``: :class:`StandardAgent`, or :class:`LookaheadAgent` for lookahead and deictic.
+
+    >>> from hsa_full.agents.config import preset
+    >>> cfg = preset("tiny", variant="deictic", grid=(4,))
+    >>> type(make_agent(cfg, cfg.hsa_levels(), 4, torch.device("cpu"), torch.Generator())).__name__
+    'LookaheadAgent'
+    """
+    kind = StandardAgent if cfg.variant == "standard" else LookaheadAgent
+    return kind(cfg, levels, tmax, device, generator, channels)
+
+
 class Agent:
-    """The networks, optimizers and experience lists of one realization (see the module doc)."""
+    """The networks, optimizers and experience lists of one realization (see the module doc).
+
+    The common core; :class:`StandardAgent` and :class:`LookaheadAgent` say what a network scores
+    (a Q-map over a level's cells, or one value per candidate image) and so how it acts and learns.
+    Build one with :func:`make_agent`.
+    """
+
+    renders_own_images: bool = False
+    """Whether the agent renders the images it scores (lookahead) instead of reading ``world.images``, which the
+    world then need not render after each level (``world.observe``)."""
 
     def __init__(self, cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.device,
                  generator: torch.Generator, channels=((0,), (0, 1))):
@@ -73,7 +95,6 @@ class Agent:
             warnings.warn("bfloat16 autocast on a CPU without native bfloat16 (AVX-512 BF16 or AMX): training "
                           "steps run about 14x slower than float32 here (measured on an AMD EPYC); pass "
                           "--set precision=float32", RuntimeWarning, stacklevel=2)
-        self.lookahead = cfg.variant == "lookahead"
         self.channels = tuple(tuple(c) for c in channels)
         P = levels.image_px
         # the most a list can grow between prunes: every stage of every episode of a round
@@ -86,14 +107,38 @@ class Agent:
             self.opts.append([adam(m, cfg.lr, cfg.weight_decay) for m in nets])
             self.replay.append([Replay(capacity, cfg.max_experiences, len(self.channels[h]), P) for h in (GRASP, PLACE)])
 
-    def _network(self, lv: int, h: int, generator: torch.Generator):
-        cfg, levels, cin = self.cfg, self.levels, len(self.channels[h])
-        if cfg.domain == "bottles":
-            samples = levels.levels[lv].samples if lv < levels.L else 0
-            return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator)
-        if self.lookahead:
-            return critic(cin, levels.image_px, cfg.width, generator)
-        return q_network(cin, levels.levels[lv].samples, levels.image_px, cfg.width, generator)
+    # ------------------------------------------------------------------ what the two kinds of agent differ in
+    def _network(self, lv: int, h: int, generator: torch.Generator) -> torch.nn.Module:
+        """Network ``h`` of level ``lv``."""
+        raise NotImplementedError
+
+    def _flat(self, y: torch.Tensor) -> torch.Tensor:
+        """A network's output as ``(k, outputs)`` (standard) or ``(k,)`` (a critic's one value per image)."""
+        raise NotImplementedError
+
+    def decide(self, world, explore: np.ndarray, random_actions: np.ndarray, timers: Timers
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """One level's actions for every scene of ``world`` and the observations they were chosen from.
+
+        ``explore (B,)`` marks the scenes that take ``random_actions`` instead of the greedy cell.
+        Returns ``actions (B,)`` and ``obs (B, 2, P, P)`` float32 (channel 1 is the hand-contents
+        image; grasp networks use channel 0 only).
+        """
+        raise NotImplementedError
+
+    def _stored_actions(self, actions: np.ndarray) -> np.ndarray:
+        """What an experience records as its action (the output its target trains)."""
+        raise NotImplementedError
+
+    def _fitted(self, y: torch.Tensor, actions: np.ndarray) -> torch.Tensor:
+        """The outputs ``(k,)`` a minibatch's targets regress, from the network's raw outputs ``y``."""
+        raise NotImplementedError
+
+    def _level_values(self, world, scene: int, lv: int, h: int, foci: np.ndarray, timers: Timers) -> np.ndarray:
+        """``(len(foci), outputs)`` values of level ``lv`` at each focus of ``scene`` (top-n sampling)."""
+        L = self.levels.L
+        z = self.levels.levels[lv].z if lv < L else self.levels.orientations[lv - L].z
+        return self.q_values(lv, h, self._focus_inputs(world, scene, foci, z, h))
 
     def observations(self, images: np.ndarray, rows: np.ndarray, h: int) -> np.ndarray:
         """The input of network ``h`` for ``rows``: ``images[rows]`` at that network's channels."""
@@ -125,89 +170,8 @@ class Agent:
         for i in range(0, images.shape[0], CHUNK):
             with self._autocast():
                 y = net(self._tensor(images[i:i + CHUNK]))
-            out.append(y.reshape(y.shape[0], -1).squeeze(1) if self.lookahead else y.reshape(y.shape[0], -1))
+            out.append(self._flat(y))
         return torch.cat(out).float().cpu().numpy()
-
-    def decide(self, world, explore: np.ndarray, random_actions: np.ndarray, timers: Timers
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """One level's actions for every scene of ``world`` and the observations they were chosen from.
-
-        ``explore (B,)`` marks the scenes that take ``random_actions`` instead of the greedy cell.
-        Returns ``actions (B,)`` and ``obs (B, 2, P, P)`` float32 (channel 1 is the hand-contents
-        image; grasp networks use channel 0 only).  The standard agent reads ``world.images``
-        (rendered by ``world.observe``); the lookahead agent renders candidate crops itself.
-        """
-        level = int(world.level[0])
-        hold = world.holding.astype(np.int64)
-        actions = random_actions.astype(np.int64, copy=True)
-        if not self.lookahead:
-            t0 = time.perf_counter()
-            for h in (GRASP, PLACE):
-                rows = np.flatnonzero(~explore & (hold == h))
-                if rows.size:
-                    q = self.q_values(level, h, self.observations(world.images, rows, h))
-                    actions[rows] = q.argmax(axis=1)
-            timers.add("act", t0)
-            return actions, world.images
-        return self._decide_lookahead(world, level, hold, explore, actions, timers)
-
-    def candidate_images(self, world, rows: np.ndarray, level: int, foci: np.ndarray | None = None) -> np.ndarray:
-        """``(len(rows), n^3, P, P)`` height maps of every candidate crop of ``level`` around each row's focus."""
-        off = self.levels.offsets(level)
-        foci = world.focus[rows] if foci is None else foci
-        centres = (foci[:, None, :] + off[None, :, :]).reshape(-1, 3)
-        imgs = world.render(np.repeat(rows, off.shape[0]), centres, self.levels.levels[level].z)
-        return imgs.reshape(rows.size, off.shape[0], *imgs.shape[1:])
-
-    def _score_candidates(self, world, rows: np.ndarray, level: int, h: int, timers: Timers,
-                          foci: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Critic values ``(k, n^3)`` of every candidate of ``rows`` and their images, chunked over candidates."""
-        off = self.levels.offsets(level)
-        n, P = off.shape[0], self.levels.image_px
-        foci = world.focus[rows] if foci is None else foci
-        values = np.empty((rows.size, n), np.float32)
-        keep = np.empty((rows.size, n, P, P), np.float32) if rows.size * n <= KEEP else None
-        per = max(1, CHUNK // n)
-        x = np.empty((min(CHUNK, rows.size * n), 1 + h, P, P), np.float32)
-        for i0 in range(0, rows.size, per):
-            rs = rows[i0:i0 + per]
-            for c0 in range(0, n, CHUNK):
-                c1 = min(n, c0 + CHUNK)
-                k = rs.size * (c1 - c0)
-                t0 = time.perf_counter()
-                centres = (foci[i0:i0 + rs.size, None, :] + off[None, c0:c1, :]).reshape(-1, 3)
-                xs = x[:k]
-                xs[:, 0] = world.render(np.repeat(rs, c1 - c0), centres, self.levels.levels[level].z)
-                if h == PLACE:
-                    xs[:, 1] = np.repeat(world.images[rs, 1], c1 - c0, axis=0)
-                t0 = timers.add("sense", t0)
-                values[i0:i0 + rs.size, c0:c1] = self.q_values(level, h, xs).reshape(rs.size, c1 - c0)
-                timers.add("act", t0)
-                if keep is not None:
-                    keep[i0:i0 + rs.size, c0:c1] = xs[:, 0].reshape(rs.size, c1 - c0, P, P)
-        return values, keep
-
-    def _decide_lookahead(self, world, level, hold, explore, actions, timers):
-        P = self.levels.image_px
-        obs = np.empty((world.n_scenes, 2, P, P), np.float32)
-        obs[:, 1] = world.images[:, 1]
-        chosen = np.zeros(world.n_scenes, bool)
-        for h in (GRASP, PLACE):
-            rows = np.flatnonzero(~explore & (hold == h))
-            if not rows.size:
-                continue
-            values, imgs = self._score_candidates(world, rows, level, h, timers)
-            actions[rows] = values.argmax(axis=1)
-            if imgs is not None:
-                obs[rows, 0] = imgs[np.arange(rows.size), actions[rows]]
-                chosen[rows] = True
-        rest = np.flatnonzero(~chosen)
-        if rest.size:  # explorers, and greedy rows of grids too large to keep every image
-            t0 = time.perf_counter()
-            centres = world.focus[rest] + self.levels.offsets(level)[actions[rest] % self.levels.n_cells(level)]
-            obs[rest, 0] = world.render(rest, centres, self.levels.levels[level].z)
-            timers.add("sense", t0)
-        return actions, obs
 
     # ------------------------------------------------------------------ experiences
     def store(self, level: int, hold: np.ndarray, obs: np.ndarray, actions: np.ndarray) -> list[np.ndarray]:
@@ -215,7 +179,7 @@ class Agent:
         slots = []
         for h in (GRASP, PLACE):
             rows = np.flatnonzero(hold == h)
-            a = np.full(rows.size, -1, np.int64) if self.lookahead else actions[rows]
+            a = self._stored_actions(actions[rows])
             slots.append(self.replay[level][h].add(self.observations(obs, rows, h), a) if rows.size else rows)
         return slots
 
@@ -245,9 +209,7 @@ class Agent:
                     g = torch.from_numpy(r.targets[s]).to(self.device)
                     with self._autocast():
                         y = net(self._tensor(r.images[s]))
-                    if not self.lookahead:
-                        y = y.reshape(y.shape[0], -1).gather(1, torch.from_numpy(r.actions[s]).to(self.device)[:, None])
-                    loss = torch.mean((y.reshape(-1) - g) ** 2)
+                    loss = torch.mean((self._fitted(y, r.actions[s]) - g) ** 2)
                     opt.zero_grad(set_to_none=True)
                     loss.backward()
                     opt.step()
@@ -315,12 +277,7 @@ class Agent:
         paths: list[tuple[int, ...]] = [()]
         timers = Timers()
         for lv in range(self.levels.n_levels):
-            if self.lookahead and lv < L:
-                rows = np.full(foci.shape[0], scene, np.int64)
-                q, _ = self._score_candidates(world, rows, lv, h, timers, foci=foci)
-            else:
-                z = self.levels.levels[lv].z if lv < L else self.levels.orientations[lv - L].z
-                q = self.q_values(lv, h, self._focus_inputs(world, scene, foci, z, h))
+            q = self._level_values(world, scene, lv, h, foci, timers)
             score = p[:, None] * np.clip((q - q_min) / (q_max - q_min), 0.0, 1.0)
             flat = np.argsort(-(score if rank == "p" else q), axis=None, kind="stable")[:n]
             parent, child = np.unravel_index(flat, score.shape)
@@ -375,3 +332,128 @@ class Agent:
                 opt.load_state_dict(sd)
                 self.replay[lv][h].load({name: state[f"replay/{key}/{name}"]
                                          for name in ("images", "actions", "targets")})
+
+
+class StandardAgent(Agent):
+    """Standard HSA: each level's Q-map CNN scores all its cells from the one sense image at the focus."""
+
+    def _network(self, lv, h, generator):
+        cfg, levels, cin = self.cfg, self.levels, len(self.channels[h])
+        if cfg.domain == "bottles":
+            samples = levels.levels[lv].samples if lv < levels.L else 0
+            return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator)
+        return q_network(cin, levels.levels[lv].samples, levels.image_px, cfg.width, generator)
+
+    def _flat(self, y):
+        return y.reshape(y.shape[0], -1)
+
+    def decide(self, world, explore, random_actions, timers):
+        """Greedy scenes take the first maximum of their Q-map over ``world.images`` (rendered by
+        ``world.observe``); see :meth:`Agent.decide`."""
+        level = int(world.level[0])
+        hold = world.holding.astype(np.int64)
+        actions = random_actions.astype(np.int64, copy=True)
+        t0 = time.perf_counter()
+        for h in (GRASP, PLACE):
+            rows = np.flatnonzero(~explore & (hold == h))
+            if rows.size:
+                q = self.q_values(level, h, self.observations(world.images, rows, h))
+                actions[rows] = q.argmax(axis=1)
+        timers.add("act", t0)
+        return actions, world.images
+
+    def _stored_actions(self, actions):
+        return actions
+
+    def _fitted(self, y, actions):
+        return y.reshape(y.shape[0], -1).gather(1, torch.from_numpy(actions).to(self.device)[:, None]).reshape(-1)
+
+
+class LookaheadAgent(Agent):
+    """Lookahead HSA and Deictic Image Mapping (one level): a scalar critic per level and e.e. status scores
+    the image of every candidate cell, in chunks of :data:`CHUNK` images."""
+
+    renders_own_images = True
+
+    def _network(self, lv, h, generator):
+        return critic(len(self.channels[h]), self.levels.image_px, self.cfg.width, generator)
+
+    def _flat(self, y):
+        return y.reshape(y.shape[0], -1).squeeze(1)
+
+    def _stored_actions(self, actions):
+        return np.full(actions.size, -1, np.int64)   # the observation is the chosen candidate's image
+
+    def _fitted(self, y, actions):
+        return y.reshape(-1)
+
+    def _level_values(self, world, scene, lv, h, foci, timers):
+        if lv >= self.levels.L:
+            return super()._level_values(world, scene, lv, h, foci, timers)
+        values, _ = self._score_candidates(world, np.full(foci.shape[0], scene, np.int64), lv, h, timers, foci=foci)
+        return values
+
+    def candidate_images(self, world, rows: np.ndarray, level: int, foci: np.ndarray | None = None) -> np.ndarray:
+        """``(len(rows), n^3, P, P)`` height maps of every candidate crop of ``level`` around each row's focus."""
+        off = self.levels.offsets(level)
+        foci = world.focus[rows] if foci is None else foci
+        centres = (foci[:, None, :] + off[None, :, :]).reshape(-1, 3)
+        imgs = world.render(np.repeat(rows, off.shape[0]), centres, self.levels.levels[level].z)
+        return imgs.reshape(rows.size, off.shape[0], *imgs.shape[1:])
+
+    def _score_candidates(self, world, rows: np.ndarray, level: int, h: int, timers: Timers,
+                          foci: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Critic values ``(k, n^3)`` of every candidate of ``rows`` and their images, chunked over candidates."""
+        off = self.levels.offsets(level)
+        n, P = off.shape[0], self.levels.image_px
+        foci = world.focus[rows] if foci is None else foci
+        values = np.empty((rows.size, n), np.float32)
+        keep = np.empty((rows.size, n, P, P), np.float32) if rows.size * n <= KEEP else None
+        per = max(1, CHUNK // n)
+        x = np.empty((min(CHUNK, rows.size * n), 1 + h, P, P), np.float32)
+        for i0 in range(0, rows.size, per):
+            rs = rows[i0:i0 + per]
+            for c0 in range(0, n, CHUNK):
+                c1 = min(n, c0 + CHUNK)
+                k = rs.size * (c1 - c0)
+                t0 = time.perf_counter()
+                centres = (foci[i0:i0 + rs.size, None, :] + off[None, c0:c1, :]).reshape(-1, 3)
+                xs = x[:k]
+                xs[:, 0] = world.render(np.repeat(rs, c1 - c0), centres, self.levels.levels[level].z)
+                if h == PLACE:
+                    xs[:, 1] = np.repeat(world.images[rs, 1], c1 - c0, axis=0)
+                t0 = timers.add("sense", t0)
+                values[i0:i0 + rs.size, c0:c1] = self.q_values(level, h, xs).reshape(rs.size, c1 - c0)
+                timers.add("act", t0)
+                if keep is not None:
+                    keep[i0:i0 + rs.size, c0:c1] = xs[:, 0].reshape(rs.size, c1 - c0, P, P)
+        return values, keep
+
+    def decide(self, world, explore, random_actions, timers):
+        """Each greedy scene takes the candidate whose crop the critic values most; see :meth:`Agent.decide`.
+
+        The critic scores candidate crops it renders itself; the observation is the chosen crop.
+        """
+        level = int(world.level[0])
+        hold = world.holding.astype(np.int64)
+        actions = random_actions.astype(np.int64, copy=True)
+        P = self.levels.image_px
+        obs = np.empty((world.n_scenes, 2, P, P), np.float32)
+        obs[:, 1] = world.images[:, 1]
+        chosen = np.zeros(world.n_scenes, bool)
+        for h in (GRASP, PLACE):
+            rows = np.flatnonzero(~explore & (hold == h))
+            if not rows.size:
+                continue
+            values, imgs = self._score_candidates(world, rows, level, h, timers)
+            actions[rows] = values.argmax(axis=1)
+            if imgs is not None:
+                obs[rows, 0] = imgs[np.arange(rows.size), actions[rows]]
+                chosen[rows] = True
+        rest = np.flatnonzero(~chosen)
+        if rest.size:  # explorers, and greedy rows of grids too large to keep every image
+            t0 = time.perf_counter()
+            centres = world.focus[rest] + self.levels.offsets(level)[actions[rest] % self.levels.n_cells(level)]
+            obs[rest, 0] = world.render(rest, centres, self.levels.levels[level].z)
+            timers.add("sense", t0)
+        return actions, obs

@@ -21,9 +21,7 @@ import math
 from dataclasses import dataclass
 
 from ..levels import PRESETS as LEVEL_PRESET_NAMES
-from ..levels import HSALevels, level_preset, presets_of
-
-VARIANTS = ("standard", "lookahead")
+from ..levels import VARIANTS, HSALevels, level_preset, presets_of
 DOMAINS = ("upright", "bottles")
 """``upright``: upright pegs on disks (:class:`hsa_full.world.Batch`); ``bottles``: bottles on coasters
 (:class:`hsa_full.bottles.world.BottlesBatch`)."""
@@ -38,11 +36,12 @@ class TrainConfig:
     domain: str = "upright"
     """The world: ``upright`` (pegs on disks) or ``bottles`` (bottles on coasters)."""
     variant: str = "standard"
-    """``standard``: a Q-map CNN per level and e.e. status; ``lookahead``: a scalar critic scoring candidate images."""
+    """``standard``: a Q-map CNN per level and e.e. status; ``lookahead``: a scalar critic scoring candidate images;
+    ``deictic``: that critic over one level of candidates (Deictic Image Mapping)."""
     levels: str = "L123"
-    """HSA level preset of :mod:`hsa_full.levels` (``L1``, ``L12``, ``L123``, ``small``, ``ideal``, ``large``, ...)."""
+    """HSA level preset, a name in the table ``hsa_full.levels.LEVEL_PRESETS``."""
     grid: tuple[int, ...] = ()
-    """Samples per axis, one per level, replacing the preset's (``()`` keeps them); e.g. ``(16,)`` for deictic."""
+    """Samples per axis, one per level, replacing the preset's (empty keeps them); e.g. 16 for deictic."""
     image_px: int = 64
     """Pixels per sense-image side (the paper: 64)."""
     world: str = "default"
@@ -252,7 +251,8 @@ def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
     """A named protocol of a domain; ``changes`` replace fields (``levels``, ``variant``, ...).
 
     For ``variant="lookahead"`` the defaults follow the original's lookahead files: the
-    ``lookahead`` level preset and L2 1.5e-4.
+    ``lookahead`` level preset and L2 1.5e-4; ``variant="deictic"`` is the same critic over the
+    ``deictic`` preset's one level.
 
     >>> preset("paper", variant="lookahead").weight_decay
     0.00015
@@ -276,8 +276,8 @@ def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
         base.update(changes)
         return TrainConfig(**base)
     base: dict = {}
-    if changes.get("variant") == "lookahead":
-        base.update(levels="lookahead", weight_decay=1.5e-4)
+    if changes.get("variant") in ("lookahead", "deictic"):
+        base.update(levels=changes["variant"], weight_decay=1.5e-4)
     if name == "cpu":
         base.update(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=10_000,
                     steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10)

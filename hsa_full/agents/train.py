@@ -33,7 +33,7 @@ from typing import Callable
 import numpy as np
 import torch
 
-from .agent import GRASP, PLACE, Agent, Timers
+from .agent import GRASP, PLACE, Agent, Timers, make_agent
 from .config import TrainConfig
 from .nets import resolve_device
 
@@ -55,7 +55,7 @@ class Trainer:
         streams = root.spawn(len(SEED_STREAMS))
         self.rng = {name: np.random.default_rng(s) for name, s in zip(SEED_STREAMS[:3], streams[:3])}
         g = torch.Generator().manual_seed(int(streams[3].generate_state(1, np.uint64)[0] >> 1))
-        self.agent = Agent(cfg, self.levels, self.tmax, self.device, g, channels=self.world.channels)
+        self.agent = make_agent(cfg, self.levels, self.tmax, self.device, g, channels=self.world.channels)
         N, R, L = cfg.n_episodes, cfg.rounds, self.levels.n_levels
         self.records = {
             "episode_return": np.zeros(N, np.float32),
@@ -116,7 +116,7 @@ class Trainer:
                 t0 = tm.add("replay", t0)
                 w.advance(actions)
                 t0 = tm.add("world", t0)
-                if not ag.lookahead:
+                if not ag.renders_own_images:
                     w.observe()
                     tm.add("sense", t0)
             step_eps[:, t] = eps[L - 1, hold]

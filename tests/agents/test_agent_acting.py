@@ -59,7 +59,7 @@ def test_lookahead_scores_every_candidate_image_and_keeps_the_chosen_one():
 
 
 def test_chunked_candidate_scoring_gives_the_same_choice(monkeypatch):
-    tr = _trainer(variant="lookahead", levels="deictic", grid=(8,))
+    tr = _trainer(variant="deictic", grid=(8,))
     w, ag = tr.world, tr.agent
     B = w.n_scenes
     a_big, o_big = ag.decide(w, np.zeros(B, bool), np.zeros(B, np.int64), Timers())
@@ -71,7 +71,7 @@ def test_chunked_candidate_scoring_gives_the_same_choice(monkeypatch):
 
 
 def test_deictic_grid_is_one_level_of_n_cubed_candidates():
-    tr = _trainer(variant="lookahead", levels="deictic", grid=(6,))
+    tr = _trainer(variant="deictic", grid=(6,))
     assert tr.levels.L == 1 and tr.levels.n_cells(0) == 216
     tr.run(max_rounds=1)
     assert tr.records["episode_return"][:8].shape == (8,)

@@ -31,7 +31,8 @@ def run(args, capsys):
     (["--device", "tpu"], "device must be auto, cpu or cuda"),
     (["--threads", "-1"], "--threads must be >= 0"),
     (["--realizations", "3-1"], "expected realizations like"),
-    (["--variant", "deictic"], "invalid choice"),
+    (["--variant", "mapping"], "invalid choice"),
+    (["--variant", "deictic", "--levels", "L123"], "variant deictic takes one level"),
 ])
 def test_bad_configs_exit_2_with_one_line_and_write_nothing(args, needle, capsys, tmp_path):
     out = tmp_path / "runs"

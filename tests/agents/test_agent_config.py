@@ -28,7 +28,7 @@ def test_cpu_changes_list_every_field_that_differs_from_paper():
 @pytest.mark.parametrize("levels,grid,outputs", [("L1", (), [64**3]), ("L12", (), [64, 4096]),
                                                  ("L123", (), [64] * 3), ("deictic", (8,), [512])])
 def test_levels_and_outputs(levels, grid, outputs):
-    variant = "lookahead" if levels == "deictic" else "standard"
+    variant = "deictic" if levels == "deictic" else "standard"
     lv = preset("cpu", levels=levels, grid=grid, variant=variant).hsa_levels()
     assert [lv.n_cells(i) for i in range(lv.L)] == outputs
 
@@ -44,7 +44,8 @@ def test_levels_and_outputs(levels, grid, outputs):
     (dict(lr=-1e-3), "lr must be a positive number"),
     (dict(eps_min=1.5), "eps_min"),
     (dict(levels="L4"), "unknown HSA level preset"),
-    (dict(variant="deictic"), "variant must be one of"),
+    (dict(variant="mapping"), "variant must be one of"),
+    (dict(variant="lookahead", levels="L1"), "one-level lookahead is variant deictic"),
     (dict(train_every=75), "multiple of n_scenes"),
     (dict(greedy_from=10**6), "beyond n_episodes"),
     (dict(world="mars"), "world must be one of"),
@@ -64,7 +65,8 @@ def test_unknown_preset():
 
 
 def test_config_round_trips_through_a_dict():
-    c = preset("cpu", levels="deictic", variant="lookahead", grid=(8,))
+    c = preset("cpu", variant="deictic", grid=(8,))
+    assert (c.levels, c.weight_decay) == ("deictic", 1.5e-4)   # the lookahead critic's protocol
     assert TrainConfig.from_dict(c.to_dict()) == c
     with pytest.raises(ValueError, match="unknown config fields: colour"):
         TrainConfig.from_dict({**c.to_dict(), "colour": 1})

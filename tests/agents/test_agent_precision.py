@@ -14,7 +14,7 @@ def test_emulated_bfloat16_is_announced(monkeypatch):
     levels, tmax = cfg.hsa_levels(), 2
     with w.catch_warnings(record=True) as caught:
         w.simplefilter("always")
-        agent_mod.Agent(cfg, levels, tmax, torch.device("cpu"), torch.Generator().manual_seed(0))
-        agent_mod.Agent(preset("tiny"), levels, tmax, torch.device("cpu"), torch.Generator().manual_seed(0))
+        agent_mod.make_agent(cfg, levels, tmax, torch.device("cpu"), torch.Generator().manual_seed(0))
+        agent_mod.make_agent(preset("tiny"), levels, tmax, torch.device("cpu"), torch.Generator().manual_seed(0))
     msgs = [str(c.message) for c in caught if issubclass(c.category, RuntimeWarning)]
     assert len(msgs) == 1 and "precision=float32" in msgs[0]

@@ -101,12 +101,12 @@ def run(args, capsys):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--clutter", "-1"], "--clutter must be >= 0"),
+    (["--clutter", "-1"], "n_clutter must be an integer >= 0"),
     (["--families", "jug"], "families must name bottle families"),
     (["--families", "round,round"], "families must name bottle families"),
     (["--levels", "L123"], "invalid choice"),
-    (["--set", "world_settings=set_size=0"], "set_size must be an integer >= 1"),
-    (["--set", "world_settings=n_bottles=x"], "cannot read 'x' as an integer"),
+    (["--set", "world.set_size=0"], "set_size must be an integer >= 1"),
+    (["--set", "world.n_bottles=x"], "cannot read 'x' as an integer"),
     (["--preset", "gpu"], "unknown preset 'gpu'"),
 ])
 def test_bad_bottles_inputs_exit_2_with_one_line_and_write_nothing(args, needle, capsys, tmp_path):

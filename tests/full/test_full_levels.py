@@ -82,9 +82,15 @@ def test_presets_and_lookahead_semantics():
     with pytest.raises(ValueError, match="unknown HSA preset"):
         level_preset("L4")
     deictic = level_preset("deictic")                        # crops smaller than d are fine for lookahead
-    assert deictic.variant == "lookahead" and deictic.levels[0].z[0] < deictic.levels[0].d[0]
+    assert deictic.variant == "deictic" and deictic.levels[0].z[0] < deictic.levels[0].d[0]
     with pytest.raises(ValueError, match="cannot show"):
         dataclasses.replace(deictic, variant="standard")
+    # the words mean one thing in both halves: deictic is one lookahead level, and one lookahead level is deictic
+    with pytest.raises(ValueError, match="exactly one level"):
+        dataclasses.replace(deictic, variant="lookahead")
+    with pytest.raises(ValueError, match="exactly one level"):
+        dataclasses.replace(level_preset("lookahead"), variant="deictic")
+    assert level_preset("lookahead").variant == "lookahead" and level_preset("lookahead").L == 3
     with pytest.raises(ValueError, match="cannot cover"):
         dataclasses.replace(level_preset("L1"), workspace=(0.5, 0.36, 0.1375))
 
