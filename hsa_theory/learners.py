@@ -351,7 +351,10 @@ def _episodes(params, tables, rng, n_ep, out, trace) -> int:
 
     Arrays are used here directly rather than through helpers with loops: numba keeps a
     reference-count pair per array argument of such a helper, which costs more than the rest
-    of a decision."""
+    of a decision.  So :func:`_peek` repeats the few lines that key a state and read its values:
+    sharing them through helpers cost 20 % per episode as plain calls and, measured again with
+    ``inline="always"``, 8-35 % (standard / lookahead; ``benchmarks/bench_tabular.py``'s rows);
+    ``test_action_values_read_what_the_learning_kernel_chooses_from`` keeps the two in step."""
     ip, fp = params
     slots, keys, imeta, q, flags, head, nxt, act, counts = tables
     out_ret, out_placed, out_upd, out_ins = out

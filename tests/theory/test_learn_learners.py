@@ -218,3 +218,32 @@ def test_config_rejects_bad_values(kw, msg):
 def test_config_names():
     assert TabularConfig().name == "standard-reduced-sarsa"
     assert TabularConfig(variant="deictic", learner="mc").name == "deictic-mc"
+
+
+@pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: "-".join(kw.values()))
+def test_action_values_read_what_the_learning_kernel_chooses_from(kw):
+    """``action_values`` (the kernel ``_peek``) keys states and reads values as ``_episodes`` does: on a
+    trained table, every decision of a greedy episode takes a maximum of ``action_values`` at its state
+    (within an episode no state's entries change before it is visited: each decision has its own t, level)."""
+    import copy
+
+    from hsa_theory.world import move_effect
+    g = Grid(2, 1) if kw["variant"] == "ground" else Grid(4, 2)   # ground states recur on the small grid
+    lr = TabularLearner(TabularConfig(**kw, m=g.m, n=g.n, episodes=400), seed=4)
+    lr.run()
+    informative = 0
+    for _ in range(30):
+        before = copy.deepcopy(lr)
+        _, tr = lr.run(1, trace=True)
+        if kw["variant"] in ("standard", "lookahead"):
+            states = _replay_states(g, tr, 0)
+        else:   # one decision per overt stage: the cell
+            pegs, disks, states = tr.pegs[0].copy(), tr.disks[0].copy(), []
+            for t, a in enumerate(tr.actions[0]):
+                states.append((pegs.copy(), disks.copy(), t, 1, 0))
+                move_effect(pegs, disks, int(a))
+        for k, (pegs, disks, t, level, prefix) in enumerate(states):
+            vals = before.action_values(pegs, disks, t, level, prefix)
+            assert vals[tr.actions[0, k]] == vals.max()
+            informative += int((vals < vals.max()).any())
+    assert informative > 0   # not only ties: the values told the actions apart
