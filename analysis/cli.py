@@ -223,7 +223,10 @@ def _cmd_render(a) -> None:
     from analysis.results import check_results_dir, prepare_results_dir, write_figure
     from hsa_full.config import WorldConfig
     from hsa_full.draw import levels_figure
-    from hsa_full.levels import level_preset
+    from hsa_full.levels import LEVEL_PRESETS, level_preset
+    if a.preset in LEVEL_PRESETS and LEVEL_PRESETS[a.preset].domain == "sixdof":
+        raise ValueError("hsa render has no 6-DoF scene picture yet (python -m paper_figs.sixdof_objects draws its "
+                         "scenes); hsa levels --preset sixdof describes the levels")
     if a.out.suffix.lower() != ".png":
         raise ValueError(f"picture path must end in .png, got {str(a.out)!r}")
     if a.out.is_dir():
@@ -260,7 +263,7 @@ def _add_full_commands(sub) -> None:
     r = sub.add_parser("render", help="picture of a scene and what each HSA level sees (PNG)")
     r.add_argument("--preset", default="L123", help=presets)
     r.add_argument("--seed", type=int, default=8, help="scene seed (default 8)")
-    r.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64 or 48)")
+    r.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64, 48 or 60)")
     r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="change a world setting, e.g. peg_height=0.05,0.08 (repeatable)")
@@ -270,7 +273,7 @@ def _add_full_commands(sub) -> None:
     r.set_defaults(func=_cmd_render)
     v = sub.add_parser("levels", help="an HSA level list: z, d, grids, outputs per decision, reach")
     v.add_argument("--preset", default="L123", help=presets)
-    v.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64 or 48)")
+    v.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64, 48 or 60)")
     v.add_argument("--json", action="store_true", help="machine-readable output")
     v.set_defaults(func=_cmd_levels)
 # ----------------------------------------------------------------------- end of hsa_full section

@@ -49,6 +49,8 @@ VARIANTS = ("standard", "lookahead", "deictic")
 crop per level at the focus; ``lookahead`` one crop per candidate; ``deictic`` (Deictic Image Mapping) is
 lookahead with a single level, every candidate of the workspace imaged at once."""
 _TOL = 1e-9
+ORIENTATION_AXES = ("approach", "binormal")
+"""Hand axes an orientation level may turn about."""
 
 
 def _vec(v, name: str) -> tuple[float, float, float]:
@@ -60,7 +62,7 @@ def _vec(v, name: str) -> tuple[float, float, float]:
 
 @dataclass(frozen=True)
 class OrientationLevel:
-    """An orientation-selecting level: ``samples`` angles about the approach axis, after the position levels."""
+    """An orientation-selecting level: ``samples`` angles about one hand axis, after the position levels."""
 
     z: tuple[float, float, float]
     """Crop size of the level's image (m)."""
@@ -70,6 +72,10 @@ class OrientationLevel:
     """Number of angles; angle ``k`` is ``-d/2 + (k + 0.5) d / samples`` (no duplicated end point)."""
     place: int = 0
     """Place stages choose among this many fixed hand rotations instead (bottles: 3); 0 = the angles."""
+    axis: str = "approach"
+    """The hand axis the angles turn about (:data:`ORIENTATION_AXES`): ``approach`` (roll about the approach
+    direction) or ``binormal`` (tilts the approach); approach, binormal, approach are the three Euler angles
+    of a 6-DoF hand."""
 
     def n_actions(self, holding: bool) -> int:
         """Actions of this level for a grasp (hand empty) or a place (holding) stage."""
@@ -138,6 +144,8 @@ class HSALevels:
             if not (isinstance(o.samples, (int, np.integer)) and o.samples >= 1 and math.isfinite(o.d) and o.d > 0
                     and isinstance(o.place, (int, np.integer)) and o.place >= 0):
                 raise ValueError(f"orientation level needs samples >= 1 and a positive range, got {o}")
+            if o.axis not in ORIENTATION_AXES:
+                raise ValueError(f"orientation level axis must be one of {', '.join(ORIENTATION_AXES)}, got {o.axis!r}")
 
     # ------------------------------------------------------------------ sizes and mappings
     @property
@@ -285,6 +293,23 @@ GRASP_ORIENTATIONS = 60
 """Grasp angles of the bottles' orientation level (over 180 degrees about the approach axis)."""
 
 
+_SIXDOF_W = (0.36, 0.36, 0.24)
+
+
+def _sixdof() -> dict:
+    """6-DoF pick-place (docs/sixdof.md, Levels): the paper's L = 6, 3 position levels of 6^3 cells with
+    d_i = w / 6^(i-1) (1.7 x 1.7 x 1.1 mm at the last), then one level per Euler angle (approach, binormal,
+    approach) at 3 degrees; 60 x 60 images, 36 cm then 9 cm crops (the earlier system's)."""
+    d = [tuple(w / 6**i for w in _SIXDOF_W) for i in range(3)]
+    z = [(0.36,) * 3, (0.09,) * 3, (0.09,) * 3]
+    o = (0.09,) * 3
+    return dict(levels=tuple(_lv(zi, di, 6) for zi, di in zip(z, d)), centre=(0.0, 0.0, 0.12), workspace=_SIXDOF_W,
+                hand_crop=(0.24,) * 3, image_px=60,
+                orientations=(OrientationLevel(z=o, d=2 * math.pi, samples=120),
+                              OrientationLevel(z=o, d=math.pi, samples=60, axis="binormal"),
+                              OrientationLevel(z=o, d=2 * math.pi, samples=120)))
+
+
 def _bottles(samples: tuple[int, int, int], d: tuple) -> dict:
     lv = tuple(_lv(z, di, n) for z, di, n in zip(_BOTTLE_CROPS, d, samples))
     return dict(levels=lv, centre=(0.0, 0.0, 0.11875), workspace=_BOTTLE_W, hand_crop=(0.30, 0.30, 0.475),
@@ -297,7 +322,7 @@ class LevelPreset:
     """A named level list: its domain, one line for help texts, and the fields of its :class:`HSALevels`."""
 
     domain: str
-    """``"upright"`` (pegs on disks) or ``"bottles"`` (bottles on coasters)."""
+    """``"upright"`` (pegs on disks), ``"bottles"`` (bottles on coasters) or ``"sixdof"`` (6-DoF pick-place)."""
     about: str
     build: Callable[[], dict]
     """The :class:`HSALevels` fields other than ``variant`` and ``name`` (built on use)."""
@@ -327,6 +352,8 @@ LEVEL_PRESETS = {
     "bottles404": LevelPreset("bottles", "the paper's non-redundant 4 x 4 x 6, 404 outputs",
                               lambda: _bottles((4, 4, 6), (_BOTTLE_W, tuple(w / 4 for w in _BOTTLE_W),
                                                            tuple(w / 16 for w in _BOTTLE_W)))),
+    "sixdof": LevelPreset("sixdof", "6 levels: 3 of 6^3 cells, then approach, binormal, approach angles at 3 degrees",
+                          _sixdof),
 }
 """**The one table of level presets**: ``level_preset(name)``, :data:`PRESETS`, the trainers' checks and
 the command line's choices and help all read it; a new preset is one entry here (its test:
@@ -368,7 +395,8 @@ def describe(lv: HSALevels) -> dict:
         "levels": [{"z_m": list(x.z), "d_m": list(x.d), "samples_per_axis": x.samples, "cells": x.samples**3}
                    for x in lv.levels],
         "orientation_levels": [{"z_m": list(o.z), "range_deg": math.degrees(o.d), "samples": o.samples,
-                                "step_deg": math.degrees(o.d) / o.samples, "place": o.place} for o in lv.orientations],
+                                "step_deg": math.degrees(o.d) / o.samples, "place": o.place, "axis": o.axis}
+                               for o in lv.orientations],
         "outputs_per_decision": lv.outputs_per_decision, "outputs_per_place_decision": lv.outputs_per_place_decision,
         "leaf_actions": lv.leaf_actions,
         "coverage_m": lv.coverage(),
@@ -385,7 +413,7 @@ def format_levels(r: dict) -> str:
     for j, o in enumerate(r.get("orientation_levels", ()), len(r["levels"]) + 1):
         fixed = f"; place: {o['place']} fixed hand rotations" if o.get("place") else ""
         lines.append(f"  level {j}: z = {cm(o['z_m'])} cm, {o['samples']} angles over {o['range_deg']:.4g} degrees "
-                     f"(step {o['step_deg']:.4g} degrees) about the approach axis{fixed}")
+                     f"(step {o['step_deg']:.4g} degrees) about the {o.get('axis', 'approach')} axis{fixed}")
     place = r.get("outputs_per_place_decision", r["outputs_per_decision"])
     per = (f"{r['outputs_per_decision']:,} outputs per decision" if place == r["outputs_per_decision"] else
            f"{r['outputs_per_decision']:,} outputs per grasp decision, {place:,} per place decision")

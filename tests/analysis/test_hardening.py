@@ -317,6 +317,8 @@ CASES = [
     ("bottles-seed", ["train", "bottles", "--seed", "-3", "--out", "runs"], "expected an integer >= 0"),
     # ---------------------------------------------------------------- render and levels
     ("render-jpg", ["render", "--out", "x.jpg"], "must end in .png"),
+    ("render-sixdof", ["render", "--preset", "sixdof", "--out", "x.png"], "no 6-DoF scene picture yet"),
+    ("up-levels-sixdof", UP + ["--levels", "sixdof", "--out", "runs"], "invalid choice"),
     ("render-dir", ["render", "--out", "d.png"], "is a folder", "dirpng"),
     ("render-below-file", ["render", "--out", "FILE/x.png"], "FILE exists and is not a folder", "file"),
     ("render-foreign", ["render", "--out", "foreign/x.png"], "not written by hsa-toolkit", "foreign"),

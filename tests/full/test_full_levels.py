@@ -107,3 +107,20 @@ def test_leaf_position_sums_offsets():
     assert np.allclose(p, np.array(lv.centre) + lv.offsets(0)[63] + lv.offsets(1)[0] + lv.offsets(2)[21])
     with pytest.raises(ValueError, match="action index"):
         lv.leaf_position([64])
+
+
+def test_sixdof_preset_has_six_levels_one_per_euler_angle():
+    from hsa_full.levels import ORIENTATION_AXES, OrientationLevel, describe, format_levels, presets_of
+    lv = level_preset("sixdof")
+    assert presets_of("sixdof") == ("sixdof",) and lv.n_levels == 6 and lv.L == 3 and lv.image_px == 60
+    assert [o.axis for o in lv.orientations] == ["approach", "binormal", "approach"]
+    assert [o.samples for o in lv.orientations] == [120, 60, 120]
+    assert lv.outputs_per_decision == 3 * 6**3 + 300
+    assert lv.leaf_actions == 216**3 * 120 * 60 * 120          # non-redundant windows: the flat action count
+    cov = lv.coverage()
+    assert cov["x"]["largest_hole"] == pytest.approx(0.36 / 216) and cov["z"]["spacing"] == pytest.approx(0.24 / 216)
+    text = format_levels(describe(lv))
+    assert "about the binormal axis" in text and "948 outputs per decision" in text
+    with pytest.raises(ValueError, match="axis must be one of approach, binormal"):
+        dataclasses.replace(lv, orientations=(OrientationLevel(z=(0.09,) * 3, d=1.0, samples=4, axis="roll"),))
+    assert ORIENTATION_AXES == ("approach", "binormal")
