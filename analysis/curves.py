@@ -137,3 +137,30 @@ def final_performance(wide: pd.DataFrame, last: int = 1000, confidence: float = 
     else:  # every realization agrees: the interval is that value
         out["ci"] = [float(per.mean())] * 2
     return out
+
+
+def failure_mixtures(mu: float, sigma: float, n: int, success: float, lowest: float) -> list[dict]:
+    """Could ``n`` sessions with mean ``mu`` and standard deviation ``sigma`` be ``n - k`` that reached
+    ``success`` and ``k`` that failed at one common return ``f``?
+
+    For each ``k`` the mean fixes ``f = success - n (success - mu) / k``, and then the sample standard
+    deviation (``n - 1`` in the denominator) of that two-value set is
+    ``sqrt(k (n - k) / (n (n - 1))) (success - f)``; rows where ``f`` lies below ``lowest`` (the least
+    possible return) are marked impossible.  The row whose ``sigma`` is nearest the given one answers
+    the question; the spread within each group only raises ``sigma``, so a mixture needs at most that.
+
+    The paper's z-d ``large`` (2.83, 1.75 over 10 sessions) beside sessions that end at 3.90, as ours did;
+    upright pegs returns cannot fall below 0 (a -1 undoes an earlier +1 place):
+
+    >>> rows = failure_mixtures(2.83, 1.75, 10, 3.90, lowest=0.0)
+    >>> [(r["failed"], round(r["failure_return"], 2), round(r["sigma"], 2), r["possible"]) for r in rows[1:4]]
+    [(2, -1.45, 2.26, False), (3, 0.33, 1.72, True), (4, 1.23, 1.38, True)]
+    """
+    if not (n >= 2 and success > mu):
+        raise ValueError(f"need n >= 2 sessions and success > mu, got n={n}, success={success}, mu={mu}")
+    rows = []
+    for k in range(1, n):
+        f = success - n * (success - mu) / k
+        sd = float(np.sqrt(k * (n - k) / (n * (n - 1)))) * (success - f)
+        rows.append({"failed": k, "failure_return": f, "sigma": sd, "possible": f >= lowest})
+    return rows

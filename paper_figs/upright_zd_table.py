@@ -4,7 +4,8 @@ episodes of each realization, ours beside the paper's.
 
 The paper's sigma (0.01 for "ideal", whose mean is 3.91) can only be a spread of per-session
 means: returns are integers, so a per-episode std at a mean of 3.91 is at least 0.29.  The table
-gives both: sigma across realizations (the paper's reading) and the pooled per-episode std.
+gives both: sigma across realizations (the paper's reading) and the pooled per-episode std, and
+says whether the paper's ``large`` mu and sigma fit a few of its sessions failing (:func:`mixture_note`).
 "ideal" is the L123 level list; its runs are ``standard-ideal-<preset>``, or ``standard-L123-<preset>``
 when those do not exist.
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from analysis.curves import failure_mixtures
 from analysis.results import markdown_table, write_json, write_text
 from hsa_full.levels import level_preset
 
@@ -23,6 +25,28 @@ from ._upright import PAPER_ZD, curve
 from ._upright import main as figure_main
 
 COLUMNS = ("small", "ideal", "large")
+PAPER_SESSIONS = 10
+"""Sessions behind each of the paper's mu and sigma (its caption)."""
+LOWEST_RETURN = 0.0
+"""No upright-pegs return is negative: a -1 (grasping a placed peg) undoes an earlier +1 place."""
+
+
+def mixture_note(ours_large: float) -> tuple[str, list[dict]]:
+    """Whether the paper's ``large`` mu and sigma fit ``k`` of its sessions failing and the rest ending at
+    ours (:func:`analysis.curves.failure_mixtures`), as a sentence and the rows behind it."""
+    mu, sigma = PAPER_ZD["large"]
+    if ours_large <= mu:
+        return f"Ours ({ours_large:.2f}) is not above the paper's large mu {mu}: no failed sessions are needed.", []
+    rows = failure_mixtures(mu, sigma, PAPER_SESSIONS, ours_large, LOWEST_RETURN)
+    best = min((r for r in rows if r["possible"]), key=lambda r: abs(r["sigma"] - sigma))
+    others = ", ".join(f"{r['failed']} failed: f = {r['failure_return']:.2f}, sigma {r['sigma']:.2f}"
+                       + ("" if r["possible"] else " (impossible: f < 0)")
+                       for r in rows if abs(r["failed"] - best["failed"]) == 1)
+    text = (f"Read as spreads across sessions, the paper's large mu {mu} and sigma {sigma} over "
+            f"{PAPER_SESSIONS} sessions fit {PAPER_SESSIONS - best['failed']} sessions ending at ours "
+            f"({ours_large:.2f}) and {best['failed']} failed ones ending near {best['failure_return']:.2f}: "
+            f"sigma {best['sigma']:.2f} (neighbours: {others}).")
+    return text, rows
 
 
 def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dict:
@@ -56,13 +80,14 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
     rows.append(ours("realizations x last episodes, ours", lambda f: f"{f['realizations']} x {f['final']['episodes']}"))
     rows.append(ours("wall time per realization (h), ours", lambda f: fmt(f["hours_mean"])))
     table = markdown_table(rows, [""] + list(COLUMNS))
+    note, mixtures = mixture_note(found["large"]["final"]["mean"]) if "large" in found else ("", [])
     out = Path(out)
     write_text(out / "upright_zd_table.md", "Varying z_xy and d_xy, standard HSA, L = 3 (upright pegs on disks)\n\n"
-               + table + "\n")
-    result = {"columns": {n: found.get(n) for n in COLUMNS}, "paper": PAPER_ZD,
+               + table + "\n" + (f"\n{note}\n" if note else ""))
+    result = {"columns": {n: found.get(n) for n in COLUMNS}, "paper": PAPER_ZD, "large_mixtures": mixtures,
               "files": ["upright_zd_table.md", "upright_zd_table.json"]}
     write_json(out / "upright_zd_table.json", result)
-    print(table)
+    print(table + (f"\n\n{note}" if note else ""))
     return result
 
 

@@ -71,3 +71,12 @@ def test_runs_table_lists_every_run_with_its_time(runs, tmp_path):
     table = upright_runs.make(runs, tmp_path)
     assert table.count("| yes |") == 12 and "standard-L1-tiny | r0001" in table
     assert (tmp_path / "upright_runs.md").exists()
+
+
+def test_the_papers_large_sigma_fits_three_failed_sessions_of_ten():
+    text, rows = upright_zd_table.mixture_note(3.90)
+    assert "7 sessions ending at ours (3.90) and 3 failed ones ending near 0.33" in text
+    assert [r["possible"] for r in rows[:3]] == [False, False, True]          # 1 or 2 failures need f < 0
+    best = rows[2]
+    assert abs(best["sigma"] - 1.75) < 0.05 and abs(rows[3]["sigma"] - 1.75) > 0.3
+    assert "no failed sessions are needed" in upright_zd_table.mixture_note(2.5)[0]
