@@ -22,6 +22,14 @@ Success tests (:mod:`hsa_full.sixdof.success`, on each scene's complete samples;
   over that support's origin (mugs: above the table, 10 cm aside), i.e. the support search, both heights
   and both collision directions against the whole scene;
 * ``geometry_us``: :func:`~hsa_full.sixdof.success.scene_geometry`, the scene's world samples (once per scene).
+
+One overt stage of the world (:class:`hsa_full.sixdof.world.SixdofBatch` of ``--scenes`` scenes; ``--parts world``):
+
+* ``stage_random_ms``: the 6 decisions of a grasp stage (``advance`` + ``observe``: six 60 x 60 x 3 images per
+  scene and the grasp test) with random actions (nearly every grasp fails: no re-sensing), for all scenes together;
+* ``stage_expert_ms``: the same with :class:`~hsa_full.sixdof.expert.Expert` actions (its planning not timed), so
+  every grasp holds and the scene is sensed again without the object; ``observe_ms`` / ``advance_ms`` split it.
+  Medians over ``--repeats`` stages (each from the same reset, not timed).
 """
 from __future__ import annotations
 
@@ -87,17 +95,50 @@ def _success_times(objs, s: dict, a, rng: np.random.Generator) -> dict:
     return {"grasp_us": med(grasp_t), "place_us": med(place_t), "geometry_us": med(geom_t), "grasps_held": int(held)}
 
 
+def _stage_times(task: str, a) -> dict:
+    """Median times of one grasp stage (6 levels) of ``a.scenes`` scenes at once (see the module doc)."""
+    from hsa_full.sixdof.expert import Expert
+    from hsa_full.sixdof.world import SixdofBatch
+    w = SixdofBatch(a.scenes, world=SixdofConfig(task=task, set_size=a.set_size))
+    out = {}
+    for name in ("random", "expert"):
+        tot, obs_t, adv_t, rew = [], [], [], []
+        rng = np.random.default_rng(1)
+        for rep in range(a.repeats + 1):
+            w.reset(np.random.default_rng(0))
+            ex = Expert(w)
+            t_obs = t_adv = 0.0
+            for _ in range(w.levels.n_levels):
+                act = ex.actions() if name == "expert" else rng.integers(0, 216, w.n_scenes)
+                t0 = time.perf_counter()
+                w.advance(act)
+                t1 = time.perf_counter()
+                w.observe()
+                t2 = time.perf_counter()
+                t_adv, t_obs = t_adv + t1 - t0, t_obs + t2 - t1
+            if rep:                                          # the first stage warms up
+                tot.append(t_adv + t_obs)
+                obs_t.append(t_obs)
+                adv_t.append(t_adv)
+                rew.append(float(w.rewards.mean()))
+        out[f"stage_{name}_ms"] = float(np.median(tot)) * 1e3
+        out[f"stage_{name}_observe_ms"] = float(np.median(obs_t)) * 1e3
+        out[f"stage_{name}_advance_ms"] = float(np.median(adv_t)) * 1e3
+        out[f"stage_{name}_grasp_rate"] = float(np.mean(rew))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", type=int, default=10)
     ap.add_argument("--repeats", type=int, default=11)
     ap.add_argument("--set-size", type=int, default=100)
     ap.add_argument("--out", type=Path, default=None)
-    ap.add_argument("--parts", default="sense,success", help="comma-separated: sense, success")
+    ap.add_argument("--parts", default="sense,success", help="comma-separated: sense, success, world")
     a = ap.parse_args()
     parts = set(a.parts.split(","))
-    if not parts or not parts <= {"sense", "success"}:
-        ap.error(f"--parts: give sense and/or success, got {a.parts!r}")
+    if not parts or not parts <= {"sense", "success", "world"}:
+        ap.error(f"--parts: give sense, success and/or world, got {a.parts!r}")
     rng = np.random.default_rng(0)
     out: dict = {"load_average_1min_start": os.getloadavg()[0]}
     for task in TASKS:
@@ -110,6 +151,14 @@ def main() -> None:
             print(f"{task:8s} grasp test {out[task]['grasp_us'][0]:7.1f} us (min {out[task]['grasp_us'][1]:.1f}), "
                   f"place test {out[task]['place_us'][0]:7.1f} us (min {out[task]['place_us'][1]:.1f}), scene samples "
                   f"{out[task]['geometry_us'][0]:6.1f} us; grasps held {out[task]['grasps_held']}/{a.scenes}; "
+                  f"load {os.getloadavg()[0]:.2f}")
+        if "world" in parts:
+            out[task].update(_stage_times(task, a))
+            o = out[task]
+            print(f"{task:8s} one grasp stage (6 levels, {a.scenes} scenes): random {o['stage_random_ms']:7.1f} ms "
+                  f"(observe {o['stage_random_observe_ms']:.1f}, advance {o['stage_random_advance_ms']:.1f}), expert "
+                  f"{o['stage_expert_ms']:7.1f} ms (observe {o['stage_expert_observe_ms']:.1f}, advance "
+                  f"{o['stage_expert_advance_ms']:.1f}; grasps held {o['stage_expert_grasp_rate']:.2f}); "
                   f"load {os.getloadavg()[0]:.2f}")
         if "sense" not in parts:
             continue

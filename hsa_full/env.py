@@ -20,13 +20,38 @@ from .world import Batch
 
 
 class BatchEnv(gym.Env):
-    """One scene of a batched world (``self.batch``, one row) as a Gymnasium env: what both domains share.
+    """One scene of a batched world (``self.batch``, one row) as a Gymnasium env: what every domain shares.
 
-    A subclass sets ``batch``, ``action_space``, ``observation_space`` and writes :meth:`_info`.
+    A subclass calls :meth:`_setup` with its one-scene batch, or sets ``batch``, ``action_space`` and
+    ``observation_space`` itself and writes :meth:`_info` (upright pegs).
     """
 
     metadata = {"render_modes": ["rgb_array"]}
     _act: np.ndarray
+
+    def _setup(self, batch, render_mode: str | None) -> None:
+        """Spaces of a world whose decisions have ``batch.n_actions(level)`` = (grasp, place) actions: one
+        ``Discrete`` over the most of any decision (an action past a decision's count is taken modulo it)
+        and the batch's images as they are."""
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.batch, self.render_mode = batch, render_mode
+        self.levels, self.world = batch.levels, batch.world
+        self._counts = [batch.n_actions(lv) for lv in range(self.levels.n_levels)]
+        self.action_space = spaces.Discrete(max(max(c) for c in self._counts))
+        self.observation_space = spaces.Dict({
+            "image": spaces.Box(0.0, 1.0, batch.images.shape[1:], np.float32),
+            "level": spaces.Discrete(self.levels.n_levels),
+            "holding": spaces.Discrete(2),
+            "t": spaces.Discrete(self.world.tmax + 1),
+        })
+        self._act = np.zeros(1, np.int64)
+
+    @property
+    def n_actions(self) -> int:
+        """Actions valid at the current decision (an index is taken modulo this)."""
+        b = self.batch
+        return self._counts[int(b.level[0])][int(b.held[0] >= 0)]
 
     def _obs(self) -> dict:
         b = self.batch
@@ -34,7 +59,11 @@ class BatchEnv(gym.Env):
                 "t": int(b.t[0])}
 
     def _info(self) -> dict:
-        raise NotImplementedError
+        b, n = self.batch, self.n_actions
+        mask = np.zeros(self.action_space.n, np.int8)
+        mask[:n] = 1
+        return {"n_actions": n, "action_mask": mask, "focus": b.focus[0].copy(), "placed": int(b.placed()[0]),
+                "stage": "place" if b.held[0] >= 0 else "grasp"}
 
     @property
     def episode_steps(self) -> int:

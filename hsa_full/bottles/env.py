@@ -8,9 +8,6 @@
 """
 from __future__ import annotations
 
-import numpy as np
-from gymnasium import spaces
-
 from ..env import BatchEnv
 from ..levels import HSALevels
 from .config import BottlesConfig
@@ -95,40 +92,11 @@ class BottlesEnv(BatchEnv):
 
     def __init__(self, levels: HSALevels | str = "bottles", world: BottlesConfig | None = None,
                  render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not isinstance(levels, (str, HSALevels)):
             raise ValueError(f"levels must be a preset name or HSALevels, got {type(levels).__name__}")
         if world is not None and not isinstance(world, BottlesConfig):
             raise ValueError(f"world must be a BottlesConfig, got {type(world).__name__}")
-        self.batch = BottlesBatch(1, levels, world)
-        self.levels, self.world = self.batch.levels, self.batch.world
-        self.render_mode = render_mode
-        P = self.levels.image_px
-        self._counts = [self.batch.n_actions(lv) for lv in range(self.levels.n_levels)]
-        n = max(max(c) for c in self._counts)
-        self.action_space = spaces.Discrete(n)
-        self.observation_space = spaces.Dict({
-            "image": spaces.Box(0.0, 1.0, (3, P, P), np.float32),
-            "level": spaces.Discrete(self.levels.n_levels),
-            "holding": spaces.Discrete(2),
-            "t": spaces.Discrete(self.world.tmax + 1),
-        })
-        self._act = np.zeros(1, np.int64)
-
-    @property
-    def n_actions(self) -> int:
-        """Actions valid at the current decision (an index is taken modulo this)."""
-        b = self.batch
-        return self._counts[int(b.level[0])][int(b.held[0] >= 0)]
-
-    def _info(self) -> dict:
-        b, n = self.batch, self.n_actions
-        mask = np.zeros(self.action_space.n, np.int8)
-        mask[:n] = 1
-        return {"n_actions": n, "action_mask": mask, "focus": b.focus[0].copy(), "placed": int(b.placed()[0]),
-                "stage": "place" if b.held[0] >= 0 else "grasp"}
-
+        self._setup(BottlesBatch(1, levels, world), render_mode)
 
     def render(self):
         if self.render_mode != "rgb_array":

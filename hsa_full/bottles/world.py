@@ -89,13 +89,7 @@ class BottlesBatch(BatchBase):
         self._pool = pools(self.world, self.objects)
         B, N, P = int(n_scenes), self.world.n_objects, self.levels.image_px
         self.scenes = empty_scenes(B, self.world)
-        self.held = np.full(B, -1, np.int64)
-        self.grip_rot = np.tile(np.eye(3), (B, 1, 1))
-        self.grip_pos = np.zeros((B, 3))
-        self.t = np.full(B, self.world.tmax, np.int64)
-        self.level = np.zeros(B, np.int64)
-        self.centre = np.array(self.levels.centre, np.float64)
-        self.focus = np.tile(self.centre, (B, 1))
+        self._hand_state(B)
         self.images = np.zeros((B, 3, P, P), np.float32)
         self.rewards = np.zeros(B)
         self.grasped = np.zeros(B, np.int64)
@@ -165,14 +159,6 @@ class BottlesBatch(BatchBase):
         self.cloud_count[b] = build_cloud(o.points, o.normals, o.start, s["obj"][b], s["present"][b], s["rot"][b],
                                           s["pos"][b], self.cloud[b], self.cloud_normals[b], self.cloud_start[b])
 
-    def _actions(self, actions) -> np.ndarray:
-        a = np.asarray(actions)
-        if a.shape != (self.n_scenes,) or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"actions must be {self.n_scenes} integers, got shape {a.shape} of {a.dtype}")
-        if a.size and a.min() < 0:
-            raise ValueError("action indices must be >= 0")
-        return a.astype(np.int64)
-
     def advance(self, actions) -> np.ndarray:
         """Apply one decision per scene without rendering; returns the rewards ``(B,)`` (a view)."""
         a = self._actions(actions)
@@ -208,8 +194,7 @@ class BottlesBatch(BatchBase):
 
     def render(self, scene_of, centres, sizes, out: np.ndarray | None = None, yaws=None) -> np.ndarray:
         """Height maps ``(K, P, P)`` of crops ``k`` of scenes ``scene_of[k]`` at ``centres[k]`` (turned by ``yaws``)."""
-        scene_of = np.ascontiguousarray(scene_of, np.int64).ravel()
-        centres = np.ascontiguousarray(centres, np.float64).reshape(-1, 3)
+        scene_of, centres = self._crops(scene_of, centres)
         K, P = centres.shape[0], self.levels.image_px
         sizes = np.ascontiguousarray(np.broadcast_to(np.asarray(sizes, np.float64).reshape(-1, 3), (K, 3)))
         yaws = np.zeros(K) if yaws is None else np.ascontiguousarray(np.broadcast_to(yaws, (K,)), np.float64)

@@ -14,6 +14,9 @@ Modules, in the order data flows (numpy + numba; no simulator, no torch):
 * ``success`` - grasp and place tests at any hand pose (the hand of :mod:`hsa_full.bottles.hand`), sparse or
   shaped rewards.
 
-The level list is ``hsa_full.levels.level_preset("sixdof")``; the world, agents and runs build on these
-(docs/sixdof.md).
+* ``world``   - :class:`~hsa_full.sixdof.world.SixdofBatch`, the batched MDP with 6 HSA levels (t_max = 2);
+* ``expert``  - a scripted expert on the true scene state, snapped to the action lattice;
+* ``env``     - :class:`~hsa_full.sixdof.env.SixdofEnv`, the Gymnasium face of one scene.
+
+The level list is ``hsa_full.levels.level_preset("sixdof")``; agents and runs build on these (docs/sixdof.md).
 """

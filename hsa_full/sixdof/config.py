@@ -77,6 +77,8 @@ class SixdofConfig:
     """Height of the table top (m)."""
     spawn_gap: float = 0.0
     """Gap between an object's lowest point and the table (the authors: 5 mm)."""
+    tmax: int = 2
+    """Overt stages per episode (the paper's 2: a grasp, then a place; :mod:`hsa_full.sixdof.world`)."""
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
@@ -102,7 +104,7 @@ class SixdofConfig:
         elif not fam or any(f not in allowed for f in fam) or len(set(fam)) != len(fam):
             raise ValueError(f"families must name {self.task} families among {', '.join(allowed)}; got {fam}")
         object.__setattr__(self, "families", fam)
-        for name in ("set_size", "placement_tries", "scene_tries"):
+        for name in ("set_size", "placement_tries", "scene_tries", "tmax"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
