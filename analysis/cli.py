@@ -290,7 +290,7 @@ def _train_config(a):
     world = [item.split(".", 1)[1] for item in a.set if item.partition("=")[0].strip().startswith("world.")]
     rest = [item for item in a.set if not item.partition("=")[0].strip().startswith("world.")]
     domain = a.domain
-    for name in ("n_clutter", "families"):
+    for name in ("n_clutter", "task", "families"):
         value = getattr(a, name, None)
         if value is not None:
             world.append(f"{name}={','.join(value) if isinstance(value, tuple) else value}")
@@ -369,6 +369,16 @@ def _add_train_upright(train) -> None:
     b.set_defaults(grid=None, variant="standard")
     _add_run_options(b)
     b.set_defaults(func=_cmd_train_upright, domain="bottles")
+    from hsa_full.sixdof.config import SixdofConfig
+    x = train.add_parser("sixdof", help="CNN HSA agents on 6-DoF pick-place (standard HSA, 6 levels; no run yet)")
+    x.add_argument("--preset", default="cpu",
+                   help="protocol: paper (the earlier system's, for a GPU), cpu (a first budget, default) or tiny (tests)")
+    add_options(x, TrainConfig, ["levels"], choices={"levels": presets_of("sixdof")},
+                extra={"levels": f"Here: {presets_help('sixdof')}."}, defaults={"levels": "sixdof"})
+    add_options(x, SixdofConfig, ["task", "families"], defaults={"families": "the task's training families"})
+    x.set_defaults(grid=None, variant="standard")
+    _add_run_options(x)
+    x.set_defaults(func=_cmd_train_upright, domain="sixdof")
 
 
 def _add_run_options(u) -> None:

@@ -29,6 +29,7 @@ GYM_IDS = {
     "hsa/TabularHSAPegs-v0": "hsa_theory.envs:HSAEnv",
     "hsa/UprightPegs-v0": "hsa_full.env:UprightPegsEnv",
     "hsa/BottlesOnCoasters-v0": "hsa_full.bottles.env:BottlesEnv",
+    "hsa/SixdofPickPlace-v0": "hsa_full.sixdof.env:SixdofEnv",
 }
 """Gymnasium id -> entry point.  ``gymnasium.make`` wraps each env in a ``TimeLimit`` of its own
 episode length (``env.unwrapped.episode_steps``, which follows the keyword arguments: a larger

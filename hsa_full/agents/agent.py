@@ -339,7 +339,7 @@ class StandardAgent(Agent):
 
     def _network(self, lv, h, generator):
         cfg, levels, cin = self.cfg, self.levels, len(self.channels[h])
-        if cfg.domain == "bottles":
+        if cfg.domain != "upright":   # bottles and 6-DoF: the bottles CNN, any input channels, conv or dense head
             samples = levels.levels[lv].samples if lv < levels.L else 0
             return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator)
         return q_network(cin, levels.levels[lv].samples, levels.image_px, cfg.width, generator)

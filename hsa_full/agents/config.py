@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 from ..levels import PRESETS as LEVEL_PRESET_NAMES
 from ..levels import VARIANTS, HSALevels, level_preset, presets_of
-DOMAINS = ("upright", "bottles")
+DOMAINS = ("upright", "bottles", "sixdof")
 """``upright``: upright pegs on disks (:class:`hsa_full.world.Batch`); ``bottles``: bottles on coasters
-(:class:`hsa_full.bottles.world.BottlesBatch`)."""
+(:class:`hsa_full.bottles.world.BottlesBatch`); ``sixdof``: 6-DoF pick-place
+(:class:`hsa_full.sixdof.world.SixdofBatch`)."""
 PRECISIONS = ("float32", "bfloat16")
 WORLDS = ("default", "original")
 
@@ -34,7 +35,7 @@ class TrainConfig:
     """One realization's agent and protocol (defaults: the published protocol, standard L = 3)."""
 
     domain: str = "upright"
-    """The world: ``upright`` (pegs on disks) or ``bottles`` (bottles on coasters)."""
+    """The world: ``upright`` (pegs on disks), ``bottles`` (bottles on coasters) or ``sixdof`` (6-DoF pick-place)."""
     variant: str = "standard"
     """``standard``: a Q-map CNN per level and e.e. status; ``lookahead``: a scalar critic scoring candidate images;
     ``deictic``: that critic over one level of candidates (Deictic Image Mapping)."""
@@ -88,8 +89,8 @@ class TrainConfig:
         allowed = presets_of(self.domain)
         if self.levels not in allowed:
             raise ValueError(f"level preset {self.levels!r} is not one of the {self.domain} domain's: {', '.join(allowed)}")
-        if self.domain == "bottles" and self.variant != "standard":
-            raise ValueError("the bottles domain runs standard HSA only (variant standard)")
+        if self.domain != "upright" and self.variant != "standard":
+            raise ValueError(f"the {self.domain} domain runs standard HSA only (variant standard)")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.world not in WORLDS:
@@ -121,8 +122,8 @@ class TrainConfig:
         self.world_config()  # raises on a bad world setting
         lv = self.hsa_levels()  # raises on a grid that does not match the levels
         for i, level in enumerate(lv.levels):
-            if self.domain == "bottles":
-                continue   # the bottles network has a conv head where the grid fits its 6 x 6 map, else a dense one
+            if self.domain != "upright":
+                continue   # the bottles network has a conv head where the grid fits its map, else a dense one
             if self.variant == "standard":
                 q_map_halvings(lv.image_px, level.samples, i)
             elif lv.image_px % 32:
@@ -152,6 +153,8 @@ class TrainConfig:
         """The domain's world config (``WorldConfig`` or ``BottlesConfig``) with ``world_settings`` applied."""
         if self.domain == "bottles":
             from ..bottles.config import BottlesConfig as W
+        elif self.domain == "sixdof":
+            from ..sixdof.config import SixdofConfig as W
         else:
             from ..config import WorldConfig as W
         base = W.original() if self.world == "original" else W()
@@ -161,6 +164,8 @@ class TrainConfig:
         """A batch of ``n_scenes`` scenes of the domain (the trainer's world)."""
         if self.domain == "bottles":
             from ..bottles.world import BottlesBatch as B
+        elif self.domain == "sixdof":
+            from ..sixdof.world import SixdofBatch as B
         else:
             from ..world import Batch as B
         return B(self.n_scenes, self.hsa_levels(), self.world_config())
@@ -247,6 +252,28 @@ BOTTLES_CPU_CHANGES = {
 """Every field in which the bottles ``cpu`` preset differs from the bottles ``paper`` preset, with the reason."""
 
 
+SIXDOF_PAPER = dict(domain="sixdof", levels="sixdof", image_px=60, n_episodes=400_000, greedy_from=390_000,
+                    train_every=2_000, max_experiences=50_000, batch_size=32, steps_per_round=3_000, lr=2.5e-4,
+                    weight_decay=5e-4, eps_min=0.05, min_experiences=1_024)
+"""The earlier 6-DoF system's protocol (docs/sixdof.md, Agents): 200 rounds of 100 scenes x 20 episodes (blocks; 250
+for mugs and bottles), the last 5 rounds greedy, lists of 50,000, 3,000 minibatches of 32 per round, base lr 2.5e-4
+and weight decay 5e-4 (its SGD's; here Adam's), epsilon floor 0.05, networks with fewer than 1,024 experiences skip
+a round."""
+
+SIXDOF_CPU_CHANGES = {
+    "n_episodes": "20,000 instead of 400,000: a first budget for 3 hours on two cores, not yet run",
+    "greedy_from": "19,000: the last 1,000 episodes greedy (5 %, as the other cpu presets)",
+    "train_every": "250 instead of 2,000: rounds 8x as often, as the other cpu presets",
+    "max_experiences": "10,000 instead of 50,000: epsilon reaches its floor 5x sooner (upright cpu preset)",
+    "steps_per_round": "79 minibatches per network per round instead of 3,000 (the other cpu presets)",
+    "min_experiences": "125 = train_every / 2, the authors' rule scaled as for bottles",
+    "n_scenes": "50 scenes acted in lockstep",
+    "checkpoint_every": "10 rounds",
+}
+"""Every field in which the 6-DoF ``cpu`` preset differs from its ``paper`` preset, with the reason.  No
+realization has run on it yet: the budget is an estimate, the learning untested."""
+
+
 def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
     """A named protocol of a domain; ``changes`` replace fields (``levels``, ``variant``, ...).
 
@@ -263,6 +290,17 @@ def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
         raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESET_NAMES)}")
     if domain not in DOMAINS:
         raise ValueError(f"unknown domain {domain!r}; choose one of {', '.join(DOMAINS)}")
+    if domain == "sixdof":
+        base = dict(SIXDOF_PAPER)
+        if name == "cpu":
+            base.update(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=10_000,
+                        steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10)
+        elif name == "tiny":
+            base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
+                        batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1, min_experiences=0,
+                        world_settings=("set_size=12",))
+        base.update(changes)
+        return TrainConfig(**base)
     if domain == "bottles":
         base = dict(BOTTLES_PAPER)
         if name == "cpu":

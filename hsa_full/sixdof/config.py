@@ -43,7 +43,7 @@ class SixdofConfig:
     """Task, object counts and families, object sets and placement of 6-DoF pick-place scenes."""
 
     task: str = "blocks"
-    """One of :data:`TASKS`."""
+    """``blocks`` (a block on a block), ``mugs`` (a mug upright on the table) or ``bottles`` (a bottle on a coaster)."""
     n_min: int | None = None
     """Fewest objects (blocks, mugs or bottles) per scene; ``None`` = the task's lower bound (:data:`COUNT_RANGE`).
 
@@ -54,7 +54,8 @@ class SixdofConfig:
     n_coasters: int = 3
     """Coasters of a bottles scene (ignored by the other tasks)."""
     families: tuple[str, ...] | None = None
-    """Families the scenes draw from; ``None`` = :data:`TRAIN_FAMILIES` of the task."""
+    """Families the scenes draw from (mugs: ``straight``, ``barrel``; bottles: ``round``, ``flask``); ``None`` = the
+    task's training families (:data:`TRAIN_FAMILIES`), the others being held out."""
     set_size: int = 1000
     """Objects in the generated set of the task's kind (the authors: 1000), all families together."""
     set_seed: int = 0
@@ -141,3 +142,24 @@ class SixdofConfig:
     def original(cls, **changes) -> "SixdofConfig":
         """The authors' placement: objects float 5 mm above the table."""
         return cls(**{"spawn_gap": 0.005, **changes})
+
+    def with_settings(self, assignments) -> "SixdofConfig":
+        """A copy with ``FIELD=VALUE`` strings applied (the CLI's ``--set world.FIELD=VALUE``).
+
+        A ``task=`` setting starts from that task's own counts and families (those of ``self`` were
+        resolved for its task), which the other settings may then change.
+
+        >>> SixdofConfig().with_settings(["task=mugs", "n_max=3"]).counts
+        (1, 3)
+        """
+        from dataclasses import fields, replace
+
+        from ..config import apply_settings
+        tasks = [a for a in assignments if a.partition("=")[0].strip() == "task"]
+        base = self
+        if tasks:
+            task = tasks[-1].partition("=")[2].strip()
+            keep = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("task", "n_min", "n_max",
+                                                                                         "families")}
+            base = replace(type(self)(task=task), **keep) if task in TASKS else apply_settings(self, tasks)
+        return apply_settings(base, [a for a in assignments if a not in tasks])

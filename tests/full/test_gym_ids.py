@@ -6,8 +6,10 @@ from gymnasium.utils.env_checker import check_env
 
 import hsa_full
 from hsa_full.bottles.config import BottlesConfig
+from hsa_full.sixdof.config import SixdofConfig
 
 KWARGS = {"hsa/BottlesOnCoasters-v0": {"world": BottlesConfig(set_size=8)},
+          "hsa/SixdofPickPlace-v0": {"world": SixdofConfig(task="mugs", set_size=12)},
           "hsa/TabularGroundPegs-v0": {"m": 4}, "hsa/TabularHSAPegs-v0": {}}
 
 

@@ -1,0 +1,68 @@
+"""6-DoF pick-place through the common agents, trainer, runner and command line (hsa train sixdof)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis.cli import main
+from hsa_full.agents.agent import StandardAgent
+from hsa_full.agents.config import SIXDOF_CPU_CHANGES, SIXDOF_PAPER, TrainConfig, preset
+from hsa_full.agents.train import Trainer
+from hsa_full.sixdof.world import SixdofBatch
+
+
+def run(args, capsys):
+    try:
+        code = main(args)
+    except SystemExit as e:
+        code = e.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cpu_changes_list_every_field_the_cpu_preset_changes():
+    paper, cpu = preset("paper", domain="sixdof"), preset("cpu", domain="sixdof")
+    differ = {k for k, v in cpu.to_dict().items() if v != paper.to_dict()[k]}
+    assert differ == set(SIXDOF_CPU_CHANGES)
+    assert (paper.n_episodes, paper.steps_per_round, paper.levels) == (SIXDOF_PAPER["n_episodes"], 3000, "sixdof")
+
+
+def test_a_tiny_realization_trains_12_networks_on_6_channel_images():
+    tr = Trainer(preset("tiny", domain="sixdof"), 0)
+    assert isinstance(tr.world, SixdofBatch) and isinstance(tr.agent, StandardAgent)
+    assert len(tr.agent.nets) == 6 and all(len(n) == 2 for n in tr.agent.nets)          # 6 levels x 2 e.e. statuses
+    assert tr.agent.channels == ((0, 1, 2), (0, 1, 2, 3, 4, 5))
+    tr.run(max_rounds=2)
+    rec = tr.records
+    assert rec["batches"][:2].sum() > 0 and np.isfinite(rec["loss"][:2]).all()
+    assert set(np.unique(rec["episode_return"][:16])) <= {0.0, 1.0, 2.0}
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--task", "cups"], "task must be one of blocks, mugs, bottles"),
+    (["--levels", "bottles"], "invalid choice"),
+    (["--set", "variant=lookahead"], "--set must be FIELD=VALUE"),
+    (["--set", "world.n_max=40"], "n_max"),
+    (["--families", "jug"], "famil"),
+])
+def test_bad_sixdof_inputs_exit_2_with_one_line_and_write_nothing(args, needle, capsys, tmp_path):
+    out = tmp_path / "runs"
+    code, stdout, err = run(["train", "sixdof", "--out", str(out)] + args, capsys)
+    assert code == 2 and needle in err and err.count("\n") == 1 and stdout == "", err
+    assert not out.exists()
+
+
+def test_cli_runs_and_resumes_a_sixdof_realization(capsys, tmp_path):
+    args = ["train", "sixdof", "--preset", "tiny", "--task", "mugs", "--set", "n_episodes=8", "--set", "greedy_from=8",
+            "--device", "cpu", "--json", "--out", str(tmp_path)]
+    code, out, _ = run(args, capsys)
+    assert code == 0
+    r = json.loads(out)
+    assert r["variant"] == "standard-sixdof-set_size12-taskmugs-tiny" and r["ran"] == 1
+    task = json.loads((tmp_path / r["variant"] / "r0000" / "task.json").read_text())
+    cfg = TrainConfig.from_dict(task["config"])
+    assert cfg.domain == "sixdof" and cfg.world_config().task == "mugs"
+    code, out, _ = run(args + ["--resume"], capsys)
+    assert code == 0 and json.loads(out)["skipped"] == 1
