@@ -274,6 +274,27 @@ SIXDOF_CPU_CHANGES = {
 realization has run on it yet: the budget is an estimate, the learning untested."""
 
 
+_TINY = dict(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2, batch_size=16,
+             width=0.25, n_scenes=4, checkpoint_every=1)
+"""The ``tiny`` preset of every domain (seconds per realization, for the tests)."""
+_PRESETS = {
+    "upright": {"paper": {},
+                "cpu": dict(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=10_000,
+                            steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10),
+                "tiny": _TINY},
+    "bottles": {"paper": BOTTLES_PAPER,
+                "cpu": dict(n_episodes=60_000, greedy_from=57_000, train_every=250, max_experiences=25_000,
+                            steps_per_round=79, min_experiences=500, precision="bfloat16", n_scenes=50,
+                            checkpoint_every=10),
+                "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=8",))},
+    "sixdof": {"paper": SIXDOF_PAPER,
+               "cpu": dict(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=10_000,
+                           steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10),
+               "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=12",))},
+}
+"""Each domain's presets as the fields they set over the dataclass defaults (``paper``) or over ``paper``."""
+
+
 def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
     """A named protocol of a domain; ``changes`` replace fields (``levels``, ``variant``, ...).
 
@@ -290,37 +311,10 @@ def preset(name: str, domain: str = "upright", **changes) -> TrainConfig:
         raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(PRESET_NAMES)}")
     if domain not in DOMAINS:
         raise ValueError(f"unknown domain {domain!r}; choose one of {', '.join(DOMAINS)}")
-    if domain == "sixdof":
-        base = dict(SIXDOF_PAPER)
-        if name == "cpu":
-            base.update(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=10_000,
-                        steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10)
-        elif name == "tiny":
-            base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
-                        batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1, min_experiences=0,
-                        world_settings=("set_size=12",))
-        base.update(changes)
-        return TrainConfig(**base)
-    if domain == "bottles":
-        base = dict(BOTTLES_PAPER)
-        if name == "cpu":
-            base.update(n_episodes=60_000, greedy_from=57_000, train_every=250, max_experiences=25_000,
-                        steps_per_round=79, min_experiences=500, precision="bfloat16", n_scenes=50,
-                        checkpoint_every=10)
-        elif name == "tiny":
-            base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
-                        batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1, min_experiences=0,
-                        world_settings=("set_size=8",))
-        base.update(changes)
-        return TrainConfig(**base)
-    base: dict = {}
-    if changes.get("variant") in ("lookahead", "deictic"):
+    base = dict(_PRESETS[domain]["paper"])
+    if domain == "upright" and changes.get("variant") in ("lookahead", "deictic"):
         base.update(levels=changes["variant"], weight_decay=1.5e-4)
-    if name == "cpu":
-        base.update(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=10_000,
-                    steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10)
-    elif name == "tiny":
-        base.update(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2,
-                    batch_size=16, width=0.25, n_scenes=4, checkpoint_every=1)
+    if name != "paper":
+        base.update(_PRESETS[domain][name])
     base.update(changes)
     return TrainConfig(**base)
