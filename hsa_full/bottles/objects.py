@@ -85,19 +85,22 @@ class ObjectSet:
 
 
 # ------------------------------------------------------------------------------- checks
-def _check_n(n) -> int:
+def check_n(n) -> int:
+    """``n`` as an object count (an integer >= 1), else a one-line ValueError."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n: must be an integer >= 1, got {n!r}")
     return int(n)
 
 
-def _check_seed(seed) -> int:
+def check_seed(seed) -> int:
+    """``seed`` as a set seed (an integer >= 0), else a one-line ValueError."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
     return int(seed)
 
 
-def _check_spacing(spacing) -> float:
+def check_spacing(spacing) -> float:
+    """``spacing`` as a sample spacing in m (a positive finite number), else a one-line ValueError."""
     s = float(spacing)
     if not (math.isfinite(s) and s > 0):
         raise ValueError(f"spacing: must be a finite number > 0 (m), got {spacing!r}")
@@ -123,13 +126,14 @@ def _check_families(families) -> tuple[int, ...]:
 
 
 # ------------------------------------------------------------------------------- profile pieces
-def _line(r0: float, z0: float, r1: float, z1: float) -> Piece:
+def piece_line(r0: float, z0: float, r1: float, z1: float) -> Piece:
+    """Straight profile piece from ``(r0, z0)`` to ``(r1, z1)``."""
     def f(t):
         return r0 + (r1 - r0) * t, z0 + (z1 - z0) * t, np.full_like(t, r1 - r0), np.full_like(t, z1 - z0)
     return f
 
 
-def _ellipse(cr: float, cz: float, ar: float, az: float, a0: float, a1: float) -> Piece:
+def piece_ellipse(cr: float, cz: float, ar: float, az: float, a0: float, a1: float) -> Piece:
     """Elliptic arc ``(cr + ar cos a, cz + az sin a)``, ``a`` from ``a0`` to ``a1``."""
     def f(t):
         a, da = a0 + (a1 - a0) * t, a1 - a0
@@ -137,7 +141,7 @@ def _ellipse(cr: float, cz: float, ar: float, az: float, a0: float, a1: float) -
     return f
 
 
-def _graph(z0: float, z1: float, g: Callable, dg: Callable) -> Piece:
+def piece_graph(z0: float, z1: float, g: Callable, dg: Callable) -> Piece:
     """``r = g(u)`` for ``z = z0 + (z1 - z0) u``; ``dg`` is ``dg/du``."""
     def f(t):
         return g(t), z0 + (z1 - z0) * t, dg(t), np.full_like(t, z1 - z0)
@@ -146,8 +150,8 @@ def _graph(z0: float, z1: float, g: Callable, dg: Callable) -> Piece:
 
 def _closed(r0: float, c: float, lateral: list, r_top: float, H: float) -> list:
     """Bottom disc, base fillet of radius ``c`` up to ``(r0, c)``, the lateral pieces, top disc."""
-    return ([_line(0.0, 0.0, r0 - c, 0.0), _ellipse(r0 - c, c, c, c, -0.5 * math.pi, 0.0)] + lateral
-            + [_line(r_top, H, 0.0, H)])
+    return ([piece_line(0.0, 0.0, r0 - c, 0.0), piece_ellipse(r0 - c, c, c, c, -0.5 * math.pi, 0.0)] + lateral
+            + [piece_line(r_top, H, 0.0, H)])
 
 
 def _round(rng: np.random.Generator, H: float, Rb: float, c: float) -> list:
@@ -159,12 +163,12 @@ def _round(rng: np.random.Generator, H: float, Rb: float, c: float) -> list:
     zs = zb + hs * H
     if rng.random() < 0.5:
         d = Rb - rn
-        shoulder = _graph(zb, zs, lambda u: rn + d * 0.5 * (1.0 + np.cos(np.pi * u)),
+        shoulder = piece_graph(zb, zs, lambda u: rn + d * 0.5 * (1.0 + np.cos(np.pi * u)),
                           lambda u: -d * 0.5 * np.pi * np.sin(np.pi * u))
     else:
-        shoulder = _ellipse(rn, zb, Rb - rn, zs - zb, 0.0, 0.5 * math.pi)
-    lateral = [_line(Rb, c, Rb, zb), shoulder, _line(rn, zs, rn, H - hl), _line(rn, H - hl, rl, H - hl),
-               _line(rl, H - hl, rl, H)]
+        shoulder = piece_ellipse(rn, zb, Rb - rn, zs - zb, 0.0, 0.5 * math.pi)
+    lateral = [piece_line(Rb, c, Rb, zb), shoulder, piece_line(rn, zs, rn, H - hl), piece_line(rn, H - hl, rl, H - hl),
+               piece_line(rl, H - hl, rl, H)]
     return _closed(Rb, c, lateral, rl, H)
 
 
@@ -178,13 +182,13 @@ def _flask(rng: np.random.Generator, H: float, Rb: float, c: float) -> list:
     zs = zb + hs * H
     if rng.random() < 0.5:                                         # waist
         r0 = Rb
-        body = _graph(c, zb, lambda u: Rb * (1.0 - w * np.sin(np.pi * u) ** 2),
+        body = piece_graph(c, zb, lambda u: Rb * (1.0 - w * np.sin(np.pi * u) ** 2),
                       lambda u: -Rb * w * np.pi * np.sin(2.0 * np.pi * u))
     else:                                                          # narrower at the base
         r0 = Rb * (1.0 - w)
-        body = _line(r0, c, Rb, zb)
-    lateral = [body, _line(Rb, zb, rn, zs), _line(rn, zs, rn, H - hc), _line(rn, H - hc, rc, H - hc),
-               _line(rc, H - hc, rc, H)]
+        body = piece_line(r0, c, Rb, zb)
+    lateral = [body, piece_line(Rb, zb, rn, zs), piece_line(rn, zs, rn, H - hc), piece_line(rn, H - hc, rc, H - hc),
+               piece_line(rc, H - hc, rc, H)]
     return _closed(r0, c, lateral, rc, H)
 
 
@@ -202,7 +206,7 @@ def _tables(pieces: list, m: int = 129):
     return t, out
 
 
-def _rings(pieces: list, spacing: float, z_shift: float = 0.0):
+def surface_rings(pieces: list, spacing: float, z_shift: float = 0.0):
     """Rings every ``spacing`` of arc length along the profile, ``ceil(2 pi r / spacing)`` points each.
 
     Returns points and outward unit normals (the profile runs from the bottom axis point outward,
@@ -260,7 +264,7 @@ def voxel_grid(points: np.ndarray, normals: np.ndarray, leaf: float):
     return cen, nsum / length[:, None]
 
 
-def _lateral_rz(pieces: list):
+def lateral_rz(pieces: list):
     """Dense ``(r, z)`` of the lateral pieces (all but the bottom and top discs), z non-decreasing."""
     _, tabs = _tables(pieces[1:-1])
     return np.concatenate([tb[0] for tb in tabs]), np.concatenate([tb[1] for tb in tabs])
@@ -281,8 +285,8 @@ def _bottle(seed: int, k: int, fam: int, spacing: float):
     Rb = float(np.clip(H * rng.uniform(0.11, 0.21), *BODY_RADIUS))
     c = rng.uniform(0.002, 0.006)
     pieces = _PROFILES[fam](rng, H, Rb, c)
-    pts, nrm = voxel_grid(*_rings(pieces, spacing, -0.5 * H), spacing)
-    r, z = _lateral_rz(pieces)
+    pts, nrm = voxel_grid(*surface_rings(pieces, spacing, -0.5 * H), spacing)
+    r, z = lateral_rz(pieces)
     prof = np.interp(np.linspace(0.0, H, NPROF), z, r)
     com = np.array([0.0, 0.0, _solid_com_z(r, z) - 0.5 * H])
     return pts, nrm, com, np.array([Rb, Rb, H]), prof
@@ -291,12 +295,12 @@ def _bottle(seed: int, k: int, fam: int, spacing: float):
 def _coaster(seed: int, k: int, radius, height, spacing: float):
     rng = np.random.default_rng([seed, _TAG[COASTER], k])
     r, h = rng.uniform(*radius), rng.uniform(*height)
-    pieces = [_line(0.0, 0.0, r, 0.0), _line(r, 0.0, r, h), _line(r, h, 0.0, h)]
-    pts, nrm = voxel_grid(*_rings(pieces, spacing, -0.5 * h), spacing)
+    pieces = [piece_line(0.0, 0.0, r, 0.0), piece_line(r, 0.0, r, h), piece_line(r, h, 0.0, h)]
+    pts, nrm = voxel_grid(*surface_rings(pieces, spacing, -0.5 * h), spacing)
     return pts, nrm, np.zeros(3), np.array([r, r, h]), np.full(NPROF, r)
 
 
-def _box_faces(size: np.ndarray, spacing: float):
+def box_faces(size: np.ndarray, spacing: float):
     """Cell-centre grids on the six faces of a box centred at the origin, normals along the face axis."""
     half = 0.5 * size
     pts, nrm = [], []
@@ -318,11 +322,12 @@ def _box_faces(size: np.ndarray, spacing: float):
 def _block(seed: int, k: int, side, spacing: float):
     rng = np.random.default_rng([seed, _TAG[BLOCK], k])
     size = rng.uniform(*side, size=3)
-    pts, nrm = voxel_grid(*_box_faces(size, spacing), spacing)
+    pts, nrm = voxel_grid(*box_faces(size, spacing), spacing)
     return pts, nrm, np.zeros(3), size, np.zeros(NPROF)
 
 
-def _assemble(kind: int, family: Sequence[int], objs: list) -> ObjectSet:
+def assemble(kind: int, family: Sequence[int], objs: list) -> ObjectSet:
+    """One :class:`ObjectSet` of ``kind`` from per-object tuples (points, normals, ...), one family each."""
     pts = [o[0] for o in objs]
     counts = np.array([p.shape[0] for p in pts], np.int64)
     bbox = np.stack([np.stack([p.min(axis=0), p.max(axis=0)], axis=1) for p in pts])
@@ -337,24 +342,24 @@ def _assemble(kind: int, family: Sequence[int], objs: list) -> ObjectSet:
 def bottle_set(n: int = 1000, seed: int = 0, families: Sequence[str] = FAMILIES,
                spacing: float = 0.002) -> ObjectSet:
     """``n`` bottles; bottle ``k`` is of family ``families[k % len(families)]`` (H ~ U[0.10, 0.20] m)."""
-    n, seed, spacing, fam = _check_n(n), _check_seed(seed), _check_spacing(spacing), _check_families(families)
+    n, seed, spacing, fam = check_n(n), check_seed(seed), check_spacing(spacing), _check_families(families)
     family = [fam[k % len(fam)] for k in range(n)]
-    return _assemble(BOTTLE, family, [_bottle(seed, k, family[k], spacing) for k in range(n)])
+    return assemble(BOTTLE, family, [_bottle(seed, k, family[k], spacing) for k in range(n)])
 
 
 def coaster_set(n: int = 1000, seed: int = 0, radius: Sequence[float] = (0.04, 0.06),
                 height: Sequence[float] = (0.005, 0.020), spacing: float = 0.002) -> ObjectSet:
     """``n`` vertical cylinders, radius and height uniform in the given ranges (m), centred at the origin."""
-    n, seed, spacing = _check_n(n), _check_seed(seed), _check_spacing(spacing)
+    n, seed, spacing = check_n(n), check_seed(seed), check_spacing(spacing)
     radius, height = _check_range("radius", radius), _check_range("height", height)
-    return _assemble(COASTER, [-1] * n, [_coaster(seed, k, radius, height, spacing) for k in range(n)])
+    return assemble(COASTER, [-1] * n, [_coaster(seed, k, radius, height, spacing) for k in range(n)])
 
 
 def block_set(n: int = 1000, seed: int = 0, side: Sequence[float] = (0.01, 0.04),
               spacing: float = 0.002) -> ObjectSet:
     """``n`` boxes, each full side length uniform in ``side`` (m) independently, centred at the origin."""
-    n, seed, spacing, side = _check_n(n), _check_seed(seed), _check_spacing(spacing), _check_range("side", side)
-    return _assemble(BLOCK, [-1] * n, [_block(seed, k, side, spacing) for k in range(n)])
+    n, seed, spacing, side = check_n(n), check_seed(seed), check_spacing(spacing), _check_range("side", side)
+    return assemble(BLOCK, [-1] * n, [_block(seed, k, side, spacing) for k in range(n)])
 
 
 def merge(*sets: ObjectSet) -> ObjectSet:

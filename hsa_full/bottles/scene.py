@@ -94,7 +94,7 @@ def footprint(bbox: np.ndarray, rot: np.ndarray, yaw: float) -> tuple[np.ndarray
     return np.array([local[:, 0].min(), local[:, 0].max(), local[:, 1].min(), local[:, 1].max()]), yaw
 
 
-def _rect(xy, rect, yaw) -> np.ndarray:
+def footprint_rect(xy, rect, yaw) -> np.ndarray:
     """World corners (4, 2) of a footprint rectangle of an object at ``xy``."""
     loc = np.array([[rect[0], rect[2]], [rect[1], rect[2]], [rect[1], rect[3]], [rect[0], rect[3]]])
     return loc @ rz(yaw)[:2, :2].T + xy
@@ -139,7 +139,7 @@ def sample_scene(rng: np.random.Generator, cfg: BottlesConfig, objects: ObjectSe
             ok = False
             for _ in range(tries):
                 xy = rng.uniform(-half, half, 2)
-                poly = _rect(xy, rect, yaw)
+                poly = footprint_rect(xy, rect, yaw)
                 if not any(overlap(poly, q) for q in placed):
                     ok = True
                     break

@@ -134,9 +134,9 @@ def boxes(sizes, spacing: float = 0.002) -> SixdofSet:
     sz = np.asarray(sizes, np.float64).reshape(-1, 3)
     if sz.shape[0] < 1 or not np.all(np.isfinite(sz)) or not np.all(sz > 0):
         raise ValueError(f"sizes: must be K >= 1 rows of 3 positive sizes (m), got {np.asarray(sizes).tolist()}")
-    spacing = bo._check_spacing(spacing)
-    objs = [bo.voxel_grid(*bo._box_faces(v, spacing), spacing) + (np.zeros(3), v.copy(), np.zeros(NPROF)) for v in sz]
-    return extend(bo._assemble(BLOCK, [-1] * len(objs), objs))
+    spacing = bo.check_spacing(spacing)
+    objs = [bo.voxel_grid(*bo.box_faces(v, spacing), spacing) + (np.zeros(3), v.copy(), np.zeros(NPROF)) for v in sz]
+    return extend(bo.assemble(BLOCK, [-1] * len(objs), objs))
 
 
 def bottle_set(n: int = 1000, seed: int = 0, families: Sequence[str] = BOTTLE_FAMILIES,
@@ -197,10 +197,10 @@ def _mug_body(wall: _Wall, H: float, t: float, b: float, c: float) -> list:
     """Closed profile pieces: bottom disc, base fillet, outer wall, rim, inner wall (down), inner bottom."""
     r0 = float(wall.r(c))
     rH, rb = float(wall.r(H)), float(wall.r(b))
-    outer = bo._graph(c, H, lambda u: wall.r(c + (H - c) * u), lambda u: (H - c) * wall.dr(c + (H - c) * u))
-    inner = bo._graph(H, b, lambda u: wall.r(H + (b - H) * u) - t, lambda u: (b - H) * wall.dr(H + (b - H) * u))
-    return [bo._line(0.0, 0.0, r0 - c, 0.0), bo._ellipse(r0 - c, c, c, c, -0.5 * math.pi, 0.0), outer,
-            bo._line(rH, H, rH - t, H), inner, bo._line(rb - t, b, 0.0, b)]
+    outer = bo.piece_graph(c, H, lambda u: wall.r(c + (H - c) * u), lambda u: (H - c) * wall.dr(c + (H - c) * u))
+    inner = bo.piece_graph(H, b, lambda u: wall.r(H + (b - H) * u) - t, lambda u: (b - H) * wall.dr(H + (b - H) * u))
+    return [bo.piece_line(0.0, 0.0, r0 - c, 0.0), bo.piece_ellipse(r0 - c, c, c, c, -0.5 * math.pi, 0.0), outer,
+            bo.piece_line(rH, H, rH - t, H), inner, bo.piece_line(rb - t, b, 0.0, b)]
 
 
 def _handle_curve(theta: np.ndarray, x_hi: float, x_lo: float, a: float, zc: float, cz: float):
@@ -250,12 +250,12 @@ def _mug(seed: int, k: int, fam: int, spacing: float):
     zs = np.linspace(0.0, H, NPROF)
     r_o = np.empty(NPROF)
     pieces = _mug_body(wall, H, t, b, c)
-    lat_r, lat_z = bo._lateral_rz([pieces[0], pieces[1], pieces[2], bo._line(0.0, H, 0.0, H)])
+    lat_r, lat_z = bo.lateral_rz([pieces[0], pieces[1], pieces[2], bo.piece_line(0.0, H, 0.0, H)])
     r_o[:] = np.interp(zs, lat_z, lat_r)
     shape = np.concatenate(([t, b, rt], hx, hz - 0.5 * H))
     dims = np.array([R, R, H])                              # R: the rim (straight) or mid-height (barrel)
 
-    body_p, body_n = bo._rings(pieces, spacing, -0.5 * H)
+    body_p, body_n = bo.surface_rings(pieces, spacing, -0.5 * H)
     dense = np.linspace(0.0, math.pi, 1025)
     x, z, dx, dz = curve(dense)
     arc = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))))
@@ -297,11 +297,11 @@ def mug_set(n: int = 1000, seed: int = 0, families: Sequence[str] = MUG_FAMILIES
     >>> sorted(set(s.family.tolist())), bool((s.dims[:, 2] >= 0.06).all() and (s.dims[:, 2] <= 0.12).all())
     ([1], True)
     """
-    n, seed, spacing = bo._check_n(n), bo._check_seed(seed), bo._check_spacing(spacing)
+    n, seed, spacing = bo.check_n(n), bo.check_seed(seed), bo.check_spacing(spacing)
     fam = check_mug_families(families)
     family = [fam[k % len(fam)] for k in range(n)]
     objs = [_mug(seed, k, family[k], spacing) for k in range(n)]
-    base = bo._assemble(MUG, family, [o[:5] for o in objs])
+    base = bo.assemble(MUG, family, [o[:5] for o in objs])
     return SixdofSet(shape=np.stack([o[5] for o in objs]), **{f.name: getattr(base, f.name) for f in fields(ObjectSet)})
 
 

@@ -38,7 +38,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..bottles.objects import BOTTLE, COASTER
-from ..bottles.scene import _rect, build_cloud, overlap, rz
+from ..bottles.scene import build_cloud, footprint_rect, overlap, rz
 from .config import SixdofConfig
 from .objects import (BOTTLE_FAMILIES, MUG, MUG_FAMILIES, SixdofSet, block_set, bottle_set, coaster_set, merge, mug_set,
                       object_cloud)
@@ -137,7 +137,7 @@ def _try_scene(rng: np.random.Generator, cfg: SixdofConfig, t: TaskObjects) -> l
         z = cfg.table_z + cfg.spawn_gap - (p @ rot[2]).min()
         for _ in range(cfg.placement_tries):
             xy = _xy(rng, cfg)
-            poly = _rect(xy, rects[j], yaw)
+            poly = footprint_rect(xy, rects[j], yaw)
             if not any(overlap(poly, q) for q in placed):
                 break
         else:

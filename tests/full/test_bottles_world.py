@@ -9,7 +9,7 @@ import pytest
 from hsa_full.bottles import hand
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.expert import Expert, nearest_angle
-from hsa_full.bottles.scene import _corners, footprint, heightmap, new_scenes, overlap, _rect
+from hsa_full.bottles.scene import _corners, footprint, footprint_rect, heightmap, new_scenes, overlap
 from hsa_full.bottles.world import PLACE_ROTATIONS, BottlesBatch, snap
 
 CFG = BottlesConfig(set_size=4)
@@ -75,7 +75,7 @@ def test_scenes_are_seeded_and_follow_the_authors_rules():
             if k < 2:     # bottles: the yaw of Rz(r3) Ry Rz(r1) is not recoverable this way; use the sampler's rule
                 continue
             rect, _ = footprint(o.bbox[a["obj"][s, k]], a["rot"][s, k], yaw or 0.0)
-            poly = _rect(a["pos"][s, k, :2], rect, yaw or 0.0)
+            poly = footprint_rect(a["pos"][s, k, :2], rect, yaw or 0.0)
             if k >= 4 and a["present"][s, k]:
                 assert not any(overlap(poly, q) for q in polys)
             if a["present"][s, k]:
@@ -84,9 +84,9 @@ def test_scenes_are_seeded_and_follow_the_authors_rules():
 
 
 def test_footprint_overlap_is_the_separating_axis_test():
-    sq = _rect(np.zeros(2), np.array([-0.01, 0.01, -0.01, 0.01]), 0.0)
+    sq = footprint_rect(np.zeros(2), np.array([-0.01, 0.01, -0.01, 0.01]), 0.0)
     assert overlap(sq, sq + [0.019, 0.0]) and not overlap(sq, sq + [0.0201, 0.0])
-    diamond = _rect(np.array([0.0241, 0.0]), np.array([-0.01, 0.01, -0.01, 0.01]), math.pi / 4)  # reaches x = 0.01
+    diamond = footprint_rect(np.array([0.0241, 0.0]), np.array([-0.01, 0.01, -0.01, 0.01]), math.pi / 4)  # reaches x = 0.01
     assert overlap(sq, diamond - [0.001, 0.0]) and not overlap(sq, diamond + [0.0001, 0.0])
 
 
