@@ -623,7 +623,7 @@ def test_a_second_run_into_a_folder_in_use_is_refused(tmp_path):
 def test_exit_codes_of_the_real_process(tmp_path):
     assert _cli(["counts", "--m", "3"])[0] == 2
     code, _, err = _cli(["train"])
-    assert code == 2 and err == "hsa train: error: name what to train: tabular, upright, bottles (hsa train WHAT --help)\n"
+    assert code == 2 and err == "hsa train: error: name what to train: tabular, upright, bottles, sixdof (hsa train WHAT --help)\n"
     code, out, _ = _cli(["design", "--workspace=0.36", "--samples", "4"])
     assert code == 0 and "192" in out
     code, _, err = _cli(["train", "tabular", "--m", "3", "--out", str(tmp_path / "r")])
