@@ -80,10 +80,15 @@ class SixdofConfig:
     """Gap between an object's lowest point and the table (the authors: 5 mm)."""
     tmax: int = 2
     """Overt stages per episode (the paper's 2: a grasp, then a place; :mod:`hsa_full.sixdof.world`)."""
+    rewards: str = "sparse"
+    """``sparse`` (the paper's: 1 for a grasp, 1 for a place) or ``shaped`` (the earlier system's good / half
+    conditions, rewards in 0, .25, .5, .75, 1): the world's :class:`~hsa_full.sixdof.success.Tolerances`."""
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {', '.join(TASKS)}; got {self.task!r}")
+        if self.rewards not in ("sparse", "shaped"):
+            raise ValueError(f"rewards must be sparse or shaped; got {self.rewards!r}")
         lo, hi = COUNT_RANGE[self.task]
         object.__setattr__(self, "n_min", lo if self.n_min is None else self.n_min)
         object.__setattr__(self, "n_max", hi if self.n_max is None else self.n_max)

@@ -83,7 +83,8 @@ class SixdofBatch(BatchBase):
 
     ``levels``: a preset name (default ``"sixdof"``) or :class:`~hsa_full.levels.HSALevels` (standard HSA; every
     orientation level chooses angles in both stages); ``world``: a :class:`~hsa_full.sixdof.config.SixdofConfig`
-    (task, objects, ``tmax``); ``tol``: the success tests' :class:`~hsa_full.sixdof.success.Tolerances` (rewards);
+    (task, objects, ``tmax``, ``rewards``); ``tol``: the success tests' :class:`~hsa_full.sixdof.success.Tolerances`
+    (default: the defaults with the config's ``rewards``);
     ``retry``: whether a failed grasp leaves the episode running (the next stage grasps again).
     """
 
@@ -105,7 +106,7 @@ class SixdofBatch(BatchBase):
         self.world = SixdofConfig() if world is None else world
         if not isinstance(self.world, SixdofConfig):
             raise ValueError(f"world must be a SixdofConfig, got {type(self.world).__name__}")
-        self.tol = Tolerances() if tol is None else tol
+        self.tol = Tolerances(rewards=self.world.rewards) if tol is None else tol
         if not isinstance(self.tol, Tolerances):
             raise ValueError(f"tol must be a Tolerances, got {type(self.tol).__name__}")
         self.retry = bool(retry)

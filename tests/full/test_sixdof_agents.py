@@ -66,3 +66,11 @@ def test_cli_runs_and_resumes_a_sixdof_realization(capsys, tmp_path):
     assert cfg.domain == "sixdof" and cfg.world_config().task == "mugs"
     code, out, _ = run(args + ["--resume"], capsys)
     assert code == 0 and json.loads(out)["skipped"] == 1
+
+
+def test_shaped_rewards_are_a_world_setting(capsys, tmp_path):
+    cfg = preset("tiny", domain="sixdof", world_settings=("set_size=12", "rewards=shaped"))
+    w = cfg.make_world()
+    assert w.tol.rewards == "shaped" and preset("tiny", domain="sixdof").make_world().tol.rewards == "sparse"
+    code, _, err = run(["train", "sixdof", "--set", "world.rewards=dense", "--out", str(tmp_path / "r")], capsys)
+    assert code == 2 and "rewards must be sparse or shaped" in err
