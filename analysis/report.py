@@ -381,6 +381,22 @@ def bottle_heights(ctx: Context) -> Ours:
 
 
 @source
+def sixdof_setup(ctx: Context) -> Ours:
+    """``[k, n_ch, n_x, L]`` of the 6-DoF world: images per observation, channels each, pixels, levels."""
+    from hsa_full.sixdof.config import SixdofConfig
+    from hsa_full.sixdof.world import SixdofBatch
+    w = SixdofBatch(1, "sixdof", SixdofConfig(set_size=12))
+    n_ch = len(w.channels[0])                       # the sense image's channels (a grasp network's input)
+    k = w.images.shape[1] // n_ch                   # the place networks see the sense and hand-contents images
+    v = [k, n_ch, w.levels.image_px, w.levels.n_levels]
+    return Ours(v, fmt(v), "python -c \"from hsa_full.sixdof.world import SixdofBatch; w = SixdofBatch(1); "
+                           "print(w.images.shape, w.levels.n_levels)\"",
+                ["tool: hsa_full.sixdof.world.SixdofBatch(1, 'sixdof').images, .levels"],
+                "sense image + hand-contents image, 3 orthographic channels each; 3 position levels, then approach, "
+                "binormal, approach angles")
+
+
+@source
 def networks(ctx: Context, domain: str, levels: str) -> Ours:
     import torch
 
