@@ -10,7 +10,6 @@ Run: ``python -m paper_figs.bottles_objects [--out DIR] [--n N] [--seed S]`` (de
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -18,6 +17,8 @@ import numpy as np
 
 from analysis.results import write_figure
 from hsa_full.bottles.objects import BODY_RADIUS, FAMILIES, HEIGHT, NPROF, ObjectSet, bottle_set
+
+from ._objects import objects_main
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 SHOWN = 12
@@ -101,18 +102,7 @@ def make(out: Path, n: int = 1000, seed: int = 0) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.bottles_objects", description=__doc__.split("\n\n")[0])
-    p.add_argument("--out", type=Path, default=Path(__file__).parent, help="folder of the figure (default: paper_figs/)")
-    p.add_argument("--n", type=int, default=1000, help="bottles in the set (default 1000)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the set (default 0)")
-    a = p.parse_args(argv)
-    try:
-        info = make(a.out, a.n, a.seed)
-    except ValueError as e:
-        print(f"{p.prog}: error: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote {info['path']}: {info}")
-    return 0
+    return objects_main(make, "python -m paper_figs.bottles_objects", __doc__, 1000, "bottles in the set", 0, "seed of the set", argv)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,6 @@ Run: ``python -m paper_figs.sixdof_objects [--out DIR] [--n N] [--seed S]`` (def
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -25,6 +24,8 @@ from hsa_full.sixdof.config import TASKS, SixdofConfig
 from hsa_full.sixdof.objects import (MUG_FAMILIES, SixdofSet, block_set, bottle_set, coaster_set, mug_set,
                                      object_cloud)
 from hsa_full.sixdof.scene import new_scenes, task_objects
+
+from ._objects import objects_main
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
           "tab:cyan", "0.3")
@@ -129,18 +130,7 @@ def make(out: Path, n: int = 24, seed: int = 3) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.sixdof_objects", description=__doc__.split("\n\n")[0])
-    p.add_argument("--out", type=Path, default=Path(__file__).parent, help="folder of the figure (default: paper_figs/)")
-    p.add_argument("--n", type=int, default=24, help="objects per set (default 24)")
-    p.add_argument("--seed", type=int, default=3, help="seed of the scenes (default 3)")
-    a = p.parse_args(argv)
-    try:
-        info = make(a.out, a.n, a.seed)
-    except ValueError as e:
-        print(f"{p.prog}: error: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote {info['path']}: {info}")
-    return 0
+    return objects_main(make, "python -m paper_figs.sixdof_objects", __doc__, 24, "objects per set", 3, "seed of the scenes", argv)
 
 
 if __name__ == "__main__":
