@@ -221,34 +221,37 @@ def _add_train(sub):
 # ------------------------------------------------------------ continuous world (hsa_full; issue 4)
 def _cmd_render(a) -> None:
     from analysis.results import check_results_dir, prepare_results_dir, write_figure
-    from hsa_full.config import WorldConfig
-    from hsa_full.draw import levels_figure
     from hsa_full.levels import LEVEL_PRESETS, level_preset
     if a.preset in LEVEL_PRESETS and LEVEL_PRESETS[a.preset].domain == "sixdof":
         raise ValueError("hsa render has no 6-DoF scene picture yet (python -m paper_figs.sixdof_objects draws its "
                          "scenes); hsa levels --preset sixdof describes the levels")
+    levels = level_preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))
+    if levels.orientations:   # bottles on coasters
+        from hsa_full.bottles.config import BottlesConfig as World
+        from hsa_full.bottles.draw import levels_figure
+    else:
+        from hsa_full.config import WorldConfig as World
+        from hsa_full.draw import levels_figure
+    world = (World.original() if a.original else World()).with_settings(a.set)
+    if a.fields:
+        from analysis.options import fields_table
+        print(f"hsa render --preset {a.preset}{' --original' if a.original else ''}: --set FIELD=VALUE\n"
+              f"{fields_table(world)}")
+        return
     if a.out.suffix.lower() != ".png":
         raise ValueError(f"picture path must end in .png, got {str(a.out)!r}")
     if a.out.is_dir():
         raise ValueError(f"picture path {a.out} is a folder; name the PNG to write, e.g. {a.out / 'levels.png'}")
     check_results_dir(a.out.parent)
-    levels = level_preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))
-    if levels.orientations:   # bottles on coasters
-        from hsa_full.bottles.config import BottlesConfig
-        from hsa_full.bottles.draw import levels_figure as bottles_figure
-        world = (BottlesConfig.original() if a.original else BottlesConfig()).with_settings(a.set)
-        fig, info = bottles_figure(levels, seed=a.seed, world=world)
-        prepare_results_dir(a.out.parent)
-        info["path"] = str(write_figure(fig, a.out))
-        _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {a.preset}, seed {r['seed']}, expert rewards "
-                                      + ", ".join(f"{x['stage']} {x['reward']:+.0f}" for x in r["rows"]))
-        return
-    world = (WorldConfig.original() if a.original else WorldConfig()).with_settings(a.set)
     fig, info = levels_figure(levels, seed=a.seed, world=world)
     prepare_results_dir(a.out.parent)
     info["path"] = str(write_figure(fig, a.out))
-    _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {r['preset']}, seed {r['seed']}, "
-                                  f"expert rewards grasp {r['rewards'][0]:+.0f}, place {r['rewards'][1]:+.0f}")
+    if levels.orientations:
+        _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {a.preset}, seed {r['seed']}, expert rewards "
+                                      + ", ".join(f"{x['stage']} {x['reward']:+.0f}" for x in r["rows"]))
+    else:
+        _emit(info, a.json, lambda r: f"wrote {r['path']}: preset {r['preset']}, seed {r['seed']}, "
+                                      f"expert rewards grasp {r['rewards'][0]:+.0f}, place {r['rewards'][1]:+.0f}")
 
 
 def _cmd_levels(a) -> None:
@@ -266,7 +269,11 @@ def _add_full_commands(sub) -> None:
     r.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64, 48 or 60)")
     r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="change a world setting, e.g. peg_height=0.05,0.08 (repeatable)")
+                   help="change a field of the scene's world config, e.g. peg_height=0.05,0.08 (repeatable; "
+                        "--fields lists them)")
+    r.add_argument("--fields", action="store_true",
+                   help="list every world field with its value (after --original and --set) and what it means; "
+                        "draw nothing")
     r.add_argument("--out", type=Path, default=Path("results/levels.png"),
                    help="PNG to write (default results/levels.png; its folder becomes a results folder)")
     r.add_argument("--json", action="store_true", help="machine-readable output")

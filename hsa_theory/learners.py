@@ -343,18 +343,18 @@ def _learn(q, flags, counts, e, target, alpha) -> None:
 
 
 @njit(cache=True)
-def _episodes(params, tables, rng, n_ep, out, trace) -> int:
+def _episodes(params, tables, rng, n_ep, out, trace, peek=None) -> int:
     """Run up to ``n_ep`` episodes, learning online; returns how many ran (fewer when a table
     needs to grow first).  ``params``: :class:`Params`; ``tables``: :class:`Tables`.  Per-episode
     records go to ``out`` (returns, placed, entries updated, entries inserted); with non-empty
     ``trace`` arrays (pegs, disks, actions, rewards) the episodes are also traced.
 
-    Arrays are used here directly rather than through helpers with loops: numba keeps a
-    reference-count pair per array argument of such a helper, which costs more than the rest
-    of a decision.  So :func:`_peek` repeats the few lines that key a state and read its values:
-    sharing them through helpers cost 20 % per episode as plain calls and, measured again with
-    ``inline="always"``, 8-35 % (standard / lookahead; ``benchmarks/bench_tabular.py``'s rows);
-    ``test_action_values_read_what_the_learning_kernel_chooses_from`` keeps the two in step."""
+    With ``peek = (state, vals)`` (``state``: pegs, disks, t, level, prefix) it instead writes the
+    values of every action at that state into ``vals`` and changes nothing, so that reading a table
+    (:meth:`TabularLearner.action_values`) and learning key states and read values in the same lines.
+    Called without ``peek``, numba compiles a version with those branches pruned (``peek is None``
+    is decided at compile time); a helper function shared by both cost 8 % to 2x per
+    episode when measured (numba's reference counts on a helper's array arguments)."""
     ip, fp = params
     slots, keys, imeta, q, flags, head, nxt, act, counts = tables
     out_ret, out_placed, out_upd, out_ins = out
@@ -375,13 +375,18 @@ def _episodes(params, tables, rng, n_ep, out, trace) -> int:
     rews = np.empty(per_episode, np.float64)
     tracing = tr_act.shape[0] > 0
     for i in range(n_ep):
-        if not has_room(slots, keys, imeta, per_episode) or (variant == GROUND and counts[_ENTRIES] + tmax > q.shape[0]):
-            return i
-        sample_initial(rng, n_cells, pegs, disks)
+        t, level, prefix, k, prev, prev_r, ret = 0, 1, 0, 0, -1, 0.0, 0
+        if peek is not None:
+            pegs[:] = peek[0][:n]
+            disks[:] = peek[0][n:2 * n]
+            t, level, prefix = peek[0][2 * n], peek[0][2 * n + 1], peek[0][2 * n + 2]
+        else:
+            if not has_room(slots, keys, imeta, per_episode) or (variant == GROUND and counts[_ENTRIES] + tmax > q.shape[0]):
+                return i
+            sample_initial(rng, n_cells, pegs, disks)
         if tracing:
             tr_pegs[i] = pegs
             tr_disks[i] = disks
-        t, level, prefix, k, prev, prev_r, ret = 0, 1, 0, 0, -1, 0.0, 0
         while t < tmax:
             # the state's row, new rows at the optimistic value
             gp, gd, gpd, ge = full_masks(pegs, disks, level, prefix, L) if hsa else (0, 0, 0, 0)
@@ -389,7 +394,10 @@ def _episodes(params, tables, rng, n_ep, out, trace) -> int:
                 _ground_key(pegs, disks, t, n_cells, ip[_BITS], items, kbuf)
             else:
                 kbuf[0] = _key(variant, ip[_SENSOR], gp, gd, gpd, ge, level, 1 if held_peg(pegs) >= 0 else 0, t)
-            row, new = find_or_insert(slots, keys, imeta, kbuf)
+            if peek is not None:
+                row, new = find(slots, keys, kbuf), False
+            else:
+                row, new = find_or_insert(slots, keys, imeta, kbuf)
             v0 = initial_value(t, tmax)
             if variant == STANDARD:
                 base = row * 8
@@ -400,6 +408,9 @@ def _episodes(params, tables, rng, n_ep, out, trace) -> int:
                         flags[base + a] = INSERTED
                 for a in range(8):
                     vals[a] = q[base + a]
+                if peek is not None:
+                    if row < 0:
+                        vals[:] = v0
             elif variant == GROUND:
                 if new:
                     head[row] = -1
@@ -409,10 +420,14 @@ def _episodes(params, tables, rng, n_ep, out, trace) -> int:
                     for c in range(4):
                         q[row * 4 + c] = v0
                         flags[row * 4 + c] = 0
+                mark = peek is None  # a greedy lookup inserts, a peek changes nothing
                 if variant == LOOKAHEAD:
-                    _lookahead_values(row, v0, gp, gd, q, flags, counts, codes, vals, True)
+                    _lookahead_values(row, v0, gp, gd, q, flags, counts, codes, vals, mark)
                 else:
-                    _deictic_values(row, v0, pegs, disks, q, flags, counts, codes, vals, True)
+                    _deictic_values(row, v0, pegs, disks, q, flags, counts, codes, vals, mark)
+            if peek is not None:
+                peek[1][:] = vals
+                return 0
             # the decision and its entry (a ground entry is stored when first chosen)
             a, vmax = choose(vals, na, rng, epsilon)
             if variant == STANDARD:
@@ -457,30 +472,6 @@ def _episodes(params, tables, rng, n_ep, out, trace) -> int:
         out_upd[i] = counts[_UPDATED]
         out_ins[i] = imeta[0] * n_cells if variant == GROUND else counts[_INSERTED]
     return n_ep
-
-
-@njit(cache=True)
-def _peek(ip, pegs, disks, t, level, prefix, tables, kbuf, items, codes, vals) -> None:
-    """The current values of every action of a state into ``vals``, changing nothing."""
-    slots, keys, imeta, q, flags, head, nxt, act, counts = tables
-    variant = ip[_VARIANT]
-    hsa = variant == STANDARD or variant == LOOKAHEAD
-    gp, gd, gpd, ge = full_masks(pegs, disks, level, prefix, ip[_L]) if hsa else (0, 0, 0, 0)
-    if variant == GROUND:
-        _ground_key(pegs, disks, t, ip[_CELLS], ip[_BITS], items, kbuf)
-    else:
-        kbuf[0] = _key(variant, ip[_SENSOR], gp, gd, gpd, ge, level, 1 if held_peg(pegs) >= 0 else 0, t)
-    row = find(slots, keys, kbuf)
-    v0 = initial_value(t, ip[_TMAX])
-    if variant == STANDARD:
-        for a in range(8):
-            vals[a] = q[row * 8 + a] if row >= 0 else v0
-    elif variant == GROUND:
-        _ground_values(row, v0, q, head, nxt, act, codes, vals, vals.shape[0])
-    elif variant == LOOKAHEAD:
-        _lookahead_values(row, v0, gp, gd, q, flags, counts, codes, vals, False)
-    else:
-        _deictic_values(row, v0, pegs, disks, q, flags, counts, codes, vals, False)
 
 
 # ------------------------------------------------------------------------------------ Python face
@@ -567,11 +558,17 @@ class TabularLearner:
 
         Unseen entries read as the optimistic initial value.  ``level`` and ``prefix`` are
         ignored by deictic and ground."""
-        pegs, disks = np.asarray(pegs, np.int64), np.asarray(disks, np.int64)
-        na = 8 if self._hsa else self.config.grid.n_cells
-        codes, vals = np.empty(na, np.int64), np.empty(na, np.float64)
-        kbuf, items = np.empty(self._tables.keys.shape[1], np.int64), np.empty(2 * self.config.n + 1, np.int64)
-        _peek(self._params.ip, pegs, disks, int(t), int(level), int(prefix), self._tables, kbuf, items, codes, vals)
+        if not 0 <= t < self.config.grid.tmax:
+            raise ValueError(f"t must be in [0, {self.config.grid.tmax}): the overt stages of a tmax = "
+                             f"{self.config.grid.tmax} episode; got {t}")
+        n = self.config.n
+        state = np.concatenate([np.asarray(pegs, np.int64).reshape(n), np.asarray(disks, np.int64).reshape(n),
+                                np.array([t, level, prefix], np.int64)])
+        vals = np.empty(8 if self._hsa else self.config.grid.n_cells, np.float64)
+        out = (np.zeros(1, np.int16), np.zeros(1, np.int8), np.zeros(1, np.int64), np.zeros(1, np.int64))
+        d = self.decisions_per_episode
+        tr = (np.zeros((0, n), np.int64), np.zeros((0, n), np.int64), np.zeros((0, d), np.int64), np.zeros((0, d), np.int64))
+        _episodes(self._params, self._tables, self.rng, 1, out, tr, (state, vals))
         return vals
 
     @property

@@ -17,6 +17,23 @@ def test_render_writes_a_png(tmp_path, capsys):
     assert sorted(p.name for p in out.parent.iterdir()) == [".hsa-toolkit", "levels.png"]   # no temp file left
 
 
+@pytest.mark.parametrize("preset,world", [("L123", "WorldConfig"), ("bottles", "BottlesConfig")])
+def test_render_fields_lists_the_world_config_it_would_draw(preset, world, tmp_path, capsys, monkeypatch):
+    """--fields prints every field of the preset's world config, --set applied, and draws nothing."""
+    import dataclasses
+
+    from hsa_full.bottles.config import BottlesConfig
+    from hsa_full.config import WorldConfig
+    cls = {"WorldConfig": WorldConfig, "BottlesConfig": BottlesConfig}[world]
+    first = dataclasses.fields(cls)[0].name
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "--preset", preset, "--fields", "--set", f"{first}=1"]) == 0
+    lines = capsys.readouterr().out.splitlines()[1:]
+    assert [x.split(" = ")[0] for x in lines] == [f.name for f in dataclasses.fields(cls)]
+    assert lines[0].startswith(f"{first} = 1: ")
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("argv,msg", [
     (["render", "--image-px", "0"], "image size must be >= 1 pixel"),
     (["render", "--preset", "L4"], "unknown HSA preset"),

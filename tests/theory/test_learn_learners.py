@@ -222,7 +222,7 @@ def test_config_names():
 
 @pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: "-".join(kw.values()))
 def test_action_values_read_what_the_learning_kernel_chooses_from(kw):
-    """``action_values`` (the kernel ``_peek``) keys states and reads values as ``_episodes`` does: on a
+    """``action_values`` (``_episodes`` with ``peek``) keys states and reads values as learning does: on a
     trained table, every decision of a greedy episode takes a maximum of ``action_values`` at its state
     (within an episode no state's entries change before it is visited: each decision has its own t, level)."""
     import copy
@@ -247,3 +247,28 @@ def test_action_values_read_what_the_learning_kernel_chooses_from(kw):
             assert vals[tr.actions[0, k]] == vals.max()
             informative += int((vals < vals.max()).any())
     assert informative > 0   # not only ties: the values told the actions apart
+
+
+@pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: "-".join(kw.values()))
+def test_action_values_change_nothing(kw):
+    """Reading values goes through the learning kernel (``peek``) but leaves every table, counter and
+    the generator as they were, so a run with reads in between gives the same bits as one without."""
+    g = Grid(4, 2)
+    a, b = (TabularLearner(TabularConfig(**kw, m=g.m, n=g.n, episodes=300), seed=2) for _ in range(2))
+    a.run(), b.run()
+    rng = np.random.default_rng(0)
+    for _ in range(50):   # seen and unseen states alike
+        pegs, disks = rng.choice(g.n_cells, g.n, replace=False), rng.choice(g.n_cells, g.n, replace=False)
+        vals = a.action_values(pegs, disks, int(rng.integers(g.tmax)), int(rng.integers(1, g.L + 1)), 0)
+        assert vals.shape == (8 if kw["variant"] in ("standard", "lookahead") else g.n_cells,)
+    for x, y in zip(a._tables, b._tables):
+        np.testing.assert_array_equal(x, y)
+    la, lb = a.run(200), b.run(200)
+    np.testing.assert_array_equal(la.returns, lb.returns)
+    np.testing.assert_array_equal(la.entries_inserted, lb.entries_inserted)
+
+
+def test_action_values_refuse_a_stage_outside_the_episode():
+    lr = TabularLearner(TabularConfig(m=4, n=1, episodes=10), seed=0)
+    with pytest.raises(ValueError, match=r"t must be in \[0, 2\)"):
+        lr.action_values([0], [1], 2)
