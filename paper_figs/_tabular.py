@@ -7,6 +7,8 @@ from analysis.curves import final_performance, load_episodes, pooled
 from hsa_theory.grid import Grid
 from hsa_theory.solve import overt_values
 
+from . import exit_code
+
 
 def optimum(runs: Path, variant: str) -> int:
     """The exact optimum of pegs placed per episode on the runs' grid: ``V*`` at the start (empty hand,
@@ -69,14 +71,8 @@ def finish(fig, out: Path, stem: str, rows: list[dict], best: int) -> dict:
 def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     """The command line of a tabular figure script: ``RUNS [--out DIR]``; bad input -> one line, exit 2."""
     import argparse
-    import sys
     p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
     p.add_argument("runs", type=Path, help="results folder holding the realizations")
     p.add_argument("--out", type=Path, default=None, help="where to write the figure (default: RUNS)")
     a = p.parse_args(argv)
-    try:
-        make(a.runs, a.out or a.runs)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"{p.prog}: error: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs))

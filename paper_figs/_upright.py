@@ -8,7 +8,6 @@ the mean and sample std across realizations, then both averaged over segments.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +15,7 @@ import numpy as np
 from analysis.curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
 from analysis.results import read_json
 
+from . import exit_code
 from ._tabular import draw, save
 
 PAPER_HOURS = {"L123": 1.29, "L1": 2.55, "lookahead": 3.67}
@@ -90,9 +90,4 @@ def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
     a = p.parse_args(argv)
-    try:
-        make(a.runs, a.out or a.runs, a.preset, a.segment)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"{p.prog}: error: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment))

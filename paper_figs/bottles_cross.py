@@ -19,6 +19,7 @@ from pathlib import Path
 
 from analysis.results import write_json
 
+from . import exit_code
 from .bottles_curves import configurations
 
 TESTS = {"no clutter": [], "clutter": ["n_clutter=3"], "novel family": ["families=flask"]}
@@ -67,17 +68,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--scenes", type=int, default=500, help="greedy scenes per realization and test (default 500)")
     a = p.parse_args(argv)
-    try:
-        recs = cross(a.runs, a.preset, a.scenes)
-        if not recs:
-            raise ValueError(f"{a.runs}: no finished bottles realization to test")
-        path = write_json((a.out or a.runs) / "bottles_cross.json", recs)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"bottles_cross: error: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote {path}")
-    return 0
+    return exit_code(p.prog, lambda: _cross(a))
 
+
+def _cross(a) -> None:
+    recs = cross(a.runs, a.preset, a.scenes)
+    if not recs:
+        raise ValueError(f"{a.runs}: no finished bottles realization to test")
+    print(f"wrote {write_json((a.out or a.runs) / 'bottles_cross.json', recs)}")
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -9,7 +9,8 @@ the block start, band mean +- std).  Only finished realizations are drawn; unfin
 missing configurations are named.  Prints each finished realization's means over its greedy
 episodes (``episode >= greedy_from``), as the authors' script prints them.
 
-This module also reads the bottles runs for :mod:`paper_figs.bottles_table`.
+This module also reads the bottles runs for :mod:`paper_figs.bottles_table`, and any domain's runs with the
+columns ``grasped``, ``placed`` and ``return`` for :mod:`paper_figs.sixdof_curves` and :mod:`paper_figs.sixdof_table`.
 
 Run: ``python -m paper_figs.bottles_curves RUNS [--out DIR] [--preset cpu] [--segment 1000]`` where
 RUNS holds ``standard-bottles-cpu`` (``hsa train bottles``) and ``standard-bottles-n_clutter3-cpu``
@@ -29,6 +30,7 @@ import pandas as pd
 from analysis.curves import episode_stats, segment_stats
 from analysis.runner import FINISHED
 
+from . import exit_code
 from ._tabular import draw, save
 
 CONFIGURATIONS = (("no clutter", "standard-bottles-{preset}"), ("clutter", "standard-bottles-n_clutter3-{preset}"))
@@ -59,15 +61,17 @@ def read_episodes(path: Path) -> pd.DataFrame:
         raise ValueError(f"{path} is not a readable parquet file ({type(e).__name__})") from None
     lacking = [c for c in ("episode", *METRICS) if c not in frame.columns]
     if lacking:
-        raise ValueError(f"{path} lacks the column(s) {', '.join(lacking)}; is it a bottles run?")
+        raise ValueError(f"{path} lacks the column(s) {', '.join(lacking)}; is it a bottles or 6-DoF run?")
     return frame
 
 
-def _clutter(config: dict, path: Path) -> int:
-    """Clutter blocks per scene of a run's config (its ``world_settings`` applied to the world's defaults)."""
+def _clutter(config: dict, path: Path) -> int | None:
+    """Clutter blocks per scene of a run's config (its ``world_settings`` applied to the world's defaults);
+    None for a world without clutter blocks (6-DoF pick-place)."""
     from hsa_full.agents.config import TrainConfig
     try:
-        return int(TrainConfig.from_dict(config).world_config().n_clutter)
+        world = TrainConfig.from_dict(config).world_config()
+        return int(world.n_clutter) if hasattr(world, "n_clutter") else None
     except (TypeError, ValueError, AttributeError, KeyError) as e:
         raise ValueError(f"{path}: config is not a bottles run's ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
 
@@ -251,12 +255,7 @@ def cli(make, module: str, doc: str, argv: list[str] | None, segment: bool = Tru
         p.add_argument("--cross", type=Path, default=None, help="cross-test records (JSON list), optional")
     a = p.parse_args(argv)
     extra = {k: getattr(a, k) for k in ("segment", "cross") if hasattr(a, k)}
-    try:
-        make(a.runs, a.out or a.runs, a.preset, **extra)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"{p.prog}: error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, **extra))
 
 
 def main(argv: list[str] | None = None) -> int:

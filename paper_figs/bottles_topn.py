@@ -21,6 +21,8 @@ from pathlib import Path
 from analysis.bottles import PAPER_UR5, topn_study
 from analysis.results import markdown_table, write_figure, write_json, write_text
 
+from . import exit_code
+
 FILES = ("bottles_topn.md", "bottles_topn.json", "bottles_topn.png")
 RANK_LABELS = {"p": "ranked by p_L (the paper)", "q": "ranked by raw Q_l (the authors' code)"}
 
@@ -129,12 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ns", type=_ints, default=(1, 10, 50, 200), help="values of n (default 1,10,50,200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the scenes and of the planning failures (default 0)")
     a = p.parse_args(argv)
-    try:
-        make(a.run, a.out, a.episodes, a.ns, a.seed)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"{p.prog}: error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_code(p.prog, lambda: make(a.run, a.out, a.episodes, a.ns, a.seed))
 
 
 if __name__ == "__main__":

@@ -83,12 +83,17 @@ class SixdofConfig:
     rewards: str = "sparse"
     """``sparse`` (the paper's: 1 for a grasp, 1 for a place) or ``shaped`` (the earlier system's good / half
     conditions, rewards in 0, .25, .5, .75, 1): the world's :class:`~hsa_full.sixdof.success.Tolerances`."""
+    retry: bool = True
+    """After a failed grasp the next stage grasps again (true) or the episode ends (false: the UR5 tests' one
+    grasp and at most one place per episode, :mod:`paper_figs.sixdof_table`)."""
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {', '.join(TASKS)}; got {self.task!r}")
         if self.rewards not in ("sparse", "shaped"):
             raise ValueError(f"rewards must be sparse or shaped; got {self.rewards!r}")
+        if not isinstance(self.retry, bool):
+            raise ValueError(f"retry must be true or false; got {self.retry!r}")
         lo, hi = COUNT_RANGE[self.task]
         object.__setattr__(self, "n_min", lo if self.n_min is None else self.n_min)
         object.__setattr__(self, "n_max", hi if self.n_max is None else self.n_max)

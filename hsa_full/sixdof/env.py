@@ -61,7 +61,7 @@ class SixdofEnv(BatchEnv):
     ## Episode End
 
     ``terminated`` when the ``tmax``-th (2nd) overt stage is done (``episode_steps`` = 12 decisions); a failed
-    grasp leaves the hand empty and the second stage is another grasp (``retry=False``: the episode ends there).
+    grasp leaves the hand empty and the second stage is another grasp (``SixdofConfig(retry=False)``: the episode ends there).
     Never truncated.  Stepping a finished episode raises ``RuntimeError``.
 
     ## Arguments
@@ -70,7 +70,6 @@ class SixdofEnv(BatchEnv):
     * ``world``: a :class:`~hsa_full.sixdof.config.SixdofConfig` (task, counts, object set; default
       ``SixdofConfig()``, blocks from a set of 1000; ``set_size=20`` is quick).
     * ``tol``: the success tests' :class:`~hsa_full.sixdof.success.Tolerances` (default: sparse rewards).
-    * ``retry``: whether a failed grasp leaves the episode running (default ``True``).
     * ``render_mode``: ``None`` or ``"rgb_array"`` (the current sense image's three channels side by side).
 
     ``info``: ``n_actions``, ``action_mask``, ``focus`` (m), ``placed`` and ``stage`` (``"grasp"`` or
@@ -87,8 +86,8 @@ class SixdofEnv(BatchEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, levels: HSALevels | str = "sixdof", world: SixdofConfig | None = None,
-                 tol: Tolerances | None = None, retry: bool = True, render_mode: str | None = None):
-        self._setup(SixdofBatch(1, levels, world, tol, retry), render_mode)
+                 tol: Tolerances | None = None, render_mode: str | None = None):
+        self._setup(SixdofBatch(1, levels, world, tol), render_mode)
 
     def render(self):
         """``rgb_array``: the sense image's 3 channels side by side, grey (uint8, 60 x 180 x 3)."""

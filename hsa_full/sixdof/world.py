@@ -37,7 +37,7 @@ crop at the e.e. position in the current hand frame).  After the last level the 
   held iff its reward is positive; the object then follows the hand rigidly (``grip_rot``, ``grip_pos``),
   leaves the scene, and the scene is sensed again without it; the hand-contents image is the crop
   ``levels.hand_crop`` of the held object's sensed points at the grasp pose (hand frame).  A failed grasp
-  changes nothing: the next stage is another grasp (``retry=True``, default) or the episode ends.
+  changes nothing: the next stage is another grasp (``SixdofConfig.retry``, default) or the episode ends.
 * **place** (holding): :func:`hsa_full.sixdof.success.place_test` with the held object at
   :func:`~hsa_full.sixdof.success.held_pose`; on success (every good condition) the object stays there,
   else it is removed from the scene; the hand is empty either way.
@@ -84,15 +84,15 @@ class SixdofBatch(BatchBase):
     ``levels``: a preset name (default ``"sixdof"``) or :class:`~hsa_full.levels.HSALevels` (standard HSA; every
     orientation level chooses angles in both stages); ``world``: a :class:`~hsa_full.sixdof.config.SixdofConfig`
     (task, objects, ``tmax``, ``rewards``); ``tol``: the success tests' :class:`~hsa_full.sixdof.success.Tolerances`
-    (default: the defaults with the config's ``rewards``);
-    ``retry``: whether a failed grasp leaves the episode running (the next stage grasps again).
+    (default: the defaults with the config's ``rewards``).  Whether a failed grasp leaves the episode running
+    is the config's ``retry``.
     """
 
     channels = ((0, 1, 2), (0, 1, 2, 3, 4, 5))
     """Image channels of the grasp (hand empty) and place (holding) networks' inputs."""
 
     def __init__(self, n_scenes: int, levels: HSALevels | str = "sixdof", world: SixdofConfig | None = None,
-                 tol: Tolerances | None = None, retry: bool = True):
+                 tol: Tolerances | None = None):
         if isinstance(n_scenes, bool) or not isinstance(n_scenes, (int, np.integer)) or n_scenes < 1:
             raise ValueError(f"number of scenes must be an integer >= 1, got {n_scenes!r}")
         if not isinstance(levels, (str, HSALevels)):
@@ -109,7 +109,6 @@ class SixdofBatch(BatchBase):
         self.tol = Tolerances(rewards=self.world.rewards) if tol is None else tol
         if not isinstance(self.tol, Tolerances):
             raise ValueError(f"tol must be a Tolerances, got {type(self.tol).__name__}")
-        self.retry = bool(retry)
         self.task = task_objects(self.world)
         self.objects = self.task.objects
         B, P = int(n_scenes), self.levels.image_px
@@ -242,7 +241,7 @@ class SixdofBatch(BatchBase):
             else:
                 self.rewards[b] = self.place(int(b), R, c)
             self.t[b] += 1
-            if grasping and self.held[b] < 0 and not self.retry:
+            if grasping and self.held[b] < 0 and not self.world.retry:
                 self.t[b] = self.world.tmax                       # a failed grasp ends the episode
             self.level[b] = 0
             self.focus[b] = self.centre

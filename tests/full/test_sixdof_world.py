@@ -124,7 +124,7 @@ def test_held_object_follows_the_hand():
 
 def test_failed_grasp_retry_or_end():
     for retry, t_after in ((True, 1), (False, 2)):
-        w = SixdofBatch(1, world=_cfg(), retry=retry)
+        w = SixdofBatch(1, world=_cfg().with_settings([f"retry={str(retry).lower()}"]))
         w.reset(np.random.default_rng(0))
         for lv in range(6):
             r = w.step(np.array([0]))                               # a corner of the workspace: nothing to hold

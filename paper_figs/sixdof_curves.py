@@ -1,0 +1,113 @@
+"""Learning curves of 6-DoF pick-place (the paper shows none: its results are the UR5's, Table pickPlace).
+
+One panel per task (blocks on blocks, mugs upright, bottles on coasters): objects grasped (blue) and
+placed (red) per episode, and a fourth panel with the return of each task, drawn as the bottles curves
+are (per episode the mean and sample std across finished realizations, then both averaged over
+``--segment``-episode blocks).  ``grasped`` counts grasps that held the object: with the earlier
+system's shaped rewards (our cpu runs, ``--rewards shaped``) any partial credit holds it, as in that
+system; ``placed`` counts places that met every condition.  The greedy-phase means are printed.
+
+Run: ``python -m paper_figs.sixdof_curves RUNS [--out DIR] [--preset cpu] [--segment 1000] [--rewards shaped]``
+where RUNS holds the folders of ``hsa train sixdof --task <task> --preset PRESET --set world.rewards=shaped``
+(e.g. ``standard-sixdof-rewardsshaped-taskmugs-cpu``), one per task, found by their configs.  Writes ``sixdof_curves.png`` and ``.pdf``.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import exit_code
+from .bottles_curves import _panel, configuration, greedy_lines, read_json, status
+from ._tabular import save
+
+TASKS = ("blocks", "mugs", "bottles")
+REWARDS = ("sparse", "shaped")
+
+
+def variants(runs: Path, preset: str = "cpu", rewards: str = "shaped") -> dict[str, str]:
+    """The results folder of each task in ``runs``: a folder ``...-PRESET`` of ``hsa train sixdof`` whose first
+    realization's config trains that task with ``rewards`` (``ValueError`` when two folders qualify)."""
+    from hsa_full.agents.config import TrainConfig
+    if rewards not in REWARDS:
+        raise ValueError(f"--rewards must be one of {', '.join(REWARDS)}, got {rewards!r}")
+    found: dict[str, str] = {}
+    for d in sorted(p for p in Path(runs).iterdir() if p.is_dir() and p.name.endswith(f"-{preset}")) \
+            if Path(runs).is_dir() else []:
+        first = next((r / "task.json" for r in sorted(d.iterdir()) if (r / "task.json").exists()), None)
+        if first is None:
+            continue
+        config = read_json(first)["config"]
+        if config.get("domain") != "sixdof":
+            continue
+        try:
+            world = TrainConfig.from_dict(config).world_config()
+        except (TypeError, ValueError, KeyError) as e:
+            raise ValueError(f"{first}: config is not a 6-DoF run's ({e})") from None
+        if world.rewards != rewards:
+            continue
+        if world.task in found:
+            raise ValueError(f"{runs}: two {preset} folders train {world.task} with {rewards} rewards: "
+                             f"{found[world.task]} and {d.name}; give a folder holding one")
+        found[world.task] = d.name
+    return found
+
+
+def configurations(runs: Path, preset: str = "cpu", rewards: str = "shaped") -> list[dict]:
+    """Every task's realizations in ``runs`` (:func:`paper_figs.bottles_curves.configuration`)."""
+    found, out = variants(runs, preset, rewards), []
+    for task in TASKS:
+        if task in found:
+            out.append(configuration(runs, task, found[task]))
+        else:
+            out.append({"configuration": task, "variant": None, "runs": [], "episodes": {},
+                        "missing": f"no {preset} run of {task} with {rewards} rewards in {runs}"})
+    return out
+
+
+def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, rewards: str = "shaped") -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    if segment < 1:
+        raise ValueError(f"--segment must be >= 1, got {segment}")
+    cfgs = configurations(runs, preset, rewards)
+    if all(c["missing"] for c in cfgs):
+        raise FileNotFoundError(f"no finished 6-DoF realization in {runs} ({'; '.join(c['missing'] for c in cfgs)})")
+    fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
+    notes = []
+    for ax, c in zip(axes, cfgs):
+        notes += _panel(ax, [(c, "grasped", "grasped", "tab:blue"), (c, "placed", "placed", "tab:red")], segment,
+                        "objects per episode", (0, 1), f"{c['configuration']}: grasped (blue), placed (red)\n"
+                        f"{c['variant']}: {status(c)}")
+    colors = dict(zip(TASKS, ("tab:blue", "tab:orange", "tab:green")))
+    notes += _panel(axes[3], [(c, "return", c["configuration"], colors[c["configuration"]]) for c in cfgs], segment,
+                    f"return ({rewards} rewards)", (0, 2), "return (sum of rewards) per task")
+    fig.suptitle(f"6-DoF pick-place, {preset} preset, {rewards} rewards: mean +- std across finished realizations, "
+                 f"{segment:,}-episode blocks", fontsize=9)
+    fig.tight_layout()
+    files = save(fig, out, "sixdof_curves")
+    plt.close(fig)
+    lines = [f"6-DoF pick-place, mean +- std across finished realizations, {segment:,}-episode blocks"]
+    for c in cfgs:
+        lines.append(f"  {c['configuration']} ({c['variant']}): {status(c) if c['runs'] else c['missing']}")
+        lines += greedy_lines(c)
+    lines += [f"  {n}" for n in notes]
+    print("\n".join(lines))
+    return {"configurations": [{k: v for k, v in c.items() if k != "episodes"} for c in cfgs], "segment": segment,
+            "files": files}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_figs.sixdof_curves", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path, help="results folder of hsa train sixdof")
+    p.add_argument("--out", type=Path, default=None, help="where to write the files (default: RUNS)")
+    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
+    p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
+    p.add_argument("--rewards", default="shaped", help="rewards the runs trained with: sparse or shaped (default shaped)")
+    a = p.parse_args(argv)
+    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment, a.rewards))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
