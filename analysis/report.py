@@ -869,6 +869,52 @@ def bottles_topn(ctx: Context) -> Ours:
 
 
 # ---- what this project cannot reproduce
+def _sixdof(ctx: Context) -> dict:
+    from paper_figs.sixdof_curves import configurations
+    runs = ctx.runs("sixdof")
+    return ctx.memo(("sixdof", str(runs)), lambda: {c["configuration"]: c for c in configurations(runs, "cpu")}
+                    if runs.is_dir() else {})
+
+
+@source
+def sixdof_hours(ctx: Context) -> Ours:
+    import numpy as np
+
+    from paper_figs.bottles_curves import finished
+    runs = ctx.runs("sixdof")
+    done = {t: finished(c) for t, c in _sixdof(ctx).items()}
+    walls = [r["wall_s"] for rs in done.values() for r in rs if r["wall_s"] is not None]
+    cmd = f"python -m paper_figs.sixdof_table table {ctx.rel(runs)}"
+    if not walls:
+        raise Missing(f"no finished 6-DoF realization in {ctx.rel(runs)}/ yet", "hsa train sixdof --preset cpu "
+                      f"--set world.rewards=shaped --task blocks|mugs|bottles ... (records copied to {ctx.rel(runs)})")
+    cfgs = _sixdof(ctx)
+    folders = [runs / cfgs[t]["variant"] / r["run"] for t, rs in done.items() for r in rs]
+    h = float(np.mean(walls)) / 3600
+    per = ", ".join(f"{t} {len(rs)}" for t, rs in done.items() if rs)
+    return Ours(h, f"{h:.2f} h", cmd, _files(ctx, folders),
+                f"{len(walls)} cpu-preset realizations ({per}) of 20,000 episodes, against the earlier system's "
+                f"400,000-500,000; 2 CPU cores, one torch thread each")
+
+
+@source
+def sixdof_success(ctx: Context, measure: str, products: list | None = None) -> Ours:
+    """Our simulated counterpart of a UR5 number (``paper_figs.sixdof_table``: greedy, held-out objects, one grasp
+    and at most one place per episode), per task; without evaluation records, the robot row alone."""
+    from paper_figs.sixdof_table import TASKS, rates, read_eval
+    path = ctx.runs("sixdof") / "sixdof_eval.json"
+    if not path.exists():
+        return robot(ctx, products)
+    recs = [r for r in read_eval(path) if r["tested"] == "held-out objects"]
+    per = {t: rates([r for r in recs if r["task"] == t]) for t in TASKS}
+    vals = [per[t][measure]["mean"] if isinstance(per[t][measure], dict) else per[t][measure] for t in TASKS]
+    text = " / ".join("-" if v is None else f"{v:.2f}" if isinstance(v, float) else str(v) for v in vals)
+    n = ", ".join(f"{t} {per[t]['realizations']}" for t in TASKS)
+    return Ours(vals, text, f"python -m paper_figs.sixdof_table table {ctx.rel(ctx.runs('sixdof'))} --eval "
+                f"{ctx.rel(path)}", [ctx.rel(path)],
+                f"simulated: greedy play on held-out objects by the UR5 rules, blocks / mugs / bottles; realizations {n}")
+
+
 @source
 def absent(ctx: Context, what: str) -> Ours:
     raise NotHere(f"this project lacks {what}")

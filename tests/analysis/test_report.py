@@ -16,7 +16,7 @@ import pytest
 
 from analysis import report as R
 
-RECORD_PREFIXES = ("tabular_", "upright_", "bottles_")
+RECORD_PREFIXES = ("tabular_", "upright_", "bottles_", "sixdof_hours", "sixdof_success")
 """Sources that read run records (every other source calls an exact tool, or says it cannot)."""
 
 
@@ -79,8 +79,14 @@ def test_reproduced_rows_name_their_records_or_tools(rep):
 
 def test_robot_rows_are_not_reproducible_and_bottles_rows_wait_for_runs(rep):
     rows = {r["id"]: r for r in rep["rows"]}
-    for k in ("ur5-attempts", "ur5-success", "pp-task", "time-6dof", "bot-3dnet"):
+    for k in ("ur5-attempts", "ur5-success", "bot-3dnet"):
         assert rows[k]["status"] == "not reproducible here" and rows[k]["ours_text"] == "-"
+    # the UR5's 6-DoF rows: not reproducible, with our simulated counterpart beside them once it is evaluated
+    assert rows["pp-task"]["status"] == "not reproducible here"
+    if not (R.DATA / "sixdof" / "sixdof_eval.json").exists():
+        assert rows["pp-task"]["ours_text"] == "-"
+    if not (R.DATA / "sixdof").exists():
+        assert rows["time-6dof"]["status"] == "no run yet"
     assert "58.8" in rows["ur5-success"]["reason"]   # 0.98 x 60, from the paper's own numbers
     if not (R.DATA / "bottles").exists():
         for k in ("time-bottles", "bot-realizations", "bot-cross-no-clutter", "bot-cross-clutter", "bot-topn-p"):
@@ -220,3 +226,22 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
     assert rows["bot-below-upright"]["ours"] is True               # 3.6 vs 3.87
     assert rows["time-bottles"]["ours"] == pytest.approx(2.1) and rows["time-bottles"]["status"] == "not reproducible here"
     assert rows["bot-topn-p"]["status"] == "no run yet"
+
+
+def test_sixdof_rows_read_the_evaluation_records(tmp_path):
+    """pp-* rows show our simulated rates per task from sixdof_eval.json (held-out objects only), still marked
+    not reproducible: the paper's are a robot's."""
+    recs = [{"task": "blocks", "tested": "held-out objects", "realization": r, "grasp_attempts": 100, "grasps": g,
+             "place_attempts": g, "places": p} for r, g, p in ((0, 20, 5), (1, 40, 15))]
+    recs.append({"task": "blocks", "tested": "training objects", "realization": 0, "grasp_attempts": 100,
+                 "grasps": 90, "place_attempts": 90, "places": 90})
+    (tmp_path / "sixdof").mkdir()
+    (tmp_path / "sixdof" / "sixdof_eval.json").write_text(json.dumps(recs))
+    claims = [c for c in R.load_claims() if c["id"].startswith("pp-")]
+    ctx = R.Context(tmp_path, claims)
+    rows = {c["id"]: R.judge(c, ctx) for c in claims}
+    assert rows["pp-grasp"]["ours"][0] == pytest.approx(0.3) and rows["pp-grasp"]["ours_text"] == "0.30 / - / -"
+    assert rows["pp-task"]["ours"][0] == pytest.approx(0.1) and rows["pp-grasps"]["ours"] == [200, 0, 0]
+    assert rows["pp-places"]["ours"] == [60, 0, 0]
+    assert all(r["status"] == "not reproducible here" and "held-out" in r["reason"] for r in rows.values()
+               if r["id"] != "pp-setup")
