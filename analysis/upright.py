@@ -30,6 +30,7 @@ Files of a realization folder:
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import io
 import json
@@ -254,7 +255,8 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
 
     Uses the checkpoint while the run is going (so progress can be judged mid-run on the same
     scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
-    Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.
+    Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.  A world that
+    counts its success tests (6-DoF: ``SixdofBatch.tally``) adds those counts as ``tally``.
 
     >>> import tempfile, pathlib
     >>> from hsa_full.agents.config import preset
@@ -282,6 +284,7 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
             "greedy_return_mean": float(ret.mean()), "greedy_return_std": float(ret.std(ddof=1)) if ret.size > 1 else 0.0,
             "placed_mean": float(np.concatenate(placed).mean()),
             **({"grasped_mean": float(np.concatenate(grasped).mean())} if grasped else {}),
+            **({"tally": copy.deepcopy(tr.world.tally)} if hasattr(tr.world, "tally") else {}),
             "world_settings": list(cfg.world_settings)}
 
 

@@ -63,10 +63,10 @@ def held_out(task: str) -> list[str]:
     return [f"families={','.join(rest)}"] if rest else ["set_seed=1"]
 
 
-def test_settings(task: str, world_settings: list[str]) -> dict[str, list[str]]:
+def worlds_tested(task: str, world_settings: list[str]) -> dict[str, list[str]]:
     """The world settings of each test for a run of ``task`` trained with ``world_settings``.
 
-    >>> test_settings("bottles", ["rewards=shaped", "task=bottles"])["held-out objects"]
+    >>> worlds_tested("bottles", ["rewards=shaped", "task=bottles"])["held-out objects"]
     ['task=bottles', 'rewards=sparse', 'retry=false', 'families=flask']
     """
     base = [s for s in world_settings if not s.startswith(_REPLACED)]
@@ -86,13 +86,19 @@ def evaluate_runs(runs: Path, preset: str = "cpu", rewards: str = "shaped", scen
         for r in finished(cfg):
             folder = Path(runs) / cfg["variant"] / r["run"]
             trained = list(read_json(folder / "task.json")["config"]["world_settings"])
-            for tested, ws in test_settings(task, trained).items():
+            for tested, ws in worlds_tested(task, trained).items():
                 e = evaluate(folder, scenes=scenes, seed=seed, world_settings=ws)
                 n = int(e["scenes"])
                 grasps = int(round(e["grasped_mean"] * n))
                 placed = int(round(e["placed_mean"] * n))
+                tally = e["tally"]
+                if (tally["grasp"]["attempts"], tally["grasp"]["held"], tally["place"]["attempts"],
+                        tally["place"]["placed"]) != (n, grasps, grasps, placed):
+                    raise ValueError(f"{folder}: the world's test counts {tally} disagree with the episode records "
+                                     f"({n} episodes, {grasps} grasps, {placed} places)")
                 recs.append({"task": task, "tested": tested, "realization": r["realization"], "episodes": n,
                              "grasp_attempts": n, "grasps": grasps, "place_attempts": grasps, "places": placed,
+                             "grasp_tally": tally["grasp"], "place_tally": tally["place"],
                              "trained_episodes": int(e["trained_episodes"]), "world_settings": ws, "seed": seed,
                              "folder": str(folder)})
                 print(f"{task} {r['run']} {tested}: grasps {grasps}/{n}, places {placed}/{grasps}")
@@ -129,6 +135,34 @@ def rates(recs: list[dict]) -> dict:
     out.update(realizations=len(recs), n_grasps=sum(r["grasp_attempts"] for r in recs),
                n_places=sum(r["place_attempts"] for r in recs))
     return out
+
+
+def failures(recs: list[dict]) -> dict:
+    """Pooled test counts (``SixdofBatch.tally``) of some records, and a sentence on why grasps and places failed.
+
+    >>> r = {"grasp_tally": {"attempts": 10, "held": 2, "no_target": 6, "approach_failed": 1, "antipodal_failed": 2,
+    ...      "collision_failed": 1}, "place_tally": {"attempts": 2, "placed": 1, "orientation_failed": 0,
+    ...      "position_failed": 1, "collision_failed": 0}}
+    >>> print(failures([r])["text"])
+    grasps held 2 of 10; no single object between the fingers 6, antipodal failed 2, collision 1, approach 1; placed 1 of 2; position failed 1
+    """
+    tallies = [r for r in recs if "grasp_tally" in r and "place_tally" in r]
+    pooled = {k: {} for k in ("grasp", "place")}
+    for r in tallies:
+        for k in pooled:
+            for name, v in r[f"{k}_tally"].items():
+                pooled[k][name] = pooled[k].get(name, 0) + int(v)
+    g, p = pooled["grasp"], pooled["place"]
+    if not g:
+        return {**pooled, "text": ""}
+    causes = [("no single object between the fingers", g["no_target"]), ("antipodal failed", g["antipodal_failed"]),
+              ("collision", g["collision_failed"]), ("approach", g["approach_failed"])]
+    text = f"grasps held {g['held']} of {g['attempts']}; " + ", ".join(f"{k} {v}" for k, v in causes if v)
+    if p.get("attempts"):
+        pc = [("orientation failed", p["orientation_failed"]), ("position failed", p["position_failed"]),
+              ("collision", p["collision_failed"])]
+        text += f"; placed {p['placed']} of {p['attempts']}" + "".join(f"; {k} {v}" for k, v in pc if v)
+    return {**pooled, "text": text}
 
 
 def _pm(s: dict) -> str:
@@ -182,6 +216,11 @@ def table(runs: Path, out: Path, preset: str = "cpu", rewards: str = "shaped", e
              markdown_table(rows, columns), ""]
     for task in TASKS:
         lines.append(f"- {task}: {result['tasks'][task]['status']}")
+        for tested in TESTS:
+            why = failures([r for r in recs if r["task"] == task and r["tested"] == tested])
+            result["tasks"][task]["tests"][tested]["failures"] = why
+            if why["text"]:
+                lines.append(f"  - {tested}: {why['text']}")
     if not recs:
         lines.append("- no evaluation records given (--eval): the success rates wait for `evaluate`")
     text = "\n".join(lines) + "\n"

@@ -78,6 +78,12 @@ def pose(R, c) -> np.ndarray:
     return T
 
 
+GRASP_TALLY = ("attempts", "held", "no_target", "approach_failed", "antipodal_failed", "collision_failed")
+"""What :attr:`SixdofBatch.tally` counts of the grasp tests (the last three: the good conditions, in order)."""
+PLACE_TALLY = ("attempts", "placed", "orientation_failed", "position_failed", "collision_failed")
+"""What it counts of the place tests."""
+
+
 class SixdofBatch(BatchBase):
     """``B`` scenes of 6-DoF pick-place under HSA constraints, stepped together (module doc).
 
@@ -122,6 +128,10 @@ class SixdofBatch(BatchBase):
         self.grasped = np.zeros(B, np.int64)
         self.placed_count = np.zeros(B, np.int64)
         self.clouds: list = [None] * B
+        self.tally = {"grasp": dict.fromkeys(GRASP_TALLY, 0), "place": dict.fromkeys(PLACE_TALLY, 0)}
+        """Counts over every grasp and place test since the world was made: attempts, successes (``held``:
+        the object was taken; ``placed``: every condition held) and each good condition that failed
+        (``no_target``: no single graspable object in the closing region, so nothing else was tested)."""
         """Per scene, the two-view :class:`~hsa_full.sixdof.camera.Cloud` of what the scene holds now."""
         self._geom: list = [None] * B
         L = self.levels.L
@@ -287,6 +297,14 @@ class SixdofBatch(BatchBase):
     def grasp(self, b: int, R: np.ndarray, c: np.ndarray) -> float:
         """Move-effect of a grasp in scene ``b`` at hand pose ``(R, c)``; returns the reward (module doc)."""
         out = grasp_test(self.objects, self.geometry(b), R, c, self.tol)
+        n = self.tally["grasp"]
+        n["attempts"] += 1
+        if out.target < 0:
+            n["no_target"] += 1
+        else:
+            for name, ok in zip(GRASP_TALLY[3:], out.good):
+                n[name] += not ok
+        n["held"] += out.grip is not None
         if out.grip is None:
             return float(out.reward)
         k = out.slot
@@ -305,6 +323,11 @@ class SixdofBatch(BatchBase):
         """Move-effect of a place in scene ``b`` at hand pose ``(R, c)``; returns the reward (module doc)."""
         g = self.grip(b)
         out = place_test(self.objects, self.geometry(b), g, R, c, self.tol)
+        n = self.tally["place"]
+        n["attempts"] += 1
+        n["placed"] += all(out.good)
+        for name, ok in zip(PLACE_TALLY[2:], out.good):
+            n[name] += not ok
         self.held[b] = -1
         self.images[b, 3:] = 0.0
         if all(out.good):

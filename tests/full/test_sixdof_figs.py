@@ -103,12 +103,12 @@ def test_bad_evaluation_records_are_one_line_exit_2(bad, msg, runs, tmp_path, ca
 def test_the_tests_play_by_the_ur5_rules_on_held_out_objects():
     for task, family in (("mugs", ("barrel",)), ("bottles", ("flask",))):
         trained = ["rewards=shaped", f"task={task}"]
-        for tested, ws in sixdof_table.test_settings(task, trained).items():
+        for tested, ws in sixdof_table.worlds_tested(task, trained).items():
             world = TrainConfig.from_dict({**preset("cpu", domain="sixdof").to_dict(), "world_settings": ws}).world_config()
             assert world.task == task and world.rewards == "sparse" and world.retry is False
             held = world.families if world.families else ()
             assert (tested == "held-out objects") == (tuple(held) == family)
-    blocks = sixdof_table.test_settings("blocks", ["task=blocks"])
+    blocks = sixdof_table.worlds_tested("blocks", ["task=blocks"])
     assert blocks["held-out objects"][-1] == "set_seed=1" and not any("set_seed" in s for s in blocks["training objects"])
 
 
@@ -125,6 +125,8 @@ def test_one_tiny_realization_through_the_greedy_tests(tmp_path):
     assert [(r["task"], r["tested"]) for r in recs] == [("mugs", "training objects"), ("mugs", "held-out objects")]
     assert all(r["grasp_attempts"] == cfg.n_scenes and r["place_attempts"] == r["grasps"] for r in recs)
     assert "families=barrel" in recs[1]["world_settings"] and "set_size=12" in recs[1]["world_settings"]
+    assert all(r["grasp_tally"]["attempts"] == cfg.n_scenes and r["place_tally"]["attempts"] == r["grasps"]
+               for r in recs)
     write_json(tmp_path / "ev.json", recs)
     res = sixdof_table.table(runs, tmp_path, preset="tiny", evals=tmp_path / "ev.json")
     assert res["tasks"]["mugs"]["tests"]["held-out objects"]["n_grasps"] == cfg.n_scenes

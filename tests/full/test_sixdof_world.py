@@ -38,6 +38,26 @@ def test_expert_reaches_the_rewards(task):
     assert (w.placed() == (ret >= 2)).all()
 
 
+def test_the_tally_counts_every_test_and_what_failed():
+    """The expert's grasps hold and its places succeed; random grasps mostly find nothing between the fingers.
+    Over both, the tally agrees with the per-episode counts."""
+    w = SixdofBatch(3, world=_cfg("mugs"))
+    w.reset(np.random.default_rng(7))
+    ex = Expert(w)
+    _play(w, ex.actions)
+    g, p = w.tally["grasp"], w.tally["place"]
+    assert g["held"] == w.grasped.sum() >= 2 and p["attempts"] == g["held"] and p["placed"] == w.placed().sum()
+    assert g["attempts"] >= 3 and g["no_target"] + g["antipodal_failed"] + g["collision_failed"] >= g["attempts"] - g["held"]
+    before = {k: dict(v) for k, v in w.tally.items()}
+    w.reset(np.random.default_rng(1))
+    rng = np.random.default_rng(2)
+    _play(w, lambda: rng.integers(0, 216, w.n_scenes))
+    g = w.tally["grasp"]
+    new = {k: g[k] - before["grasp"][k] for k in g}
+    assert new["attempts"] >= 3 and new["no_target"] >= new["attempts"] // 2 and new["held"] <= 1
+    assert w.tally["place"]["attempts"] == g["held"]
+
+
 def test_random_policy_scores_low():
     w = SixdofBatch(6, world=_cfg())
     w.reset(np.random.default_rng(1))
