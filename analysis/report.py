@@ -893,7 +893,7 @@ def sixdof_hours(ctx: Context) -> Ours:
     h = float(np.mean(walls)) / 3600
     per = ", ".join(f"{t} {len(rs)}" for t, rs in done.items() if rs)
     return Ours(h, f"{h:.2f} h", cmd, _files(ctx, folders),
-                f"{len(walls)} cpu-preset realizations ({per}) of 20,000 episodes, against the earlier system's "
+                f"{len(walls)} cpu-preset realization(s) ({per}) of 20,000 episodes, against the earlier system's "
                 f"400,000-500,000; 2 CPU cores, one torch thread each")
 
 

@@ -22,6 +22,7 @@ import argparse
 import json
 import re
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -211,7 +212,8 @@ def _panel(ax, cfgs: list[tuple[dict, str, str, str]], segment: int, ylabel: str
     if end:
         ax.legend(loc="upper left", fontsize=7)
     if notes:
-        ax.text(0.5, 0.5, "\n".join(notes), transform=ax.transAxes, ha="center", va="center", fontsize=7, wrap=True)
+        ax.text(0.5, 0.5, "\n".join(textwrap.fill(n, 48) for n in notes), transform=ax.transAxes, ha="center",
+                va="center", fontsize=7)
     return notes
 
 

@@ -61,7 +61,7 @@ def configurations(runs: Path, preset: str = "cpu", rewards: str = "shaped") -> 
             out.append(configuration(runs, task, found[task]))
         else:
             out.append({"configuration": task, "variant": None, "runs": [], "episodes": {},
-                        "missing": f"no {preset} run of {task} with {rewards} rewards in {runs}"})
+                        "missing": f"no {preset} run with {rewards} rewards in {runs}"})
     return out
 
 
@@ -79,7 +79,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, reward
     for ax, c in zip(axes, cfgs):
         notes += _panel(ax, [(c, "grasped", "grasped", "tab:blue"), (c, "placed", "placed", "tab:red")], segment,
                         "objects per episode", (0, 1), f"{c['configuration']}: grasped (blue), placed (red)\n"
-                        f"{c['variant']}: {status(c)}")
+                        + (f"{c['variant']}: {status(c)}" if c["variant"] else "no run yet"))
     colors = dict(zip(TASKS, ("tab:blue", "tab:orange", "tab:green")))
     notes += _panel(axes[3], [(c, "return", c["configuration"], colors[c["configuration"]]) for c in cfgs], segment,
                     f"return ({rewards} rewards)", (0, 2), "return (sum of rewards) per task")

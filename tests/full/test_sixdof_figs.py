@@ -61,7 +61,7 @@ def test_curves_draw_every_task_and_name_what_is_missing(runs, tmp_path, capsys)
     g = ep[ep["episode"] >= GREEDY]
     assert f"r0001: greedy episodes 1,800-1,999 (200): grasped {g['grasped'].mean():.3f}" in out
     assert "mugs (standard-sixdof-rewardsshaped-taskmugs-cpu): 1 finished (r0000); unfinished: r0001" in out
-    assert "no cpu run of bottles with shaped rewards" in out
+    assert "bottles (None): no cpu run with shaped rewards" in out
 
 
 def _rec(task, tested, r, attempts, grasps, places):
