@@ -149,6 +149,12 @@ def paper_examples() -> list[dict]:
                   f"evaluations are samples per level {', '.join(str(list(h)) for h in hits)}; "
                   "the uniform rule gives 708")
     ex.append(r)
+    reach = (0.36, 0.36, 0.24)   # the sixdof preset's level-1 reach (hsa levels --preset sixdof)
+    r = design(workspace=list(reach), precision=[w / 216 for w in reach], samples=[6], orientations=[120, 60, 120])
+    r.update(name="6-DoF pick-place, preset sixdof: 3 position levels of 6^3, then 120, 60, 120 angles (3 degrees)",
+             paper="L = 6, 3 for position and 1 per Euler angle; no count given",
+             note="the same 948 outputs and flat count as hsa levels --preset sixdof")
+    ex.append(r)
     return ex
 
 

@@ -43,3 +43,12 @@ def test_bad_parameters(kw, msg):
     args = {"workspace": [0.36] * 3, "precision": [0.005625], "samples": [4]} | kw
     with pytest.raises(ValueError, match=msg):
         design(**args)
+
+
+def test_the_sixdof_example_counts_what_the_preset_evaluates():
+    from hsa_full.levels import level_preset
+    r = next(x for x in paper_examples() if x["name"].startswith("6-DoF"))
+    lv = level_preset("sixdof")
+    assert r["hsa_actions_per_decision"] == lv.outputs_per_decision == 948
+    assert r["flat_actions"] == r["leaf_actions"] == lv.leaf_actions
+    assert np.allclose([p["d_m"] for p in r["position_levels"]], [x.d for x in lv.levels])
