@@ -61,7 +61,8 @@ class BatchEnv(gym.Env):
     def _info(self) -> dict:
         b, n = self.batch, self.n_actions
         mask = np.zeros(self.action_space.n, np.int8)
-        mask[:n] = 1
+        allowed = b.action_mask()
+        mask[:n] = 1 if allowed is None else allowed[0, :n]
         return {"n_actions": n, "action_mask": mask, "focus": b.focus[0].copy(), "placed": int(b.placed()[0]),
                 "stage": "place" if b.held[0] >= 0 else "grasp"}
 

@@ -104,6 +104,11 @@ class BatchBase:
     def n_scenes(self) -> int:
         return self.held.shape[0]
 
+    def action_mask(self) -> np.ndarray | None:
+        """``(B, n)`` bool: the actions each scene may take at the current decision, or None when every action
+        that :meth:`n_actions` counts is allowed (every domain but an option of 6-DoF pick-place)."""
+        return None
+
     @property
     def holding(self) -> np.ndarray:
         """E.e. status per scene (bool)."""

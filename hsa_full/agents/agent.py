@@ -353,11 +353,14 @@ class StandardAgent(Agent):
         level = int(world.level[0])
         hold = world.holding.astype(np.int64)
         actions = random_actions.astype(np.int64, copy=True)
+        mask = world.action_mask()
         t0 = time.perf_counter()
         for h in (GRASP, PLACE):
             rows = np.flatnonzero(~explore & (hold == h))
             if rows.size:
                 q = self.q_values(level, h, self.observations(world.images, rows, h))
+                if mask is not None:
+                    q = np.where(mask[rows], q.reshape(rows.size, -1), -np.inf)
                 actions[rows] = q.argmax(axis=1)
         timers.add("act", t0)
         return actions, world.images

@@ -109,6 +109,11 @@ class Trainer:
                 counts = w.n_actions(lv)
                 random_actions = (rng.integers(0, counts[0], B) if counts[0] == counts[1]
                                   else rng.integers(0, np.array(counts)[hold]))
+                mask = w.action_mask()
+                if mask is not None:   # uniform over the allowed actions instead
+                    pick = rng.random(mask.shape)
+                    pick[~mask] = -1.0
+                    random_actions = pick.argmax(axis=1)
                 explore = u < eps[lv, hold]
                 actions, obs = ag.decide(w, explore, random_actions, tm)
                 t0 = time.perf_counter()

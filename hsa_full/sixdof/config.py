@@ -83,6 +83,11 @@ class SixdofConfig:
     rewards: str = "sparse"
     """``sparse`` (the paper's: 1 for a grasp, 1 for a place) or ``shaped`` (the earlier system's good / half
     conditions, rewards in 0, .25, .5, .75, 1): the world's :class:`~hsa_full.sixdof.success.Tolerances`."""
+    level1_on_points: bool = False
+    """Level 1 may choose only cells holding a sensed point: above the table (z > table + 2 mm) for a grasp and for
+    a place on a block or coaster, on the table for a mug's place (a cell without such points allows everything).
+    The dense-grid analogue of the earlier system's level-1 candidates, 500 points of the cloud; off by default,
+    as the paper's HSA searches the whole grid."""
     retry: bool = True
     """After a failed grasp the next stage grasps again (true) or the episode ends (false: the UR5 tests' one
     grasp and at most one place per episode, :mod:`paper_figs.sixdof_table`)."""
@@ -92,8 +97,9 @@ class SixdofConfig:
             raise ValueError(f"task must be one of {', '.join(TASKS)}; got {self.task!r}")
         if self.rewards not in ("sparse", "shaped"):
             raise ValueError(f"rewards must be sparse or shaped; got {self.rewards!r}")
-        if not isinstance(self.retry, bool):
-            raise ValueError(f"retry must be true or false; got {self.retry!r}")
+        for name in ("retry", "level1_on_points"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false; got {getattr(self, name)!r}")
         lo, hi = COUNT_RANGE[self.task]
         object.__setattr__(self, "n_min", lo if self.n_min is None else self.n_min)
         object.__setattr__(self, "n_max", hi if self.n_max is None else self.n_max)

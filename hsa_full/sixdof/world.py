@@ -223,6 +223,31 @@ class SixdofBatch(BatchBase):
         self._new_episode(b)
         self.observe()
 
+    def action_mask(self) -> np.ndarray | None:
+        """With ``world.level1_on_points``, at level 1: ``(B, 216)`` the cells holding a sensed point of the kind the
+        stage aims at (config doc); else None (every cell allowed)."""
+        if not self.world.level1_on_points or int(self.level[0]) != 0:
+            return None
+        lv = self.levels.levels[0]
+        n, d = lv.samples, np.asarray(lv.d, np.float64)
+        cell = d / n
+        mask = np.zeros((self.n_scenes, n ** 3), bool)
+        z0 = self.world.table_z
+        for b in range(self.n_scenes):
+            p = self.clouds[b].points
+            on_table = self.held[b] >= 0 and self.world.task == "mugs"
+            p = p[np.abs(p[:, 2] - z0) <= 0.002] if on_table else p[p[:, 2] > z0 + 0.002]
+            ijk = np.floor((p - self.focus[b] + d / 2) / cell).astype(np.int64)
+            ijk = ijk[((ijk >= 0) & (ijk < n)).all(axis=1)]
+            if ijk.shape[0] == 0:
+                mask[b] = True
+            elif self.held[b] < 0:     # a grasp: the cells holding the points
+                mask[b, ijk[:, 0] * n * n + ijk[:, 1] * n + ijk[:, 2]] = True
+            else:                      # a place: every height above them (the hand is above the support)
+                cols = np.unique(ijk[:, 0] * n + ijk[:, 1])
+                mask[b] = np.isin(np.arange(n ** 3) // n, cols)
+        return mask
+
     def _sense(self, b: int) -> None:
         self._geom[b] = None
         self.clouds[b] = sense_scene(self.objects, self.scenes, b, table_z=self.world.table_z)

@@ -74,3 +74,26 @@ def test_shaped_rewards_are_a_world_setting(capsys, tmp_path):
     assert w.tol.rewards == "shaped" and preset("tiny", domain="sixdof").make_world().tol.rewards == "sparse"
     code, _, err = run(["train", "sixdof", "--set", "world.rewards=dense", "--out", str(tmp_path / "r")], capsys)
     assert code == 2 and "rewards must be sparse or shaped" in err
+
+
+def test_a_world_mask_binds_both_greedy_and_exploring_choices(monkeypatch):
+    """Whatever the epsilon, a level whose world returns a mask takes allowed actions only (here: cell 7 or 100)."""
+    tr = Trainer(preset("tiny", domain="sixdof", world_settings=("set_size=12", "level1_on_points=true")), 0)
+    w = tr.world
+    allowed = np.zeros((w.n_scenes, 216), bool)
+    allowed[:, [7, 100]] = True
+    monkeypatch.setattr(type(w), "action_mask", lambda self: allowed if int(self.level[0]) == 0 else None)
+    chosen = []
+    real = type(w).advance
+
+    def advance(self, actions):
+        if int(self.level[0]) == 0:
+            chosen.append(np.array(actions))
+        return real(self, actions)
+    monkeypatch.setattr(type(w), "advance", advance)
+    for eps in (1.0, 0.0):       # every scene exploring, then every scene greedy
+        monkeypatch.setattr(type(tr.agent), "epsilons", lambda self, e=eps: np.full((6, 2), e))
+        tr.episode = 0
+        tr.play()
+    got = np.concatenate(chosen)
+    assert got.size >= 2 * w.n_scenes and set(np.unique(got)) <= {7, 100}

@@ -58,6 +58,41 @@ def test_the_tally_counts_every_test_and_what_failed():
     assert w.tally["place"]["attempts"] == g["held"]
 
 
+@pytest.mark.parametrize("task", ["blocks", "mugs", "bottles"])
+def test_level1_on_points_allows_the_cells_that_hold_points(task):
+    """Off: no mask. On: at level 1 of a grasp only cells holding points above the table, always including the
+    expert's cell; at a place every height over such points (mugs: over the table, so everything); at level 2 none."""
+    assert SixdofBatch(2, world=_cfg(task)).action_mask() is None
+    w = SixdofBatch(6, world=_cfg(task, level1_on_points=True))
+    w.reset(np.random.default_rng(4))
+    ex = Expert(w)
+    m, a = w.action_mask(), ex.actions()
+    planned = [b for b in range(6) if ex.plans.get(b)]                     # scenes where the expert found a grasp
+    assert m.shape == (6, 216) and len(planned) >= 4 and m[planned, a[planned]].all() and (m.sum(1) < 216).all()
+    lv, n = w.levels.levels[0], 6
+    cell = np.asarray(lv.d) / n
+    for b in range(6):
+        p = w.clouds[b].points
+        p = p[p[:, 2] > w.world.table_z + 0.002]
+        for k in np.flatnonzero(m[b])[:20]:
+            c = w.focus[b] + w.levels.offsets(0)[k]
+            assert (np.abs(p - c) <= cell / 2 + 1e-9).all(axis=1).any()     # the cell holds a point
+    w.step(a)
+    assert w.action_mask() is None                                          # level 2: every cell
+    for _ in range(5):
+        w.step(ex.actions())
+    held = np.flatnonzero(w.held >= 0)
+    m, a = w.action_mask(), ex.actions()
+    placing = [b for b in held if ex.plans.get(b)]
+    assert held.size and m[placing, a[placing]].all()
+    cols = m[held].reshape(held.size, 36, 6)
+    assert (cols.all(axis=2) | ~cols.any(axis=2)).all()                     # whole columns
+    if task == "mugs":
+        assert m[held].mean() > 0.9                                         # the table is nearly everywhere
+    _, info = SixdofEnv(world=_cfg(task, level1_on_points=True)).reset(seed=4)
+    assert 0 < info["action_mask"].sum() < 216                              # the env's info carries the mask
+
+
 def test_random_policy_scores_low():
     w = SixdofBatch(6, world=_cfg())
     w.reset(np.random.default_rng(1))
