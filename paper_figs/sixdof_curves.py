@@ -4,12 +4,13 @@ One panel per task (blocks on blocks, mugs upright, bottles on coasters): object
 placed (red) per episode, and a fourth panel with the return of each task, drawn as the bottles curves
 are (per episode the mean and sample std across finished realizations, then both averaged over
 ``--segment``-episode blocks).  ``grasped`` counts grasps that held the object: with the earlier
-system's shaped rewards (our cpu runs, ``--rewards shaped``) any partial credit holds it, as in that
+system's shaped rewards (our cpu runs, ``--world rewards=shaped``) any partial credit holds it, as in that
 system; ``placed`` counts places that met every condition.  The greedy-phase means are printed.
 
-Run: ``python -m paper_figs.sixdof_curves RUNS [--out DIR] [--preset cpu] [--segment 1000] [--rewards shaped]``
-where RUNS holds the folders of ``hsa train sixdof --task <task> --preset PRESET --set world.rewards=shaped``
-(e.g. ``standard-sixdof-rewardsshaped-taskmugs-cpu``), one per task, found by their configs.  Writes ``sixdof_curves.png`` and ``.pdf``.
+Run: ``python -m paper_figs.sixdof_curves RUNS [--out DIR] [--preset cpu] [--segment 1000] [--world FIELD=VALUE ...]``
+where RUNS holds the folders of ``hsa train sixdof --task <task> --preset PRESET --set world.FIELD=VALUE ...``
+(e.g. ``standard-sixdof-rewardsshaped-taskmugs-cpu``), found by their configs: a folder's world must be the
+task's default world with the ``--world`` settings (default ``rewards=shaped``) applied.  Writes ``sixdof_curves.png`` and ``.pdf``.
 """
 from __future__ import annotations
 
@@ -22,15 +23,19 @@ from .bottles_curves import _panel, configuration, greedy_lines, read_json, stat
 from ._tabular import save
 
 TASKS = ("blocks", "mugs", "bottles")
-REWARDS = ("sparse", "shaped")
+WORLD = ("rewards=shaped",)
+"""The world settings (besides the task) of the runs read by default: our cpu runs'."""
 
 
-def variants(runs: Path, preset: str = "cpu", rewards: str = "shaped") -> dict[str, str]:
+def variants(runs: Path, preset: str = "cpu", world=WORLD) -> dict[str, str]:
     """The results folder of each task in ``runs``: a folder ``...-PRESET`` of ``hsa train sixdof`` whose first
-    realization's config trains that task with ``rewards`` (``ValueError`` when two folders qualify)."""
+    realization's world is the task's default with the ``world`` settings applied (``ValueError`` when two
+    folders qualify, or a setting does not parse)."""
     from hsa_full.agents.config import TrainConfig
-    if rewards not in REWARDS:
-        raise ValueError(f"--rewards must be one of {', '.join(REWARDS)}, got {rewards!r}")
+    from hsa_full.sixdof.config import TASKS as WORLD_TASKS
+    from hsa_full.sixdof.config import SixdofConfig
+    world = tuple(world)
+    wanted = {t: SixdofConfig(task=t).with_settings([f"task={t}", *world]) for t in WORLD_TASKS}
     found: dict[str, str] = {}
     for d in sorted(p for p in Path(runs).iterdir() if p.is_dir() and p.name.endswith(f"-{preset}")) \
             if Path(runs).is_dir() else []:
@@ -41,37 +46,38 @@ def variants(runs: Path, preset: str = "cpu", rewards: str = "shaped") -> dict[s
         if config.get("domain") != "sixdof":
             continue
         try:
-            world = TrainConfig.from_dict(config).world_config()
+            trained = TrainConfig.from_dict(config).world_config()
         except (TypeError, ValueError, KeyError) as e:
             raise ValueError(f"{first}: config is not a 6-DoF run's ({e})") from None
-        if world.rewards != rewards:
+        if trained != wanted[trained.task]:
             continue
-        if world.task in found:
-            raise ValueError(f"{runs}: two {preset} folders train {world.task} with {rewards} rewards: "
-                             f"{found[world.task]} and {d.name}; give a folder holding one")
-        found[world.task] = d.name
+        if trained.task in found:
+            raise ValueError(f"{runs}: two {preset} folders train {trained.task} in the same world: "
+                             f"{found[trained.task]} and {d.name}; give a folder holding one")
+        found[trained.task] = d.name
     return found
 
 
-def configurations(runs: Path, preset: str = "cpu", rewards: str = "shaped") -> list[dict]:
+def configurations(runs: Path, preset: str = "cpu", world=WORLD) -> list[dict]:
     """Every task's realizations in ``runs`` (:func:`paper_figs.bottles_curves.configuration`)."""
-    found, out = variants(runs, preset, rewards), []
+    found, out = variants(runs, preset, world), []
     for task in TASKS:
         if task in found:
             out.append(configuration(runs, task, found[task]))
         else:
             out.append({"configuration": task, "variant": None, "runs": [], "episodes": {},
-                        "missing": f"no {preset} run with {rewards} rewards in {runs}"})
+                        "missing": f"no {preset} run with {', '.join(world) or 'the default world'} in {runs}"})
     return out
 
 
-def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, rewards: str = "shaped") -> dict:
+def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, world=WORLD) -> dict:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     if segment < 1:
         raise ValueError(f"--segment must be >= 1, got {segment}")
-    cfgs = configurations(runs, preset, rewards)
+    cfgs = configurations(runs, preset, world)
+    label = ", ".join(world) or "default world"
     if all(c["missing"] for c in cfgs):
         raise FileNotFoundError(f"no finished 6-DoF realization in {runs} ({'; '.join(c['missing'] for c in cfgs)})")
     fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
@@ -82,8 +88,8 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, reward
                         + (f"{c['variant']}: {status(c)}" if c["variant"] else "no run yet"))
     colors = dict(zip(TASKS, ("tab:blue", "tab:orange", "tab:green")))
     notes += _panel(axes[3], [(c, "return", c["configuration"], colors[c["configuration"]]) for c in cfgs], segment,
-                    f"return ({rewards} rewards)", (0, 2), "return (sum of rewards) per task")
-    fig.suptitle(f"6-DoF pick-place, {preset} preset, {rewards} rewards: mean +- std across finished realizations, "
+                    "return (sum of rewards)", (0, 2), "return (sum of rewards) per task")
+    fig.suptitle(f"6-DoF pick-place, {preset} preset, {label}: mean +- std across finished realizations, "
                  f"{segment:,}-episode blocks", fontsize=9)
     fig.tight_layout()
     files = save(fig, out, "sixdof_curves")
@@ -104,9 +110,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="where to write the files (default: RUNS)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
-    p.add_argument("--rewards", default="shaped", help="rewards the runs trained with: sparse or shaped (default shaped)")
+    add_world_option(p)
     a = p.parse_args(argv)
-    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment, a.rewards))
+    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment, a.world or WORLD))
+
+
+def add_world_option(p: argparse.ArgumentParser) -> None:
+    """``--world FIELD=VALUE`` (repeatable): the world settings besides the task of the runs to read."""
+    p.add_argument("--world", action="append", default=[], metavar="FIELD=VALUE",
+                   help="a world setting the runs trained with besides the task (repeatable; default rewards=shaped)")
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ from analysis.results import markdown_table, write_json, write_text
 
 from . import exit_code
 from .bottles_curves import across, finished, read_json, status
-from .sixdof_curves import REWARDS, TASKS, configurations
+from .sixdof_curves import TASKS, WORLD, add_world_option, configurations
 
 PAPER = {
     "blocks": {"grasp": 0.96, "place": 0.67, "task": 0.64, "n_grasps": 50, "n_places": 48},
@@ -74,14 +74,14 @@ def worlds_tested(task: str, world_settings: list[str]) -> dict[str, list[str]]:
     return {"training objects": base + UR5_RULES + trained, "held-out objects": base + UR5_RULES + held_out(task)}
 
 
-def evaluate_runs(runs: Path, preset: str = "cpu", rewards: str = "shaped", scenes: int = 500,
+def evaluate_runs(runs: Path, preset: str = "cpu", world=WORLD, scenes: int = 500,
                   seed: int = 12345) -> list[dict]:
     """One record per finished realization and test: attempts and successes of grasps and places."""
     from analysis.upright import evaluate
     if scenes < 1:
         raise ValueError(f"--scenes must be >= 1, got {scenes}")
     recs = []
-    for cfg in configurations(runs, preset, rewards):
+    for cfg in configurations(runs, preset, world):
         task = cfg["configuration"]
         for r in finished(cfg):
             folder = Path(runs) / cfg["variant"] / r["run"]
@@ -171,12 +171,12 @@ def _pm(s: dict) -> str:
     return f"{s['mean']:.2f}" + (f" +- {s['std']:.2f}" if s["std"] is not None else "")
 
 
-def table(runs: Path, out: Path, preset: str = "cpu", rewards: str = "shaped", evals: Path | None = None) -> dict:
-    cfgs = configurations(runs, preset, rewards)
+def table(runs: Path, out: Path, preset: str = "cpu", world=WORLD, evals: Path | None = None) -> dict:
+    cfgs = configurations(runs, preset, world)
     if not any(c["runs"] for c in cfgs):
         raise FileNotFoundError(f"no 6-DoF realization in {runs} ({'; '.join(c['missing'] for c in cfgs)})")
     recs = read_eval(evals) if evals is not None else []
-    result = {"tasks": {}, "paper": PAPER, "paper_hours": PAPER_HOURS, "preset": preset, "rewards": rewards,
+    result = {"tasks": {}, "paper": PAPER, "paper_hours": PAPER_HOURS, "preset": preset, "world": list(world),
               "eval": str(evals) if evals else None}
     rows = []
     for c in cfgs:
@@ -207,7 +207,7 @@ def table(runs: Path, out: Path, preset: str = "cpu", rewards: str = "shaped", e
                      "episodes per realization": f"{PAPER_EPISODES[task]:,}"})
     columns = ["task", "who", "grasp", "place", "task success", "n grasps", "n places", "realizations",
                "hours per realization", "episodes per realization"]
-    lines = [f"# 6-DoF pick-place: our simulation ({preset} preset, {rewards} rewards in training) beside the paper's UR5",
+    lines = [f"# 6-DoF pick-place: our simulation ({preset} preset, trained with {', '.join(world) or 'the default world'}) beside the paper's UR5",
              "", "Ours: greedy play of each finished realization's final networks, one grasp and at most one place "
              "per episode, success = every condition (`python -m paper_figs.sixdof_table evaluate`); mean +- std "
              "across realizations of the per-realization rates, pooled attempts. UR5: the paper's Table pickPlace "
@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         s = sub.add_parser(name, help=what)
         s.add_argument("runs", type=Path, help="results folder of hsa train sixdof")
         s.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
-        s.add_argument("--rewards", default="shaped", choices=REWARDS, help="rewards the runs trained with (default shaped)")
+        add_world_option(s)
         if name == "evaluate":
             s.add_argument("--scenes", type=int, default=500, help="greedy scenes per realization and test (default 500)")
             s.add_argument("--out", type=Path, default=None, help="JSON file to write (default RUNS/sixdof_eval.json)")
@@ -247,11 +247,11 @@ def main(argv: list[str] | None = None) -> int:
             s.add_argument("--out", type=Path, default=None, help="folder of sixdof_table.md/.json (default RUNS)")
     a = p.parse_args(argv)
     return exit_code(p.prog, lambda: _evaluate(a) if a.step == "evaluate" else
-                     table(a.runs, a.out or a.runs, a.preset, a.rewards, a.eval))
+                     table(a.runs, a.out or a.runs, a.preset, a.world or WORLD, a.eval))
 
 
 def _evaluate(a) -> None:
-    recs = evaluate_runs(a.runs, a.preset, a.rewards, a.scenes)
+    recs = evaluate_runs(a.runs, a.preset, a.world or WORLD, a.scenes)
     if not recs:
         raise ValueError(f"{a.runs}: no finished 6-DoF realization to evaluate")
     print(f"wrote {write_json(a.out or a.runs / 'sixdof_eval.json', recs)}")

@@ -48,7 +48,10 @@ def runs(tmp_path_factory):
 def test_folders_are_found_by_their_configs(runs):
     assert sixdof_curves.variants(runs) == {"blocks": "standard-sixdof-rewardsshaped-taskblocks-cpu",
                                             "mugs": "standard-sixdof-rewardsshaped-taskmugs-cpu"}
-    assert sixdof_curves.variants(runs, rewards="sparse") == {"blocks": "standard-sixdof-taskblocks-cpu"}
+    assert sixdof_curves.variants(runs, world=["rewards=sparse"]) == {"blocks": "standard-sixdof-taskblocks-cpu"}
+    assert sixdof_curves.variants(runs, world=["rewards=shaped", "level1_on_points=true"]) == {}
+    with pytest.raises(ValueError, match="colour"):
+        sixdof_curves.variants(runs, world=["colour=red"])
     assert sixdof_curves.variants(runs, preset="paper") == {}
 
 
@@ -61,7 +64,7 @@ def test_curves_draw_every_task_and_name_what_is_missing(runs, tmp_path, capsys)
     g = ep[ep["episode"] >= GREEDY]
     assert f"r0001: greedy episodes 1,800-1,999 (200): grasped {g['grasped'].mean():.3f}" in out
     assert "mugs (standard-sixdof-rewardsshaped-taskmugs-cpu): 1 finished (r0000); unfinished: r0001" in out
-    assert "bottles (None): no cpu run with shaped rewards" in out
+    assert "bottles (None): no cpu run with rewards=shaped" in out
 
 
 def _rec(task, tested, r, attempts, grasps, places):
@@ -121,12 +124,13 @@ def test_one_tiny_realization_through_the_greedy_tests(tmp_path):
     d = runs / "standard-sixdof-rewardsshaped-taskmugs-set_size12-tiny" / "r0000"
     train_realization(cfg, 0, d)
     write_json(d / FINISHED, {"task": {"realization": 0}, "config": {"train": cfg.to_dict()}})
-    recs = sixdof_table.evaluate_runs(runs, preset="tiny", scenes=cfg.n_scenes)
+    recs = sixdof_table.evaluate_runs(runs, preset="tiny", world=["rewards=shaped", "set_size=12"], scenes=cfg.n_scenes)
     assert [(r["task"], r["tested"]) for r in recs] == [("mugs", "training objects"), ("mugs", "held-out objects")]
     assert all(r["grasp_attempts"] == cfg.n_scenes and r["place_attempts"] == r["grasps"] for r in recs)
     assert "families=barrel" in recs[1]["world_settings"] and "set_size=12" in recs[1]["world_settings"]
     assert all(r["grasp_tally"]["attempts"] == cfg.n_scenes and r["place_tally"]["attempts"] == r["grasps"]
                for r in recs)
     write_json(tmp_path / "ev.json", recs)
-    res = sixdof_table.table(runs, tmp_path, preset="tiny", evals=tmp_path / "ev.json")
+    res = sixdof_table.table(runs, tmp_path, preset="tiny", world=["rewards=shaped", "set_size=12"],
+                             evals=tmp_path / "ev.json")
     assert res["tasks"]["mugs"]["tests"]["held-out objects"]["n_grasps"] == cfg.n_scenes
