@@ -248,7 +248,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
 def cli(make, module: str, doc: str, argv: list[str] | None, segment: bool = True, cross: bool = False) -> int:
     """``RUNS [--out DIR] [--preset cpu] [--segment 1000] [--cross FILE]``; bad input -> one line, exit 2."""
     p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
-    p.add_argument("runs", type=Path, help="results folder of hsa train bottles")
+    p.add_argument("runs", type=Path, help="results folder of hsa train (bottles or sixdof)")
     p.add_argument("--out", type=Path, default=None, help="where to write the files (default: RUNS)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     if segment:

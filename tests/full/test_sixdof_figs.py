@@ -14,10 +14,12 @@ from paper_figs import sixdof_curves, sixdof_table
 N, GREEDY = 2000, 1800
 
 
-def _realization(runs, task, r, rng, rewards="shaped", finished=True):
+def _realization(runs, task, r, rng, rewards="shaped", finished=True, masked=False):
+    mask = ("level1_on_points=true",) if masked else ()
     cfg = preset("cpu", domain="sixdof", n_episodes=N, greedy_from=GREEDY,
-                 world_settings=(f"rewards={rewards}", f"task={task}"))
-    variant = f"standard-sixdof-{'rewardsshaped-' if rewards == 'shaped' else ''}task{task}-cpu"
+                 world_settings=(f"rewards={rewards}", *mask, f"task={task}"))
+    variant = (f"standard-sixdof-{'rewardsshaped-' if rewards == 'shaped' else ''}"
+               f"{'level1_on_pointstrue-' if masked else ''}task{task}-cpu")
     d = runs / variant / f"r{r:04d}"
     write_json(d / "task.json", {"config": cfg.to_dict(), "device": "cpu", "threads": 1, "seed": r})
     grasped = rng.binomial(1, np.clip(np.arange(N) / N, 0.05, 0.6)).astype(np.int64)
@@ -41,7 +43,8 @@ def runs(tmp_path_factory):
         _realization(out, "blocks", r, rng)
     _realization(out, "mugs", 0, rng)
     _realization(out, "mugs", 1, rng, finished=False)
-    _realization(out, "blocks", 0, rng, rewards="sparse")    # another configuration: not mixed in
+    _realization(out, "blocks", 0, rng, rewards="sparse")    # other configurations: not mixed in
+    _realization(out, "blocks", 0, rng, masked=True)
     return out
 
 
@@ -49,7 +52,8 @@ def test_folders_are_found_by_their_configs(runs):
     assert sixdof_curves.variants(runs) == {"blocks": "standard-sixdof-rewardsshaped-taskblocks-cpu",
                                             "mugs": "standard-sixdof-rewardsshaped-taskmugs-cpu"}
     assert sixdof_curves.variants(runs, world=["rewards=sparse"]) == {"blocks": "standard-sixdof-taskblocks-cpu"}
-    assert sixdof_curves.variants(runs, world=["rewards=shaped", "level1_on_points=true"]) == {}
+    assert sixdof_curves.variants(runs, world=["rewards=shaped", "level1_on_points=true"]) == {
+        "blocks": "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu"}
     with pytest.raises(ValueError, match="colour"):
         sixdof_curves.variants(runs, world=["colour=red"])
     assert sixdof_curves.variants(runs, preset="paper") == {}
@@ -134,3 +138,12 @@ def test_one_tiny_realization_through_the_greedy_tests(tmp_path):
     res = sixdof_table.table(runs, tmp_path, preset="tiny", world=["rewards=shaped", "set_size=12"],
                              evals=tmp_path / "ev.json")
     assert res["tasks"]["mugs"]["tests"]["held-out objects"]["n_grasps"] == cfg.n_scenes
+
+
+def test_the_level1_ablation_draws_both_configurations(runs, tmp_path, capsys):
+    from paper_figs import sixdof_level1
+    r = sixdof_level1.make(runs, tmp_path, segment=500)
+    assert r["tasks"] == ["blocks", "mugs"] and (tmp_path / "sixdof_level1.png").stat().st_size > 1000
+    out = capsys.readouterr().out
+    assert "blocks, on points (standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu): 1 finished" in out
+    assert "mugs, on points (None): no cpu run with rewards=shaped, level1_on_points=true" in out
