@@ -511,6 +511,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args.func(args)
     except KeyboardInterrupt:
+        import signal
+        signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C during the shutdown keeps the exit status 130
         print(f"{prog}: interrupted; finished results are kept", file=sys.stderr)
         return 130
     except BrokenPipeError:   # the reader of our output went away (| head): stop quietly
