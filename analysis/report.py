@@ -735,7 +735,11 @@ def _greedy(row, wide) -> float:
 
 
 @source
-def upright_greedy_similar(ctx: Context, variants: list[str], tol: float) -> Ours:
+def upright_greedy_similar(ctx: Context, variants: list[str], tol: float, equal_steps: str | None = None,
+                           control: str | None = None) -> Ours:
+    """``equal_steps``: the records folder (under the data folder) of the L = 3 runs at L = 1's gradient budget,
+    ``control`` that of L = 3 at its own budget in their precision; when they hold finished runs, the note adds
+    :func:`paper_figs.upright_equal_steps.compare`'s verdict."""
     means, files = {}, []
     for v in variants:
         row, wide, done = _upright(ctx, v)
@@ -743,9 +747,26 @@ def upright_greedy_similar(ctx: Context, variants: list[str], tol: float) -> Our
         files += _files(ctx, done)
     spread = max(means.values()) - min(means.values())
     ok = spread <= tol
+    note = f"greedy-phase (epsilon = 0) mean return, the statement read as a spread of at most {tol:g}"
+    command = _up_cmd(ctx, "upright_levels")
+    if equal_steps is not None:
+        from paper_figs.upright_equal_steps import compare
+        from analysis.curves import finished_realizations
+        steps = ctx.runs(equal_steps)
+        ctl = ctx.runs(control) if control is not None and ctx.runs(control).is_dir() else None
+        try:
+            got, res = ctx.memo(("equal_steps", str(steps)), lambda: compare(ctx.runs("upright"), steps, control=ctl))
+        except FileNotFoundError:
+            note += f"; the equal-steps runs (issue 16) are not in {ctx.rel(steps)}/ yet"
+        else:
+            note += f"; equal gradient steps (upright_equal_steps): {res['verdict']}"
+            files += _files(ctx, finished_realizations(steps, res["configurations"]["L3-10"]["variant"]))
+            command += (f"; python -m paper_figs.upright_equal_steps {ctx.rel(ctx.runs('upright'))} {ctx.rel(steps)}"
+                        + (f" --control {ctx.rel(ctl)}" if ctl is not None else ""))
+            if ctl is not None:
+                files += _files(ctx, finished_realizations(ctl, got["control"]["variant"]))
     return Ours(ok, f"{'yes' if ok else 'no'}: " + ", ".join(f"{v} {m:.3f}" for v, m in means.items())
-                + f" (spread {spread:.3f})", _up_cmd(ctx, "upright_levels"), files,
-                f"greedy-phase (epsilon = 0) mean return, the statement read as a spread of at most {tol:g}")
+                + f" (spread {spread:.3f})", command, files, note)
 
 
 @source
@@ -887,7 +908,7 @@ def sixdof_hours(ctx: Context) -> Ours:
     cmd = f"python -m paper_figs.sixdof_table table {ctx.rel(runs)}"
     if not walls:
         raise Missing(f"no finished 6-DoF realization in {ctx.rel(runs)}/ yet", "hsa train sixdof --preset cpu "
-                      f"--set world.rewards=shaped --task blocks|mugs|bottles ... (records copied to {ctx.rel(runs)})")
+                      f"--task blocks|mugs|bottles ... (records copied to {ctx.rel(runs)})")
     cfgs = _sixdof(ctx)
     folders = [runs / cfgs[t]["variant"] / r["run"] for t, rs in done.items() for r in rs]
     h = float(np.mean(walls)) / 3600
@@ -901,12 +922,12 @@ def sixdof_hours(ctx: Context) -> Ours:
 def sixdof_success(ctx: Context, measure: str, products: list | None = None) -> Ours:
     """Our simulated counterpart of a UR5 number (``paper_figs.sixdof_table``: greedy, held-out objects, one grasp
     and at most one place per episode), per task; without evaluation records, the robot row alone."""
-    from paper_figs.sixdof_table import TASKS, rates, read_eval
+    from paper_figs.sixdof_table import TASKS, rates, records_of, read_eval
     path = ctx.runs("sixdof") / "sixdof_eval.json"
     if not path.exists():
         return robot(ctx, products)
-    recs = [r for r in read_eval(path) if r["tested"] == "held-out objects"]
-    per = {t: rates([r for r in recs if r["task"] == t]) for t in TASKS}
+    recs, cfgs = read_eval(path), _sixdof(ctx)
+    per = {t: rates(records_of(recs, cfgs[t], "held-out objects") if t in cfgs else []) for t in TASKS}
     vals = [per[t][measure]["mean"] if isinstance(per[t][measure], dict) else per[t][measure] for t in TASKS]
     text = " / ".join("-" if v is None else f"{v:.2f}" if isinstance(v, float) else str(v) for v in vals)
     n = ", ".join(f"{t} {per[t]['realizations']}" for t in TASKS)

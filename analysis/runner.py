@@ -209,7 +209,15 @@ def check_files(d: Path, rec: dict, names=None) -> dict[str, bytes]:
 
 
 def _protocol(fn: str, config: dict, entropy: int) -> dict:
-    return {"fn": fn, "config": json.loads(json.dumps(config)), "seed": int(entropy)}
+    """What must agree between realizations of one folder.  A task function may carry ``normalise_config``
+    (config -> config in today's form, e.g. fields added since a record was written at their defaults), so that
+    records made before a new field compare equal to today's tasks."""
+    try:
+        norm = getattr(_resolve(fn), "normalise_config", None)
+    except (ImportError, AttributeError, ValueError):
+        norm = None
+    config = json.loads(json.dumps(config))
+    return {"fn": fn, "config": json.loads(json.dumps(norm(config))) if norm else config, "seed": int(entropy)}
 
 
 def _mismatch(theirs: dict, mine: dict) -> str:

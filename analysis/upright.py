@@ -298,6 +298,23 @@ def realization(ctx) -> dict:
     return {k: s[k] for k in ("final_return_mean", "final_return_std", "greedy_return_mean", "wall_s")}
 
 
+def normalise_config(config: dict) -> dict:
+    """A recorded task config in today's form: training fields added since it was written take their defaults
+    (the runner compares protocols through it; a config that no longer parses is returned as it is).
+
+    >>> normalise_config({"train": {"levels": "L1"}, "device": "cpu"})["train"]["eps_decay"]
+    [0, 0]
+    """
+    from hsa_full.agents.config import TrainConfig
+    try:
+        return {**config, "train": json.loads(json.dumps(TrainConfig.from_dict(config["train"]).to_dict()))}
+    except (KeyError, TypeError, ValueError):
+        return config
+
+
+realization.normalise_config = normalise_config
+
+
 def variant_name(cfg, preset_name: str) -> str:
     """Folder label of a run: ``<variant>-<levels>[-g<grid>]-<preset>``, e.g. ``standard-L123-cpu``."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""

@@ -4,13 +4,14 @@ One panel per task (blocks on blocks, mugs upright, bottles on coasters): object
 placed (red) per episode, and a fourth panel with the return of each task, drawn as the bottles curves
 are (per episode the mean and sample std across finished realizations, then both averaged over
 ``--segment``-episode blocks).  ``grasped`` counts grasps that held the object: with the earlier
-system's shaped rewards (our cpu runs, ``--world rewards=shaped``) any partial credit holds it, as in that
+system's shaped rewards (the cpu preset's, ``rewards=shaped``) any partial credit holds it, as in that
 system; ``placed`` counts places that met every condition.  The greedy-phase means are printed.
 
 Run: ``python -m paper_figs.sixdof_curves RUNS [--out DIR] [--preset cpu] [--segment 1000] [--world FIELD=VALUE ...]``
 where RUNS holds the folders of ``hsa train sixdof --task <task> --preset PRESET --set world.FIELD=VALUE ...``
-(e.g. ``standard-sixdof-rewardsshaped-taskmugs-cpu``), found by their configs: a folder's world must be the
-task's default world with the ``--world`` settings (default ``rewards=shaped``) applied.  Writes ``sixdof_curves.png`` and ``.pdf``.
+(e.g. ``standard-sixdof-rewardsshaped-level1_on_pointstrue-taskmugs-cpu``), found by their configs: a folder's world must be the
+task's default world with the ``--world`` settings (default the cpu preset's: ``rewards=shaped``,
+``level1_on_points=true``) applied.  Writes ``sixdof_curves.png`` and ``.pdf``.
 """
 from __future__ import annotations
 
@@ -23,8 +24,8 @@ from .bottles_curves import _panel, configuration, greedy_lines, read_json, stat
 from ._tabular import save
 
 TASKS = ("blocks", "mugs", "bottles")
-WORLD = ("rewards=shaped",)
-"""The world settings (besides the task) of the runs read by default: our cpu runs'."""
+WORLD = ("rewards=shaped", "level1_on_points=true")
+"""The world settings (besides the task) of the runs read by default: the cpu preset's (a test checks they agree)."""
 
 
 def variants(runs: Path, preset: str = "cpu", world=WORLD) -> dict[str, str]:
@@ -118,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
 def add_world_option(p: argparse.ArgumentParser) -> None:
     """``--world FIELD=VALUE`` (repeatable): the world settings besides the task of the runs to read."""
     p.add_argument("--world", action="append", default=[], metavar="FIELD=VALUE",
-                   help="a world setting the runs trained with besides the task (repeatable; default rewards=shaped)")
+                   help="a world setting the runs trained with besides the task (repeatable; default the cpu preset's: " + ", ".join(WORLD) + ")")
 
 
 if __name__ == "__main__":

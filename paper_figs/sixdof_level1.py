@@ -6,7 +6,8 @@ cloud): per task found in RUNS, grasped and placed per episode of both configura
 finished realizations in ``--segment``-episode blocks, and the greedy-phase means printed.
 
 Run: ``python -m paper_figs.sixdof_level1 RUNS [--out DIR] [--preset cpu] [--segment 1000]``.  Reads the folders of
-``hsa train sixdof --task T --set world.rewards=shaped [--set world.level1_on_points=true]``; writes
+``hsa train sixdof --task T [--set world.level1_on_points=false]`` (the cpu preset's world, and that with the dense
+level 1); writes
 ``sixdof_level1.png`` and ``.pdf``.
 """
 from __future__ import annotations
@@ -18,7 +19,8 @@ from ._tabular import save
 from .bottles_curves import _panel, cli, greedy_lines, status
 from .sixdof_curves import TASKS, WORLD, configurations
 
-MASKED = WORLD + ("level1_on_points=true",)
+DENSE = tuple(w for w in WORLD if w != "level1_on_points=true")
+"""The cpu preset's world with level 1 dense over the workspace (216 cells)."""
 
 
 def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dict:
@@ -27,7 +29,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
     import matplotlib.pyplot as plt
     if segment < 1:
         raise ValueError(f"--segment must be >= 1, got {segment}")
-    dense, masked = configurations(runs, preset, WORLD), configurations(runs, preset, MASKED)
+    dense, masked = configurations(runs, preset, DENSE), configurations(runs, preset, WORLD)
     tasks = [i for i, t in enumerate(TASKS) if not (dense[i]["missing"] and masked[i]["missing"])]
     if not tasks:
         raise FileNotFoundError(f"no finished 6-DoF realization in {runs} with or without the level-1 mask")

@@ -165,6 +165,13 @@ def failures(recs: list[dict]) -> dict:
     return {**pooled, "text": text}
 
 
+def records_of(recs: list[dict], cfg: dict, tested: str) -> list[dict]:
+    """The records of one configuration's task and test; a record naming its folder must come from that
+    configuration's (an evaluation of other runs is never mixed in)."""
+    return [r for r in recs if r["task"] == cfg["configuration"] and r["tested"] == tested
+            and ("folder" not in r or Path(r["folder"]).parent.name == cfg["variant"])]
+
+
 def _pm(s: dict) -> str:
     if s["mean"] is None:
         return "-"
@@ -188,7 +195,7 @@ def table(runs: Path, out: Path, preset: str = "cpu", world=WORLD, evals: Path |
              "load_1min_mean": float(np.mean(loads)) if loads else None,
              "episodes": sorted({r["n_episodes"] for r in done if r["n_episodes"]}),
              "greedy_training_phase": {m: across([r["greedy"][m] for r in done]) for m in ("grasped", "placed", "return")},
-             "tests": {tested: rates([r for r in recs if r["task"] == task and r["tested"] == tested]) for tested in TESTS}}
+             "tests": {tested: rates(records_of(recs, c, tested)) for tested in TESTS}}
         result["tasks"][task] = t
     for task in TASKS:
         t = result["tasks"][task]
@@ -217,7 +224,7 @@ def table(runs: Path, out: Path, preset: str = "cpu", world=WORLD, evals: Path |
     for task in TASKS:
         lines.append(f"- {task}: {result['tasks'][task]['status']}")
         for tested in TESTS:
-            why = failures([r for r in recs if r["task"] == task and r["tested"] == tested])
+            why = failures(records_of(recs, next(c for c in cfgs if c["configuration"] == task), tested))
             result["tasks"][task]["tests"][tested]["failures"] = why
             if why["text"]:
                 lines.append(f"  - {tested}: {why['text']}")

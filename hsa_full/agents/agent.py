@@ -149,8 +149,8 @@ class Agent:
 
     # ------------------------------------------------------------------ acting
     def epsilons(self) -> np.ndarray:
-        """``(L, 2)`` epsilon per network from the size of its own list."""
-        m = self.cfg.max_experiences
+        """``(L, 2)`` epsilon per network from the size of its own list (``cfg.eps_decay`` per e.e. status)."""
+        m = np.array([d or self.cfg.max_experiences for d in self.cfg.eps_decay], np.float64)
         sizes = np.array([[len(r) for r in lv] for lv in self.replay], np.float64)
         return np.maximum(self.cfg.eps_min, 1.0 - sizes / m)
 

@@ -67,6 +67,10 @@ class TrainConfig:
     """Keras ``l2(lambda)`` on conv kernels: ``lambda * sum(w^2)`` added to the loss (biases exempt)."""
     eps_min: float = 0.04
     """Floor of each network's epsilon = max(eps_min, 1 - |own list| / max_experiences)."""
+    eps_decay: tuple[int, int] = (0, 0)
+    """List lengths (grasp, place networks) at which epsilon reaches eps_min, in place of max_experiences:
+    epsilon = max(eps_min, 1 - |own list| / n); 0 = max_experiences (the authors' rule).  A place list grows only
+    with the grasps that held, so on a short budget it may never fill (6-DoF: docs/sixdof.md)."""
     width: float = 1.0
     """Multiplier of the paper's channel counts (32, 64, 32, 32); 1 = the paper's network."""
     precision: str = "float32"
@@ -97,6 +101,12 @@ class TrainConfig:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))
         object.__setattr__(self, "world_settings", tuple(self.world_settings))
+        decay = tuple(self.eps_decay)
+        if len(decay) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0
+                                      and float(v).is_integer() for v in decay):
+            raise ValueError(f"eps_decay must be two integers >= 0 (grasp, place; 0 = max_experiences), got "
+                             f"{self.eps_decay!r}")
+        object.__setattr__(self, "eps_decay", tuple(int(v) for v in decay))
         for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every",
                      "image_px"):
             v = getattr(self, name)
@@ -261,7 +271,7 @@ and weight decay 5e-4 (its SGD's; here Adam's), epsilon floor 0.05, networks wit
 a round."""
 
 SIXDOF_CPU_CHANGES = {
-    "n_episodes": "20,000 instead of 400,000: a first budget for 3 hours on two cores, not yet run",
+    "n_episodes": "20,000 instead of 400,000: 1.4-1.9 h per realization on one core of this 2-core machine",
     "greedy_from": "19,000: the last 1,000 episodes greedy (5 %, as the other cpu presets)",
     "train_every": "250 instead of 2,000: rounds 8x as often, as the other cpu presets",
     "max_experiences": "10,000 instead of 50,000: epsilon reaches its floor 5x sooner (upright cpu preset)",
@@ -269,9 +279,14 @@ SIXDOF_CPU_CHANGES = {
     "min_experiences": "125 = train_every / 2, the authors' rule scaled as for bottles",
     "n_scenes": "50 scenes acted in lockstep",
     "checkpoint_every": "10 rounds",
+    "world_settings": "rewards=shaped (the earlier system's partial credit; with the paper's sparse rewards 2 grasps "
+                      "held in the first 2,500 episodes, so no place network trained) and level1_on_points=true "
+                      "(level 1 chooses among cells holding sensed points, as the earlier system's level 1 chose among "
+                      "points: blocks grasped per episode 0.53 against 0.10 for the dense grid at 12,500 episodes, "
+                      "greedy held-out grasp rate 0.32 against 0.06 after 20,000; docs/sixdof.md)",
 }
-"""Every field in which the 6-DoF ``cpu`` preset differs from its ``paper`` preset, with the reason.  No
-realization has run on it yet: the budget is an estimate, the learning untested."""
+"""Every field in which the 6-DoF ``cpu`` preset differs from its ``paper`` preset, with the reason (the trials
+behind them: docs/sixdof.md)."""
 
 
 _TINY = dict(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, steps_per_round=2, batch_size=16,
@@ -289,7 +304,8 @@ _PRESETS = {
                 "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=8",))},
     "sixdof": {"paper": SIXDOF_PAPER,
                "cpu": dict(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=10_000,
-                           steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10),
+                           steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10,
+                           world_settings=("rewards=shaped", "level1_on_points=true")),
                "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=12",))},
 }
 """Each domain's presets as the fields they set over the dataclass defaults (``paper``) or over ``paper``."""

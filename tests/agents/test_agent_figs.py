@@ -80,3 +80,36 @@ def test_the_papers_large_sigma_fits_three_failed_sessions_of_ten():
     best = rows[2]
     assert abs(best["sigma"] - 1.75) < 0.05 and abs(rows[3]["sigma"] - 1.75) > 0.3
     assert "no failed sessions are needed" in upright_zd_table.mixture_note(2.5)[0]
+
+
+def test_equal_steps_table_compares_like_protocols(runs, tmp_path, capsys):
+    import pandas as pd
+    from paper_figs import upright_equal_steps as es
+    r = es.make(runs, runs, tmp_path, episodes=8, preset="tiny", window=4)
+    conf = r["configurations"]
+    assert set(conf) == {"L1", "L3", "L3-10"} and conf["L3"]["window_means"] == conf["L3-10"]["window_means"]
+    with_control = es.make(runs, runs, tmp_path, episodes=8, preset="tiny", window=4, control=runs)
+    pc = with_control["precision_control"]
+    assert pc["episodes"] == 8 and pc["windows"]["0-3"]["control"] == pc["windows"]["0-3"]["L3"]
+    assert "Precision control" in with_control["verdict"]
+    e = pd.read_parquet(runs / "standard-L1-tiny" / "r0001" / "episodes.parquet")["return"].to_numpy()
+    assert conf["L1"]["window_means"]["4-7"][1] == pytest.approx(e[4:8].mean())
+    assert conf["L1"]["steps_per_round"] == conf["L3-10"]["steps_per_round"] == 2
+    assert "accounts for 0 %" in r["verdict"] or "not behind" in r["verdict"]
+    for f in ("upright_equal_steps.png", "upright_equal_steps.md", "upright_equal_steps.json"):
+        assert (tmp_path / f).stat().st_size > 200
+    assert "L = 3, 2 minibatches / round" in (tmp_path / "upright_equal_steps.md").read_text()
+    assert es.windows(10_000) == [(0, 1000), (5000, 6000), (9000, 10000)]
+
+
+def test_equal_steps_refuses_unequal_budgets(runs, tmp_path, capsys):
+    from paper_figs import upright_equal_steps as es
+    steps = tmp_path / "steps"
+    run_tasks(tasks(preset("tiny", levels="L123", n_episodes=8, greedy_from=4, train_every=8, steps_per_round=1),
+                    "tiny", range(1)), steps, progress=False)
+    assert es.main([str(runs), str(steps), "--preset", "tiny", "--episodes", "8", "--window", "4",
+                    "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not equal gradient steps" in err
+    assert es.main([str(runs), str(steps), "--preset", "tiny", "--episodes", "80", "--window", "4"]) == 2
+    assert "fewer than --episodes 80" in capsys.readouterr().err

@@ -1,4 +1,5 @@
 """Training: targets, epsilon, records, seeds, bit-for-bit resume (also after a real kill), learning."""
+import dataclasses
 import json
 import os
 import signal
@@ -66,6 +67,12 @@ def test_records_targets_and_epsilon_follow_the_original():
     sizes = np.array([[len(r) for r in lv] for lv in ag.replay])
     np.testing.assert_allclose(ag.epsilons(), np.maximum(TINY.eps_min, 1 - sizes / TINY.max_experiences))
     assert rec["step_epsilon"][0].tolist() == [1.0] * tmax  # empty lists: always explore
+    # eps_decay: the floor is reached at its own list length per e.e. status (0 keeps max_experiences)
+    ag.cfg = dataclasses.replace(TINY, eps_decay=(7, 0))
+    want = np.maximum(TINY.eps_min, 1 - sizes / np.array([7, TINY.max_experiences]))
+    np.testing.assert_allclose(ag.epsilons(), want)
+    assert ((sizes[:, 0] > 0) & (sizes[:, 0] < TINY.max_experiences)).any()   # the two rules differ there
+    ag.cfg = TINY
     # MC target with gamma = 0: each stage's reward; returns sum them; targets are rewards in {-1, 0, 1}
     targets = np.concatenate([r.state()["targets"] for lv in ag.replay for r in lv])
     assert set(np.unique(targets)) <= {-1.0, 0.0, 1.0}
@@ -221,3 +228,23 @@ def test_evaluate_plays_greedy_scenes_from_checkpoint_or_final_weights(tmp_path)
         assert all(np.array_equal(z[k], v) for k, v in tr.agent.state().items() if k.startswith("net/"))
     with pytest.raises(FileNotFoundError, match="no task.json"):
         evaluate(tmp_path)
+
+
+def test_records_made_before_a_field_was_added_still_resume(tmp_path):
+    """The kept L = 1 records predate min_experiences and eps_decay; a run adding realizations to their folder
+    must accept them (the runner compares protocols in today's form) and still refuse a real difference."""
+    import shutil
+
+    from analysis.runner import plan
+    from analysis.upright import tasks
+    src = Path(__file__).resolve().parents[2] / "paper_figs" / "data" / "upright" / "standard-L1-cpu" / "r0000"
+    old = json.loads((src / "config.json").read_text())["config"]["train"]
+    assert "eps_decay" not in old and "min_experiences" not in old
+    from analysis.results import prepare_results_dir
+    out = prepare_results_dir(tmp_path / "runs")
+    shutil.copytree(src, out / "standard-L1-cpu" / "r0000")
+    cfg = preset("cpu", levels="L1", steps_per_round=10)
+    todo = plan(tasks(cfg, "cpu", range(2)), out, resume=True)
+    assert [t.realization for t in todo] == [1]
+    with pytest.raises(ValueError, match="eps_decay"):
+        plan(tasks(dataclasses.replace(cfg, eps_decay=(0, 5)), "cpu", range(2)), out, resume=True)

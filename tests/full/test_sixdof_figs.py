@@ -48,19 +48,27 @@ def runs(tmp_path_factory):
     return out
 
 
+DENSE = ("rewards=shaped",)
+
+
+def test_the_scripts_read_the_cpu_presets_world_by_default():
+    assert sixdof_curves.WORLD == preset("cpu", domain="sixdof").world_settings
+    plain = TrainConfig.from_dict({**preset("cpu", domain="sixdof").to_dict()}).world_config()
+    assert plain.rewards == "shaped" and plain.level1_on_points is True
+
+
 def test_folders_are_found_by_their_configs(runs):
-    assert sixdof_curves.variants(runs) == {"blocks": "standard-sixdof-rewardsshaped-taskblocks-cpu",
-                                            "mugs": "standard-sixdof-rewardsshaped-taskmugs-cpu"}
+    assert sixdof_curves.variants(runs) == {"blocks": "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu"}
+    assert sixdof_curves.variants(runs, world=DENSE) == {"blocks": "standard-sixdof-rewardsshaped-taskblocks-cpu",
+                                                         "mugs": "standard-sixdof-rewardsshaped-taskmugs-cpu"}
     assert sixdof_curves.variants(runs, world=["rewards=sparse"]) == {"blocks": "standard-sixdof-taskblocks-cpu"}
-    assert sixdof_curves.variants(runs, world=["rewards=shaped", "level1_on_points=true"]) == {
-        "blocks": "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu"}
     with pytest.raises(ValueError, match="colour"):
         sixdof_curves.variants(runs, world=["colour=red"])
     assert sixdof_curves.variants(runs, preset="paper") == {}
 
 
 def test_curves_draw_every_task_and_name_what_is_missing(runs, tmp_path, capsys):
-    r = sixdof_curves.make(runs, tmp_path, segment=500)
+    r = sixdof_curves.make(runs, tmp_path, segment=500, world=DENSE)
     assert r["files"] == ["sixdof_curves.png", "sixdof_curves.pdf"]
     assert all((tmp_path / f).stat().st_size > 1000 for f in r["files"])
     out = capsys.readouterr().out
@@ -79,8 +87,10 @@ def _rec(task, tested, r, attempts, grasps, places):
 def test_table_rates_follow_the_counts_and_sit_beside_the_paper(runs, tmp_path):
     recs = [_rec("blocks", "held-out objects", 0, 100, 40, 10), _rec("blocks", "held-out objects", 1, 100, 60, 30),
             _rec("blocks", "training objects", 0, 100, 50, 25)]
-    write_json(tmp_path / "ev.json", recs)
-    res = sixdof_table.table(runs, tmp_path, evals=tmp_path / "ev.json")
+    other = {**_rec("blocks", "held-out objects", 0, 100, 100, 100),     # another configuration's evaluation
+             "folder": str(runs / "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu" / "r0000")}
+    write_json(tmp_path / "ev.json", recs + [other])
+    res = sixdof_table.table(runs, tmp_path, world=DENSE, evals=tmp_path / "ev.json")
     h = res["tasks"]["blocks"]["tests"]["held-out objects"]
     assert h["grasp"]["mean"] == pytest.approx(0.5) and h["grasp"]["std"] == pytest.approx(np.std([0.4, 0.6], ddof=1))
     assert h["place"]["mean"] == pytest.approx((10 / 40 + 30 / 60) / 2)

@@ -1,0 +1,238 @@
+"""L = 1 against L = 3 at equal episodes *and* equal gradient steps (upright pegs on disks, issue 16 item 3).
+
+The paper compares L = 1, 2 and 3 at equal episodes and equal gradient steps.  Our cpu preset cannot:
+an L = 1 minibatch step costs ~2 s here, so its runs take 10 minibatches per network per round where
+L = 3 takes 79.  This script puts three configurations side by side over the first ``--episodes``
+(default 10,000) episodes:
+
+- L = 1 (DQN), 10 minibatches per network per round: the ``standard-L1-cpu`` runs;
+- L = 3, 79 per round: the ``standard-L123-cpu`` runs;
+- L = 3, 10 per round: runs of ``hsa train upright --levels L123 --set steps_per_round=10 --set
+  n_episodes=10000 --set greedy_from=10000 [--set precision=float32]`` in a second results folder.
+
+The first and the last have equal episodes and equal minibatches per network, the paper's comparison.
+If L = 3 at 10 steps falls to L = 1's level, the gap in the 30,000-episode runs is the gradient budget;
+if it stays with L = 3 at 79, the budget does not explain it.  Runs made where bfloat16 is emulated (no AMX)
+use float32; ``--control`` then names a folder of L = 3 runs at 79 steps in float32, the reference of the
+verdict, so that precision is not mistaken for the budget.  Every configuration must share the protocol
+fields that shape learning (``train_every``, ``batch_size``, lists, ``lr``, weight decay, scenes), and the two
+compared at equal steps must have equal ``steps_per_round`` (else a one-line error).
+
+Run: ``python -m paper_figs.upright_equal_steps RUNS STEPS [--control DIR] [--out DIR] [--episodes 10000]`` where RUNS holds
+the 30,000-episode runs (``paper_figs/data/upright``) and STEPS the 10-step L = 3 runs
+(``paper_figs/data/upright_steps``).  Writes ``upright_equal_steps.png/.pdf/.md/.json`` into ``--out``
+(default STEPS).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from analysis.curves import episode_stats, finished_realizations, load_episodes, segment_stats
+from analysis.results import markdown_table, read_json, write_json, write_text
+
+from . import exit_code
+from ._tabular import draw, save
+
+CONFIGS = (("L1", "runs", "standard-L1", "L = 1 (DQN), {} minibatches / round, {}", "gold"),
+           ("L3", "runs", "standard-L123", "L = 3, {} minibatches / round, {}", "tab:blue"),
+           ("L3-10", "steps", "standard-L123", "L = 3, {} minibatches / round, {}", "tab:green"),
+           ("control", "control", "standard-L123", "L = 3, {} minibatches / round, {} (control)", "tab:purple"))
+"""``(key, folder, variant without its preset, label, colour)``: which results folder (RUNS, STEPS or the optional
+CONTROL) holds each configuration; the label takes its ``steps_per_round`` and ``precision``."""
+EQUAL = ("L1", "L3-10")
+"""The pair compared at equal episodes and equal gradient steps."""
+WINDOW = 1000
+"""Episodes per window of the table and per curve segment (the paper's 1,000-episode segments)."""
+
+
+def _config(folder: Path) -> dict:
+    return read_json(folder / "task.json", ("config",), recover=f"delete {folder} to run that realization again")["config"]
+
+
+def configuration(runs: Path, variant: str, episodes: int, shorter: bool = False) -> dict:
+    """One configuration's numbers over its first ``episodes`` episodes (``shorter``: or all it has): the return per
+    realization (``wide``), the minibatches each grasp network took by then, its protocol and the training seconds."""
+    wide = load_episodes(runs, variant, column="return")
+    episodes = min(episodes, len(wide)) if shorter else episodes
+    if len(wide) < episodes:
+        raise ValueError(f"{Path(runs) / variant} has {len(wide):,} episodes, fewer than --episodes {episodes:,}")
+    wide = wide.iloc[:episodes]
+    done = finished_realizations(runs, variant)
+    cfg = _config(done[0])
+    ep = load_episodes(runs, variant, column="episode", file="rounds.parquet").iloc[:, 0].to_numpy()
+    within = ep <= episodes          # a round follows its train_every episodes: the round at `episodes` counts
+    steps, cum = {}, None
+    for col in ("batches_l1_grasp", "batches_l1_place"):
+        per = load_episodes(runs, variant, column=col, file="rounds.parquet").to_numpy(np.float64)[within]
+        steps[col.removeprefix("batches_")] = float(per.sum(axis=0).mean())
+        cum = per.mean(axis=1).cumsum() if cum is None else cum
+    secs = load_episodes(runs, variant, column="seconds", file="rounds.parquet").to_numpy(np.float64)[within]
+    return {"variant": variant, "folder": str(runs), "wide": wide, "config": cfg, "realizations": wide.shape[1],
+            "minibatches": steps, "round_episode": ep[within], "cum_grasp_steps": cum, "train_s": float(secs.sum(axis=0).mean())}
+
+
+def windows(episodes: int, window: int = WINDOW) -> list[tuple[int, int]]:
+    """The table's windows: the first, the middle and the last ``window`` episodes of the horizon.
+
+    >>> windows(10_000)
+    [(0, 1000), (5000, 6000), (9000, 10000)]
+    """
+    mid = (episodes // 2 // window) * window
+    return sorted({(0, window), (mid, mid + window), (episodes - window, episodes)})
+
+
+def welch(a: np.ndarray, b: np.ndarray) -> dict:
+    """Welch's t-test of two sets of per-realization means (``p`` is None with fewer than 2 in a set)."""
+    from scipy.stats import ttest_ind
+    if min(a.size, b.size) < 2:
+        return {"t": None, "p": None}
+    t = ttest_ind(a, b, equal_var=False)
+    return {"t": float(t.statistic), "p": float(t.pvalue)}
+
+
+def compare(runs: Path, steps: Path, episodes: int = 10_000, preset: str = "cpu",
+            window: int = WINDOW, control: Path | None = None) -> tuple[dict, dict]:
+    """``(configurations, result)``: the three configurations (:func:`configuration`) and the numbers of the
+    table, the Welch tests and the verdict, without writing anything."""
+    if not 1 <= window <= episodes:
+        raise ValueError(f"--episodes must be at least the window of {window:,} episodes, got {episodes:,}")
+    folders = {"runs": runs, "steps": steps, "control": control}
+    got = {key: configuration(folders[where], f"{variant}-{preset}", episodes, shorter=key == "control")
+           for key, where, variant, _, _ in CONFIGS if folders[where] is not None}
+    if "control" in got and got["control"]["config"]["steps_per_round"] != got["L3"]["config"]["steps_per_round"]:
+        raise ValueError(f"the control takes {got['control']['config']['steps_per_round']} minibatches per round, "
+                         f"L = 3 {got['L3']['config']['steps_per_round']}: a precision control needs L = 3's budget")
+    for field in ("train_every", "batch_size", "max_experiences", "lr", "weight_decay", "n_scenes"):
+        vals = {k: g["config"][field] for k, g in got.items()}
+        if len(set(vals.values())) > 1:
+            raise ValueError(f"the configurations differ in {field} ({vals}); compare like protocols")
+    a, b = (got[k]["config"]["steps_per_round"] for k in EQUAL)
+    if a != b:
+        raise ValueError(f"{EQUAL[0]} takes {a} minibatches per round and {EQUAL[1]} {b}: not equal gradient steps")
+    rows, result = [], {"episodes": episodes, "configurations": {}}
+    wins = windows(episodes, window)
+    for key, _, _, label, _ in CONFIGS:
+        if key not in got:
+            continue
+        g = got[key]
+        label = g["label"] = label.format(g["config"]["steps_per_round"], g["config"]["precision"])
+        if key == "control":
+            continue
+        x = g["wide"].to_numpy(np.float64)
+        row = {"configuration": label, "folder": g["folder"], "realizations": g["realizations"],
+               "minibatches per level-1 grasp network": f"{g['minibatches']['l1_grasp']:,.0f}",
+               "train h": f"{g['train_s'] / 3600:.2f}"}
+        per_win = {}
+        for lo, hi in wins:
+            m = x[lo:hi].mean(axis=0)
+            per_win[f"{lo}-{hi - 1}"] = m.tolist()
+            sd = m.std(ddof=1) if m.size > 1 else 0.0
+            row[f"episodes {lo:,}-{hi - 1:,}"] = f"{m.mean():.3f} +- {sd:.3f}"
+        rows.append(row)
+        result["configurations"][key] = {
+            "variant": g["variant"], "folder": g["folder"], "label": label, "realizations": g["realizations"],
+            "steps_per_round": g["config"]["steps_per_round"], "precision": g["config"]["precision"],
+            "minibatches_by_horizon": g["minibatches"], "train_s": g["train_s"], "window_means": per_win}
+    last = f"{wins[-1][0]}-{wins[-1][1] - 1}"
+    main = [k for k in got if k != "control"]
+    mean = {k: float(np.mean(result["configurations"][k]["window_means"][last])) for k in main}
+    tests = {f"{p} vs {q}": welch(np.asarray(result["configurations"][p]["window_means"][last]),
+                                  np.asarray(result["configurations"][q]["window_means"][last]))
+             for p, q in (("L3-10", "L1"), ("L3-10", "L3"), ("L3", "L1"))}
+    spr = {k: got[k]["config"]["steps_per_round"] for k in got}
+    prec = {k: got[k]["config"]["precision"] for k in got}
+    gap, cut, lead = mean["L3"] - mean["L1"], mean["L3"] - mean["L3-10"], mean["L1"] - mean["L3-10"]
+    verdict = (f"Last {window:,} of {episodes:,} episodes: L = 1 ({spr['L1']} minibatches per network per round, "
+               f"{prec['L1']}) returns {mean['L1']:.3f}; L = 3 returns {mean['L3']:.3f} with {spr['L3']} ({prec['L3']}) "
+               f"and {mean['L3-10']:.3f} with {spr['L3-10']} ({prec['L3-10']}). At equal episodes and equal steps L = 1 "
+               f"{'leads' if lead > 0 else 'trails'} L = 3 by {abs(lead):.3f}")
+    if gap > 0 and lead > 0:
+        verdict += (f": L = 3's lead of {gap:.3f} at equal episodes comes with its {spr['L3'] / spr['L1']:.1f}x gradient "
+                    f"budget, and cutting the budget costs L = 3 {cut:.3f}.")
+    elif gap > 0:
+        verdict += f"; cutting L = 3 to L = 1's budget accounts for {100 * cut / gap:.0f} % of the gap of {gap:.3f}."
+    else:
+        verdict += f"; L = 1 is not behind L = 3 at {spr['L3']} steps at this horizon."
+    if "control" in got:         # the same budget as L = 3 in another precision, over its own (maybe shorter) horizon
+        c, n = got["control"], len(got["control"]["wide"])
+        wc = [(lo, min(lo + window, n)) for lo in range(0, n, window)]
+        pc = {f"{lo}-{hi - 1}": {"control": float(c["wide"].to_numpy(np.float64)[lo:hi].mean()),
+                                 "L3": float(got["L3"]["wide"].to_numpy(np.float64)[lo:hi].mean())} for lo, hi in wc}
+        result["precision_control"] = {"episodes": n, "precision": prec["control"], "realizations": c["realizations"],
+                                       "windows": pc}
+        verdict += (f" Precision control (L = 3, {spr['control']} steps, {prec['control']}, {c['realizations']} "
+                    f"realization(s), first {n:,} episodes) against {prec['L3']}: "
+                    + ", ".join(f"{k} {v['control']:.3f} vs {v['L3']:.3f}" for k, v in pc.items()) + ".")
+    result.update(means_last_window=mean, welch=tests, verdict=verdict)
+    result["rows"], result["windows"] = rows, wins
+    return got, result
+
+
+def make(runs: Path, steps: Path, out: Path, episodes: int = 10_000, preset: str = "cpu", window: int = WINDOW,
+         control: Path | None = None) -> dict:
+    got, result = compare(runs, steps, episodes, preset, window, control)
+    rows, wins, tests, verdict = result.pop("rows"), result.pop("windows"), result["welch"], result["verdict"]
+    _figure(got, out, episodes, window)
+    cols = ["configuration", "realizations", "minibatches per level-1 grasp network",
+            *[f"episodes {lo:,}-{hi - 1:,}" for lo, hi in wins], "train h", "folder"]
+    md = ["# Upright pegs: L = 1 against L = 3 at equal gradient steps (first "
+          f"{episodes:,} episodes)", "",
+          "Mean return per window, +- std across realizations of the per-realization means (all under the "
+          "epsilon schedule; no greedy phase inside this horizon). Train h: hours in training rounds by the end of the "
+          "horizon, on the machine that ran each (its summary.json). `python -m paper_figs.upright_equal_steps`.", "",
+          markdown_table(rows, cols), "",
+          "Welch t-tests on the last window's per-realization means: "
+          + "; ".join(f"{k}: t = {v['t']:.2f}, p = {v['p']:.3f}" if v["p"] is not None else f"{k}: n/a"
+                      for k, v in tests.items()) + ".", "", verdict, ""]
+    write_text(Path(out) / "upright_equal_steps.md", "\n".join(md))
+    write_json(Path(out) / "upright_equal_steps.json", result)
+    print("\n".join(md))
+    return result
+
+
+def _figure(got: dict, out: Path, episodes: int, window: int) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    for key, _, _, _, colour in CONFIGS:
+        if key not in got:
+            continue
+        g = got[key]
+        seg = segment_stats(episode_stats(g["wide"]), window)
+        draw(ax, seg, g["label"], colour)
+        ends = seg["episode"].to_numpy() + window       # minibatches taken by the end of each segment
+        k = np.searchsorted(g["round_episode"], ends, side="right") - 1
+        x = np.where(k >= 0, g["cum_grasp_steps"][np.maximum(k, 0)], np.nan)
+        bx.plot(x, seg["mean"], color=colour, marker="o", ms=3, label=g["label"])
+    ax.set(xlabel="episode", ylabel="return (sum of rewards)", ylim=(0, 4), xlim=(0, episodes),
+           title=f"per {window:,}-episode segment")
+    bx.set(xlabel="minibatches per level-1 grasp network (log)", xscale="log", title="against gradient steps")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.suptitle("upright pegs on disks: L = 1 against L = 3 at equal episodes and equal gradient steps", fontsize=10)
+    fig.tight_layout()
+    save(fig, out, "upright_equal_steps")
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_figs.upright_equal_steps", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path, help="results folder with standard-L1-cpu and standard-L123-cpu (30,000 episodes)")
+    p.add_argument("steps", type=Path, help="results folder with the 10-minibatch standard-L123-cpu runs")
+    p.add_argument("--out", type=Path, default=None, help="where to write the figure and table (default: STEPS)")
+    p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")
+    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
+    p.add_argument("--window", type=int, default=WINDOW, help=f"episodes per window and segment (default {WINDOW})")
+    p.add_argument("--control", type=Path, default=None,
+                   help="results folder with standard-L123 runs at L = 3's own budget in the STEPS runs' precision")
+    a = p.parse_args(argv)
+    return exit_code(p.prog, lambda: make(a.runs, a.steps, a.out or a.steps, a.episodes, a.preset, a.window,
+                                          a.control))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
