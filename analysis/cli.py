@@ -531,4 +531,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    if code == 130:
+        # Under `python -m`, CPython ends a run whose Ctrl-C landed inside string-exec'd code (numba compiles that
+        # way) by killing itself with SIGINT at exit, even though main() handled it: leave with 130 now instead.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    sys.exit(code)

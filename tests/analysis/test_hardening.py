@@ -541,12 +541,12 @@ def test_ctrl_c_is_one_line_and_130(tmp_path):
                           "--realizations", "0-3", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env=env)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 180
         while not (out / TV / "r0000").exists() and time.monotonic() < deadline:
             time.sleep(0.05)
         time.sleep(0.3)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
+        _, err = p.communicate(timeout=180)   # a loaded machine (a fresh clone compiles while it stops) can take a minute
     finally:
         if p.poll() is None:
             p.kill()
