@@ -271,7 +271,9 @@ and weight decay 5e-4 (its SGD's; here Adam's), epsilon floor 0.05, networks wit
 a round."""
 
 SIXDOF_CPU_CHANGES = {
-    "n_episodes": "20,000 instead of 400,000: 1.4-1.9 h per realization on one core of this 2-core machine",
+    "n_episodes": "20,000 instead of 400,000: 1.4 h per realization on one core of this 2-core machine with the dense "
+                  "level 1; about 3 h with level 1 on points, whose place networks train at the full 79 minibatches "
+                  "from episode ~14,500 (15,000 episodes took 1.93 h)",
     "greedy_from": "19,000: the last 1,000 episodes greedy (5 %, as the other cpu presets)",
     "train_every": "250 instead of 2,000: rounds 8x as often, as the other cpu presets",
     "max_experiences": "10,000 instead of 50,000: epsilon reaches its floor 5x sooner (upright cpu preset)",
