@@ -537,9 +537,10 @@ def test_ctrl_c_is_one_line_and_130(tmp_path):
     # a fresh clone, is reported by llvmlite's callback, outside our handler (a known gap, see the issue note)
     subprocess.run([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "300000",
                     "--out", str(tmp_path / "warm")], env=env, capture_output=True, check=True, timeout=300)
+    # a shell's background job (`cmd &` without job control) inherits SIGINT ignored, and so would the child: undo it
     p = subprocess.Popen([sys.executable, "-m", "analysis.cli", "train", "tabular", "--episodes", "5000000",
                           "--realizations", "0-3", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=env)
+                         text=True, env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 180
         while not (out / TV / "r0000").exists() and time.monotonic() < deadline:
