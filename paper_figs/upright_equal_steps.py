@@ -55,7 +55,7 @@ def _config(folder: Path) -> dict:
 
 def configuration(runs: Path, variant: str, episodes: int, shorter: bool = False) -> dict:
     """One configuration's numbers over its first ``episodes`` episodes (``shorter``: or all it has): the return per
-    realization (``wide``), the minibatches each grasp network took by then, its protocol and the training seconds."""
+    realization (``wide``), the minibatches the level-1 grasp network took by then (mean over realizations), its protocol and the training seconds."""
     wide = load_episodes(runs, variant, column="return")
     episodes = min(episodes, len(wide)) if shorter else episodes
     if len(wide) < episodes:
@@ -65,14 +65,11 @@ def configuration(runs: Path, variant: str, episodes: int, shorter: bool = False
     cfg = _config(done[0])
     ep = load_episodes(runs, variant, column="episode", file="rounds.parquet").iloc[:, 0].to_numpy()
     within = ep <= episodes          # a round follows its train_every episodes: the round at `episodes` counts
-    steps, cum = {}, None
-    for col in ("batches_l1_grasp", "batches_l1_place"):
-        per = load_episodes(runs, variant, column=col, file="rounds.parquet").to_numpy(np.float64)[within]
-        steps[col.removeprefix("batches_")] = float(per.sum(axis=0).mean())
-        cum = per.mean(axis=1).cumsum() if cum is None else cum
+    per = load_episodes(runs, variant, column="batches_l1_grasp", file="rounds.parquet").to_numpy(np.float64)[within]
     secs = load_episodes(runs, variant, column="seconds", file="rounds.parquet").to_numpy(np.float64)[within]
     return {"variant": variant, "folder": str(runs), "wide": wide, "config": cfg, "realizations": wide.shape[1],
-            "minibatches": steps, "round_episode": ep[within], "cum_grasp_steps": cum, "train_s": float(secs.sum(axis=0).mean())}
+            "minibatches": float(per.sum(axis=0).mean()), "round_episode": ep[within],
+            "cum_grasp_steps": per.mean(axis=1).cumsum(), "train_s": float(secs.sum(axis=0).mean())}
 
 
 def windows(episodes: int, window: int = WINDOW) -> list[tuple[int, int]]:
@@ -124,7 +121,7 @@ def compare(runs: Path, steps: Path, episodes: int = 10_000, preset: str = "cpu"
             continue
         x = g["wide"].to_numpy(np.float64)
         row = {"configuration": label, "folder": g["folder"], "realizations": g["realizations"],
-               "minibatches per level-1 grasp network": f"{g['minibatches']['l1_grasp']:,.0f}",
+               "minibatches per level-1 grasp network": f"{g['minibatches']:,.0f}",
                "train h": f"{g['train_s'] / 3600:.2f}"}
         per_win = {}
         for lo, hi in wins:
@@ -136,7 +133,7 @@ def compare(runs: Path, steps: Path, episodes: int = 10_000, preset: str = "cpu"
         result["configurations"][key] = {
             "variant": g["variant"], "folder": g["folder"], "label": label, "realizations": g["realizations"],
             "steps_per_round": g["config"]["steps_per_round"], "precision": g["config"]["precision"],
-            "minibatches_by_horizon": g["minibatches"], "train_s": g["train_s"], "window_means": per_win}
+            "l1_grasp_minibatches_by_horizon": g["minibatches"], "train_s": g["train_s"], "window_means": per_win}
     last = f"{wins[-1][0]}-{wins[-1][1] - 1}"
     main = [k for k in got if k != "control"]
     mean = {k: float(np.mean(result["configurations"][k]["window_means"][last])) for k in main}
