@@ -782,12 +782,30 @@ def upright_worse(ctx: Context, worse: list[str], than: str, margin: float) -> O
 
 
 @source
-def upright_similar(ctx: Context, a: str, b: str, tol: float) -> Ours:
+def upright_similar(ctx: Context, a: str, b: str, tol: float, causes: str | None = None) -> Ours:
+    """``causes``: the records folder (under the data folder) of the short lookahead runs that each change one
+    protocol field; when it holds finished runs, the note adds :func:`paper_figs.upright_lookahead_causes.compare`'s
+    verdict."""
     (ra, _, d1), (rb, _, d2) = _upright(ctx, a), _upright(ctx, b)
     x, y = ra["final"]["mean"], rb["final"]["mean"]
     ok = abs(x - y) <= tol
-    return Ours(ok, f"{'yes' if ok else 'no'}: {a} {x:.3f}, {b} {y:.3f}", _up_cmd(ctx, "upright_lookahead"), _files(ctx, d1 + d2),
-                f"last 1,000 episodes; 'similarly' read as within {tol:g}")
+    note, files, command = f"last 1,000 episodes; 'similarly' read as within {tol:g}", _files(ctx, d1 + d2), \
+        _up_cmd(ctx, "upright_lookahead")
+    if causes is not None:
+        from paper_figs.upright_lookahead_causes import compare
+        from analysis.curves import finished_realizations
+        folder = ctx.runs(causes)
+        try:
+            got, res = ctx.memo(("lookahead_causes", str(folder)), lambda: compare(ctx.runs("upright"), folder))
+        except FileNotFoundError:
+            note += f"; the candidate-cause runs (issue 16) are not in {ctx.rel(folder)}/ yet"
+        else:
+            note += f"; candidate causes (upright_lookahead_causes): {res['verdict']}"
+            command += f"; python -m paper_figs.upright_lookahead_causes {ctx.rel(ctx.runs('upright'))} {ctx.rel(folder)}"
+            for k, g in got.items():
+                if k not in ("standard", "lookahead"):
+                    files += _files(ctx, finished_realizations(Path(g["folder"]), g["variant"]))
+    return Ours(ok, f"{'yes' if ok else 'no'}: {a} {x:.3f}, {b} {y:.3f}", command, files, note)
 
 
 # ---- bottles records (paper_figs/data/bottles)

@@ -25,7 +25,8 @@ preset       levels ``z`` (crop) / ``d`` (sampling) / samples                   
 
 All start at ``T_s^1 = (0, 0, 0.06875)`` (the crop of level 1 spans z in [0, 0.1375]); the
 hand-contents image crop is (.09 .09 .2375) at the e.e. pose.  The paper's table varies only the
-x, y sizes; the depth sizes stay those of ``L123``.
+x, y sizes; the depth sizes stay those of ``L123``.  ``lookahead36`` is ``lookahead`` with level-1
+candidate crops of (.36 .36 .2375), L123's 0.56 cm per pixel instead of 1.4 (docs/upright.md, Lookahead).
 
 >>> lv = level_preset("L123")
 >>> lv.L, [lv.n_cells(i) for i in range(lv.L)], lv.outputs_per_decision, lv.leaf_actions
@@ -343,6 +344,9 @@ LEVEL_PRESETS = {
     "lookahead": LevelPreset("upright", "lookahead HSA, 3 levels of 4^3 candidates",
                              lambda: dict(levels=(_lv((0.9, 0.9, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4),
                                                   _lv(_NEAR, (0.0225,) * 3, 4))), "lookahead"),
+    "lookahead36": LevelPreset("upright", "lookahead with 36 cm level-1 candidate crops (L123's 0.56 cm per pixel)",
+                               lambda: dict(levels=(_lv((0.36, 0.36, 0.2375), _W, 4), _lv(_NEAR, (0.09, 0.09, 0.09), 4),
+                                                    _lv(_NEAR, (0.0225,) * 3, 4))), "lookahead"),
     "deictic": LevelPreset("upright", "Deictic Image Mapping: one level, 64^3 candidates",
                            lambda: dict(levels=(_lv(_NEAR, _W, 64),)), "deictic"),
     # the authors' windows d_i = w / 4^(i-1) with 6 samples per axis (redundant: 708 outputs)

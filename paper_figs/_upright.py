@@ -91,3 +91,15 @@ def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
     a = p.parse_args(argv)
     return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment))
+
+
+def run_config(folder: Path) -> dict:
+    """The protocol (``task.json``'s ``config``) of one realization folder."""
+    return read_json(folder / "task.json", ("config",), recover=f"delete {folder} to run that realization again")["config"]
+
+
+def horizon_args(p: argparse.ArgumentParser, window: int) -> None:
+    """The options of the scripts that compare short runs over their first episodes: --episodes, --preset, --window."""
+    p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")
+    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
+    p.add_argument("--window", type=int, default=window, help=f"episodes per window and segment (default {window})")

@@ -32,10 +32,11 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import episode_stats, finished_realizations, load_episodes, segment_stats
-from analysis.results import markdown_table, read_json, write_json, write_text
+from analysis.results import markdown_table, write_json, write_text
 
 from . import exit_code
 from ._tabular import draw, save
+from ._upright import horizon_args, run_config
 
 CONFIGS = (("L1", "runs", "standard-L1", "L = 1 (DQN), {} minibatches / round, {}", "gold"),
            ("L3", "runs", "standard-L123", "L = 3, {} minibatches / round, {}", "tab:blue"),
@@ -49,10 +50,6 @@ WINDOW = 1000
 """Episodes per window of the table and per curve segment (the paper's 1,000-episode segments)."""
 
 
-def _config(folder: Path) -> dict:
-    return read_json(folder / "task.json", ("config",), recover=f"delete {folder} to run that realization again")["config"]
-
-
 def configuration(runs: Path, variant: str, episodes: int, shorter: bool = False) -> dict:
     """One configuration's numbers over its first ``episodes`` episodes (``shorter``: or all it has): the return per
     realization (``wide``), the minibatches the level-1 grasp network took by then (mean over realizations), its protocol and the training seconds."""
@@ -62,7 +59,7 @@ def configuration(runs: Path, variant: str, episodes: int, shorter: bool = False
         raise ValueError(f"{Path(runs) / variant} has {len(wide):,} episodes, fewer than --episodes {episodes:,}")
     wide = wide.iloc[:episodes]
     done = finished_realizations(runs, variant)
-    cfg = _config(done[0])
+    cfg = run_config(done[0])
     ep = load_episodes(runs, variant, column="episode", file="rounds.parquet").iloc[:, 0].to_numpy()
     within = ep <= episodes          # a round follows its train_every episodes: the round at `episodes` counts
     per = load_episodes(runs, variant, column="batches_l1_grasp", file="rounds.parquet").to_numpy(np.float64)[within]
@@ -221,9 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("runs", type=Path, help="results folder with standard-L1-cpu and standard-L123-cpu (30,000 episodes)")
     p.add_argument("steps", type=Path, help="results folder with the 10-minibatch standard-L123-cpu runs")
     p.add_argument("--out", type=Path, default=None, help="where to write the figure and table (default: STEPS)")
-    p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")
-    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
-    p.add_argument("--window", type=int, default=WINDOW, help=f"episodes per window and segment (default {WINDOW})")
+    horizon_args(p, WINDOW)
     p.add_argument("--control", type=Path, default=None,
                    help="results folder with standard-L123 runs at L = 3's own budget in the STEPS runs' precision")
     a = p.parse_args(argv)

@@ -272,8 +272,8 @@ a round."""
 
 SIXDOF_CPU_CHANGES = {
     "n_episodes": "20,000 instead of 400,000: 1.4 h per realization on one core of this 2-core machine with the dense "
-                  "level 1; about 3 h with level 1 on points, whose place networks train at the full 79 minibatches "
-                  "from episode ~14,500 (15,000 episodes took 1.93 h)",
+                  "level 1; 2.3 h with level 1 on points and eps_decay (blocks, one core, load 2-3), whose place "
+                  "networks train at the full 79 minibatches from episode ~14,500",
     "greedy_from": "19,000: the last 1,000 episodes greedy (5 %, as the other cpu presets)",
     "train_every": "250 instead of 2,000: rounds 8x as often, as the other cpu presets",
     "max_experiences": "10,000 instead of 50,000: epsilon reaches its floor 5x sooner (upright cpu preset)",
@@ -281,6 +281,11 @@ SIXDOF_CPU_CHANGES = {
     "min_experiences": "125 = train_every / 2, the authors' rule scaled as for bottles",
     "n_scenes": "50 scenes acted in lockstep",
     "checkpoint_every": "10 rounds",
+    "eps_decay": "(0, 1000): place networks reach eps_min at 1,000 experiences, grasp networks at max_experiences as "
+                 "the authors'. A place list grows only with grasps that held, so under the authors' rule place "
+                 "epsilon was still >= 0.51 at episode 11,500 and almost no training place was greedy at all 6 "
+                 "levels. Blocks, same seed: grasp records identical, places in training over episodes 10,000-15,000 "
+                 "57 against 10, greedy held-out places 4 of 276 grasps at 20,000 against 1 of 210 at 15,000",
     "world_settings": "rewards=shaped (the earlier system's partial credit; with the paper's sparse rewards 2 grasps "
                       "held in the first 2,500 episodes, so no place network trained) and level1_on_points=true "
                       "(level 1 chooses among cells holding sensed points, as the earlier system's level 1 chose among "
@@ -307,7 +312,7 @@ _PRESETS = {
     "sixdof": {"paper": SIXDOF_PAPER,
                "cpu": dict(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=10_000,
                            steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10,
-                           world_settings=("rewards=shaped", "level1_on_points=true")),
+                           eps_decay=(0, 1000), world_settings=("rewards=shaped", "level1_on_points=true")),
                "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=12",))},
 }
 """Each domain's presets as the fields they set over the dataclass defaults (``paper``) or over ``paper``."""

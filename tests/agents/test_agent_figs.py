@@ -113,3 +113,37 @@ def test_equal_steps_refuses_unequal_budgets(runs, tmp_path, capsys):
     assert err.count("\n") == 1 and "not equal gradient steps" in err
     assert es.main([str(runs), str(steps), "--preset", "tiny", "--episodes", "80", "--window", "4"]) == 2
     assert "fewer than --episodes 80" in capsys.readouterr().err
+
+
+def test_lookahead_causes_measures_each_candidate_against_its_reference(runs, tmp_path, capsys):
+    import pandas as pd
+    from paper_figs import upright_lookahead_causes as lc
+    short = dict(variant="lookahead", n_episodes=8, greedy_from=4, train_every=8)
+    cands = tmp_path / "cands"
+    run_tasks(tasks(preset("tiny", steps_per_round=3, **short), "tiny", range(1)), cands / "steps3", progress=False)
+    run_tasks(tasks(preset("tiny", levels="lookahead36", **short), "tiny", range(2)), cands / "crop36", progress=False)
+    (cands / "still-running").mkdir()                    # a subfolder without a finished run is skipped
+    r = lc.make(runs, cands, tmp_path, episodes=8, preset="tiny", window=4)
+    conf = r["configurations"]
+    assert list(conf) == ["standard", "lookahead", "crop36", "steps3"]
+    assert conf["steps3"]["change"] == {"steps_per_round": [2, 3]} and conf["crop36"]["change"] == {
+        "levels": ["lookahead", "lookahead36"]}
+    ret = lambda v, i: pd.read_parquet(v / f"r{i:04d}" / "episodes.parquet")["return"].to_numpy()[4:8].mean()
+    la, st = ret(runs / "lookahead-lookahead-tiny", 0), ret(runs / "standard-L123-tiny", 0)
+    s3 = ret(cands / "steps3" / "lookahead-lookahead-tiny", 0)
+    assert conf["steps3"]["shared"] == [0] and conf["steps3"]["delta"] == pytest.approx(s3 - la)
+    assert conf["steps3"]["gap"] == pytest.approx(st - la)
+    assert conf["crop36"]["realizations"] == [0, 1] and conf["crop36"]["reference"] == "lookahead"
+    assert "steps3 (steps_per_round 2 -> 3)" in r["verdict"]
+    for f in ("upright_lookahead_causes.png", "upright_lookahead_causes.md", "upright_lookahead_causes.json"):
+        assert (tmp_path / f).stat().st_size > 200
+    # a run in another precision that changes nothing else is the control of the candidates in that precision
+    run_tasks(tasks(preset("tiny", precision="bfloat16", **short), "tiny", range(1)), cands / "bf16", progress=False)
+    run_tasks(tasks(preset("tiny", precision="bfloat16", steps_per_round=3, **short), "tiny", range(1)),
+              cands / "steps3bf16", progress=False)
+    r = lc.make(runs, cands, tmp_path, episodes=8, preset="tiny", window=4)
+    conf = r["configurations"]
+    assert conf["steps3bf16"]["reference"] == "bf16" and conf["bf16"]["reference"] == "lookahead"
+    assert conf["steps3"]["reference"] == "lookahead"
+    assert lc.main([str(runs), str(tmp_path / "none"), "--preset", "tiny", "--episodes", "8", "--window", "4"]) == 2
+    assert "is not a folder of candidate runs" in capsys.readouterr().err
