@@ -98,6 +98,19 @@ def run_config(folder: Path) -> dict:
     return read_json(folder / "task.json", ("config",), recover=f"delete {folder} to run that realization again")["config"]
 
 
+def first_returns(runs: Path, variant: str, episodes: int, shorter: bool = False) -> tuple:
+    """``(wide, config)``: the return per episode and finished realization over the first ``episodes`` episodes
+    (``shorter``: or all there are; else fewer is a ValueError), and the protocol of the first realization."""
+    done = finished_realizations(runs, variant)
+    if not done:
+        raise FileNotFoundError(f"{Path(runs) / variant} holds no finished realization")
+    wide = load_episodes(runs, variant, column="return")
+    episodes = min(episodes, len(wide)) if shorter else episodes
+    if len(wide) < episodes:
+        raise ValueError(f"{Path(runs) / variant} has {len(wide):,} episodes, fewer than --episodes {episodes:,}")
+    return wide.iloc[:episodes], run_config(done[0])
+
+
 def horizon_args(p: argparse.ArgumentParser, window: int) -> None:
     """The options of the scripts that compare short runs over their first episodes: --episodes, --preset, --window."""
     p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")

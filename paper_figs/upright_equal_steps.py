@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.curves import episode_stats, finished_realizations, load_episodes, segment_stats
+from analysis.curves import episode_stats, load_episodes, segment_stats
 from analysis.results import markdown_table, write_json, write_text
 
 from . import exit_code
 from ._tabular import draw, save
-from ._upright import horizon_args, run_config
+from ._upright import first_returns, horizon_args
 
 CONFIGS = (("L1", "runs", "standard-L1", "L = 1 (DQN), {} minibatches / round, {}", "gold"),
            ("L3", "runs", "standard-L123", "L = 3, {} minibatches / round, {}", "tab:blue"),
@@ -53,13 +53,8 @@ WINDOW = 1000
 def configuration(runs: Path, variant: str, episodes: int, shorter: bool = False) -> dict:
     """One configuration's numbers over its first ``episodes`` episodes (``shorter``: or all it has): the return per
     realization (``wide``), the minibatches the level-1 grasp network took by then (mean over realizations), its protocol and the training seconds."""
-    wide = load_episodes(runs, variant, column="return")
-    episodes = min(episodes, len(wide)) if shorter else episodes
-    if len(wide) < episodes:
-        raise ValueError(f"{Path(runs) / variant} has {len(wide):,} episodes, fewer than --episodes {episodes:,}")
-    wide = wide.iloc[:episodes]
-    done = finished_realizations(runs, variant)
-    cfg = run_config(done[0])
+    wide, cfg = first_returns(runs, variant, episodes, shorter)
+    episodes = len(wide)
     ep = load_episodes(runs, variant, column="episode", file="rounds.parquet").iloc[:, 0].to_numpy()
     within = ep <= episodes          # a round follows its train_every episodes: the round at `episodes` counts
     per = load_episodes(runs, variant, column="batches_l1_grasp", file="rounds.parquet").to_numpy(np.float64)[within]

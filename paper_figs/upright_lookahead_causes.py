@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.curves import episode_stats, finished_realizations, load_episodes, segment_stats
+from analysis.curves import episode_stats, finished_realizations, segment_stats
 from analysis.results import markdown_table, write_json, write_text
 
 from . import exit_code
 from ._tabular import draw, save
-from ._upright import horizon_args, run_config
+from ._upright import first_returns, horizon_args
 
 STANDARD, LOOKAHEAD = "standard-L123", "lookahead-lookahead"
 """The kept 30,000-episode runs compared (variant folder names without their preset)."""
@@ -41,24 +41,21 @@ COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab
 
 
 def _load(runs: Path, variant: str, episodes: int) -> dict:
-    done = finished_realizations(runs, variant)
-    if not done:
-        raise FileNotFoundError(f"{Path(runs) / variant} holds no finished realization")
-    wide = load_episodes(runs, variant, column="return")
-    if len(wide) < episodes:
-        raise ValueError(f"{Path(runs) / variant} has {len(wide):,} episodes, fewer than --episodes {episodes:,}")
-    return {"variant": variant, "folder": str(runs), "wide": wide.iloc[:episodes], "config": run_config(done[0])}
+    wide, cfg = first_returns(runs, variant, episodes)
+    return {"variant": variant, "folder": str(runs), "wide": wide, "config": cfg}
 
 
 def change(cfg: dict, base: dict) -> dict:
     """The protocol fields in which ``cfg`` differs from ``base`` (``{field: (base value, value)}``), the horizon
-    aside; fields ``base`` lacks (added since) count at their values in ``cfg`` only when they differ from it.
+    aside.  Both are first brought to today's form (:func:`analysis.upright.normalise_config`), so that a field added
+    since the kept runs were made counts at its default there.
 
-    >>> change({"steps_per_round": 158, "n_episodes": 10000, "lr": 1e-4}, {"steps_per_round": 79, "lr": 1e-4})
+    >>> change({"steps_per_round": 158, "checkpoint_every": 5, "lr": 1e-4}, {"steps_per_round": 79})
     {'steps_per_round': (79, 158)}
     """
-    return {k: (base.get(k), v) for k, v in cfg.items()
-            if k not in NOT_A_CHANGE and k in base and base[k] != v}
+    from analysis.upright import normalise_config
+    cfg, base = (normalise_config({"train": c})["train"] for c in (cfg, base))
+    return {k: (base.get(k), v) for k, v in cfg.items() if k not in NOT_A_CHANGE and base.get(k) != v}
 
 
 def _label(diff: dict) -> str:
