@@ -656,8 +656,12 @@ def _up_cmd(ctx: Context, script: str) -> str:
 
 
 @source
-def upright_final(ctx: Context, variant: str, stat: str) -> Ours:
+def upright_final(ctx: Context, variant: str, stat: str, sessions: str | None = None) -> Ours:
+    """``sessions``: a records folder (under the data folder) with more realizations of ``variant`` in another
+    protocol (e.g. float32 where the kept runs are bfloat16); the note then adds
+    :func:`paper_figs.upright_large_sessions.summarise`'s count of failed realizations over both folders."""
     row, _, done = _upright(ctx, variant)
+    more = _more_sessions(ctx, variant, sessions) if sessions is not None else None
     f = row["final"]
     if stat == "mean":
         v, note = f["mean"], f"last {f['episodes']:,} episodes, mean of {f['realizations']} realizations (95% CI " \
@@ -667,7 +671,32 @@ def upright_final(ctx: Context, variant: str, stat: str) -> Ours:
                                      f"pooled; across realizations {f['std']:.3f}"
     else:
         raise ValueError(f"upright_final: stat must be mean or pooled_std, got {stat!r}")
-    return Ours(v, f"{v:.3f}", _up_cmd(ctx, "upright_zd_table"), _files(ctx, done), note)
+    command, files = _up_cmd(ctx, "upright_zd_table"), _files(ctx, done)
+    if more is not None:
+        note += f"; {more['note']}"
+        if more["done"]:
+            command += f"; {more['command']}"
+            files += _files(ctx, more["done"])
+    return Ours(v, f"{v:.3f}", command, files, note)
+
+
+def _more_sessions(ctx: Context, variant: str, sessions: str) -> dict:
+    """The realizations of ``variant`` in the data folder ``sessions`` pooled with the kept ones (issue 16 item 1)."""
+    from analysis.curves import finished_realizations
+    from paper_figs.upright_large_sessions import summarise
+    folder = ctx.runs(sessions)
+    try:
+        done = finished_realizations(folder, variant)
+    except FileNotFoundError:
+        done = []
+    if not done:
+        return {"done": [], "note": f"more realizations (issue 16) are not in {ctx.rel(folder)}/ yet"}
+    folders = [ctx.runs("upright"), folder]
+    preset = variant.rsplit("-", 1)[1]
+
+    res = ctx.memo(("large_sessions", str(folder), variant), lambda: summarise(folders, preset)[1])
+    return {"done": done, "note": f"with {ctx.rel(folder)}/ (upright_large_sessions): {res['verdict']}",
+            "command": f"python -m paper_figs.upright_large_sessions {' '.join(ctx.rel(f) for f in folders)}"}
 
 
 @source

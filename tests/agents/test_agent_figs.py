@@ -147,3 +147,32 @@ def test_lookahead_causes_measures_each_candidate_against_its_reference(runs, tm
     assert conf["steps3"]["reference"] == "lookahead"
     assert lc.main([str(runs), str(tmp_path / "none"), "--preset", "tiny", "--episodes", "8", "--window", "4"]) == 2
     assert "is not a folder of candidate runs" in capsys.readouterr().err
+
+
+def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys):
+    import pandas as pd
+    from paper_figs import upright_large_sessions as ls
+    more = tmp_path / "more"  # realization 2 in another precision: a second folder, as float32 runs beside bf16
+    run_tasks(tasks(preset("tiny", levels="large", precision="bfloat16", n_episodes=8, greedy_from=4, train_every=8),
+                    "tiny", [2]), more, progress=False)
+    r = ls.make([runs, more], tmp_path, preset="tiny", last=4, threshold=10.0, segment=4)
+    assert r["realizations"] == 3 and r["failed"] == [0, 1, 2] and r["mixture"] is None
+    assert r["precision"]["2"] == "bfloat16" and r["precision"]["0"] != "bfloat16"
+    e = pd.read_parquet(more / "standard-large-tiny" / "r0002" / "episodes.parquet")["return"].to_numpy()
+    assert r["finals"]["2"] == pytest.approx(e[-4:].mean())
+    assert ls.make([runs], tmp_path, preset="tiny", last=4, threshold=-1.0, segment=4)["failed"] == []
+    for f in ("upright_large_sessions.png", "upright_large_sessions.md", "upright_large_sessions.json"):
+        assert (tmp_path / f).stat().st_size > 200
+    assert ls.main([str(runs), str(runs), "--preset", "tiny", "--last", "4"]) == 2     # one seed twice
+    assert "realization 0 is in both" in capsys.readouterr().err
+    assert ls.main([str(tmp_path / "none"), "--preset", "tiny"]) == 2
+    assert "has no standard-large-tiny/" in capsys.readouterr().err
+
+
+def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_path):
+    from pathlib import Path
+    from paper_figs import upright_large_sessions as ls
+    kept = Path(__file__).resolve().parents[2] / "paper_figs" / "data" / "upright"
+    r = ls.make([kept], tmp_path)
+    assert r["realizations"] == 3 and r["failed"] == [] and r["mixture"]["failed"] == 3  # paper: 3 failures in 10
+    assert r["odds"]["p_at_most"] == pytest.approx(0.7 ** 3) and r["odds"]["rate_ci"][0] == 0.0

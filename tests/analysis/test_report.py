@@ -245,3 +245,18 @@ def test_sixdof_rows_read_the_evaluation_records(tmp_path):
     assert rows["pp-places"]["ours"] == [60, 0, 0]
     assert all(r["status"] == "not reproducible here" and "held-out" in r["reason"] for r in rows.values()
                if r["id"] != "pp-setup")
+
+
+def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp_path):
+    row = {r["id"]: r for r in rep["rows"]}["up-zd-mu-large"]
+    if not (R.DATA / "upright_large").is_dir():
+        assert "more realizations (issue 16) are not in paper_figs/data/upright_large/ yet" in row["reason"]
+    data, large = tmp_path / "data", "standard-large-cpu"   # kept realization 2 moved to the second folder
+    shutil.copytree(R.DATA / "upright" / large, data / "upright" / large)
+    shutil.copytree(R.DATA / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
+    shutil.rmtree(data / "upright" / large / "r0002")
+    shutil.copy(R.DATA / "upright" / ".hsa-toolkit", data / "upright_large" / ".hsa-toolkit")  # a folder of ours
+    other = {r["id"]: r for r in R.build(data=data)["rows"]}["up-zd-mu-large"]
+    assert "upright_large_sessions" in other["command"] and "3 realizations of standard-large-cpu: 0 end below 3" \
+        in other["reason"]
+    assert any("upright_large/standard-large-cpu/r0002/" in e for e in other["evidence"])
