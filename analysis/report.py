@@ -920,9 +920,9 @@ def bottles_cross(ctx: Context, trained: str, tested: str) -> Ours:
 
 @source
 def bottles_topn(ctx: Context) -> Ours:
-    path = ctx.runs("bottles") / "bottles_topn.json"
+    path = ctx.runs("bottles") / "topn" / "bottles_topn.json"
     cmd = (f"python -m paper_figs.bottles_topn {ctx.rel(ctx.runs('bottles'))}/standard-bottles-cpu/r0000 "
-           f"--out {ctx.rel(ctx.runs('bottles'))}")
+           f"--out {ctx.rel(path.parent)}")
     if not path.exists():
         raise Missing(f"no top-n records ({ctx.rel(path)}) yet: the bottles runs are in progress", cmd)
     res = json.loads(path.read_text())

@@ -228,6 +228,21 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
     assert rows["bot-topn-p"]["status"] == "no run yet"
 
 
+def test_topn_row_reads_the_topn_folder_and_compares_at_the_largest_common_n(rep, tmp_path):
+    kept = R.DATA / "bottles" / "topn" / "bottles_topn.json"
+    if kept.exists():   # the kept study is judged, not reported missing
+        assert {r["id"]: r for r in rep["rows"]}["bot-topn-p"]["status"] != "no run yet"
+    claims = [c for c in R.load_claims() if c["id"] == "bot-topn-p"]
+    (tmp_path / "bottles" / "topn").mkdir(parents=True)
+    for p200, want in ((1.0, True), (0.5, False)):
+        confs = [{"rank": r, "n": n, "placed": {"mean": v}}
+                 for r, n, v in (("p", 1, 0.2), ("q", 1, 0.9), ("p", 200, p200), ("q", 200, 0.6), ("p", 500, 0.0))]
+        (tmp_path / "bottles" / "topn" / "bottles_topn.json").write_text(json.dumps({"episodes": 30, "configurations": confs}))
+        row = R.judge(claims[0], R.Context(tmp_path, claims))
+        assert row["ours"] is want and "n = 200" in row["ours_text"]   # n = 500 has no Q ranking
+        assert row["evidence"][0].endswith("bottles/topn/bottles_topn.json") and "--out" in row["command"]
+
+
 def test_sixdof_rows_read_the_evaluation_records(tmp_path):
     """pp-* rows show our simulated rates per task from sixdof_eval.json (held-out objects only), still marked
     not reproducible: the paper's are a robot's."""
