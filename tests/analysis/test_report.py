@@ -267,8 +267,9 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp
     if not (R.DATA / "upright_large").is_dir():
         assert "more realizations (issue 16) are not in paper_figs/data/upright_large/ yet" in row["reason"]
     else:   # the kept records: every finished realization of both folders is counted once
-        done = [f for d in ("upright", "upright_large") for f in (R.DATA / d / "standard-large-cpu").glob("r*/summary.json")
-                if json.loads(f.read_text()).get("complete")]
+        summaries = [f for d in ("upright", "upright_large")
+                     for f in (R.DATA / d / "standard-large-cpu").glob("r*/summary.json")]
+        done = [f for f in summaries if json.loads(f.read_text()).get("complete")]
         assert f"{len(done)} realizations of standard-large-cpu" in row["reason"] and len(done) > 3
     data, large = tmp_path / "data", "standard-large-cpu"   # kept realization 2 moved to the second folder
     shutil.copytree(R.DATA / "upright" / large, data / "upright" / large)
