@@ -1,4 +1,5 @@
-"""What the upright-pegs figures share: the runs they read, the paper's numbers, curve summaries, the CLI.
+"""What the upright-pegs figures share: the runs they read, the paper's numbers, curve summaries, the CLI, and
+the protocol difference of a trial run from a kept one (:func:`change`, also used by the bottles trials).
 
 Runs are the runner's folders ``RUNS/<variant>/r0000/`` written by ``hsa train upright`` (variant
 names like ``standard-L123-cpu``, :func:`analysis.upright.variant_name`); only finished
@@ -116,3 +117,25 @@ def horizon_args(p: argparse.ArgumentParser, window: int) -> None:
     p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--window", type=int, default=window, help=f"episodes per window and segment (default {window})")
+
+
+NOT_A_CHANGE = ("n_episodes", "greedy_from", "checkpoint_every")
+"""Fields in which a short candidate run may differ from the kept runs without that being its candidate cause."""
+
+
+def change(cfg: dict, base: dict) -> dict:
+    """The protocol fields in which ``cfg`` differs from ``base`` (``{field: (base value, value)}``), the horizon
+    aside.  Both are first brought to today's form (:func:`analysis.upright.normalise_config`), so that a field added
+    since the kept runs were made counts at its default there.
+
+    >>> change({"steps_per_round": 158, "checkpoint_every": 5, "lr": 1e-4}, {"steps_per_round": 79})
+    {'steps_per_round': (79, 158)}
+    """
+    from analysis.upright import normalise_config
+    cfg, base = (normalise_config({"train": c})["train"] for c in (cfg, base))
+    return {k: (base.get(k), v) for k, v in cfg.items() if k not in NOT_A_CHANGE and base.get(k) != v}
+
+
+def change_label(diff: dict) -> str:
+    """``lr 0.0001 -> 0.0003, ...`` for a :func:`change`, or ``no change``."""
+    return ", ".join(f"{k} {a} -> {b}" for k, (a, b) in diff.items()) or "no change"

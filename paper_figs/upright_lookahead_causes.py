@@ -30,12 +30,10 @@ from analysis.results import markdown_table, write_json, write_text
 
 from . import exit_code
 from ._tabular import draw, save
-from ._upright import first_returns, horizon_args
+from ._upright import change, change_label, first_returns, horizon_args
 
 STANDARD, LOOKAHEAD = "standard-L123", "lookahead-lookahead"
 """The kept 30,000-episode runs compared (variant folder names without their preset)."""
-NOT_A_CHANGE = ("n_episodes", "greedy_from", "checkpoint_every")
-"""Fields in which a short candidate run may differ from the kept runs without that being its candidate cause."""
 WINDOW = 1000
 COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab:pink", "tab:gray")
 
@@ -43,23 +41,6 @@ COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab
 def _load(runs: Path, variant: str, episodes: int) -> dict:
     wide, cfg = first_returns(runs, variant, episodes)
     return {"variant": variant, "folder": str(runs), "wide": wide, "config": cfg}
-
-
-def change(cfg: dict, base: dict) -> dict:
-    """The protocol fields in which ``cfg`` differs from ``base`` (``{field: (base value, value)}``), the horizon
-    aside.  Both are first brought to today's form (:func:`analysis.upright.normalise_config`), so that a field added
-    since the kept runs were made counts at its default there.
-
-    >>> change({"steps_per_round": 158, "checkpoint_every": 5, "lr": 1e-4}, {"steps_per_round": 79})
-    {'steps_per_round': (79, 158)}
-    """
-    from analysis.upright import normalise_config
-    cfg, base = (normalise_config({"train": c})["train"] for c in (cfg, base))
-    return {k: (base.get(k), v) for k, v in cfg.items() if k not in NOT_A_CHANGE and base.get(k) != v}
-
-
-def _label(diff: dict) -> str:
-    return ", ".join(f"{k} {a} -> {b}" for k, (a, b) in diff.items()) or "no change"
 
 
 def candidates(folder: Path, preset: str = "cpu") -> list[tuple[str, Path, str]]:
@@ -106,7 +87,7 @@ def compare(runs: Path, cands: Path, episodes: int = 10_000, preset: str = "cpu"
     for k, g in got.items():
         reals = sorted(means[k])
         m = float(np.mean([means[k][r] for r in reals]))
-        row = {"configuration": k, "change": _label(g.get("change", {})) if k not in ("standard", "lookahead")
+        row = {"configuration": k, "change": change_label(g.get("change", {})) if k not in ("standard", "lookahead")
                else f"kept cpu run ({g['config']['precision']})", "realizations": len(reals),
                f"return {lo:,}-{hi - 1:,}": f"{m:.3f}", "against": "", "change in return": "", "gap closed": ""}
         rec = {"variant": g["variant"], "folder": g["folder"], "realizations": reals, "mean": m,
@@ -133,13 +114,13 @@ def compare(runs: Path, cands: Path, episodes: int = 10_000, preset: str = "cpu"
     verdict = (f"Episodes {lo:,}-{hi - 1:,}: standard {out['standard']['mean']:.3f}, lookahead "
                f"{out['lookahead']['mean']:.3f} (gap {gap_all:.3f}; lookahead's realizations spread "
                f"{'n/a' if noise is None else f'{noise:.3f}'} std). "
-               + "; ".join(f"{k} ({_label(got[k]['change'])}): {out[k]['mean']:.3f}, {out[k]['delta']:+.3f} against "
+               + "; ".join(f"{k} ({change_label(got[k]['change'])}): {out[k]['mean']:.3f}, {out[k]['delta']:+.3f} against "
                            f"{out[k]['reference']}" + ("" if out[k]["closed"] is None
                                                        else f", {100 * out[k]['closed']:.0f} % of the gap")
                            for k in tested) + ". ")
     if causes:
         verdict += ("Separates (change above twice the seed spread, at least half the gap): "
-                    + ", ".join(f"{k} ({_label(got[k]['change'])})" for k in causes) + ".")
+                    + ", ".join(f"{k} ({change_label(got[k]['change'])})" for k in causes) + ".")
     else:
         verdict += "No candidate separates (change above twice the seed spread and at least half the gap)."
     result = {"episodes": episodes, "window": [lo, hi], "seed_spread": noise, "gap": gap_all,
@@ -172,7 +153,7 @@ def _figure(got: dict, result: dict, out: Path, episodes: int, window: int) -> N
     names = list(got)
     for i, k in enumerate(names):
         c = colours.get(k, COLOURS[(i - 2) % len(COLOURS)])
-        label = k if k in colours else f"{k}: {_label(got[k]['change'])}"
+        label = k if k in colours else f"{k}: {change_label(got[k]['change'])}"
         draw(ax, segment_stats(episode_stats(got[k]["wide"]), window), label, c)
         vals = list(result["configurations"][k]["per_realization"].values())
         bx.scatter([i] * len(vals), vals, color=c, s=18, zorder=3)
