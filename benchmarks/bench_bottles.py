@@ -6,7 +6,7 @@ Run on demand (not a test):  ``.venv/bin/python benchmarks/bench_bottles.py [--o
   for the level-1 crop (36 cm, every point tested) and a level-2 crop (10.5 cm);
 * ``grasp_check``: the hand collision, closing-region and antipodal tests of one grasp pose;
 * ``stage_50``: one overt stage (4 levels: sense + greedy network call per level, then move-effect)
-  for 50 scenes in lockstep with the cpu preset's networks (float32, 1 torch thread), per scene;
+  for 50 scenes in lockstep with the cpu preset's networks (bfloat16, 1 torch thread), per scene;
 * ``episode_50``: a whole 4-stage episode per scene, same setting.
 
 Each figure is the median (and minimum) over ``--repeats`` after a warm-up (numba compile time

@@ -6,8 +6,8 @@ kept runs' in a few fields (:func:`paper_figs._upright.change` names them; the h
 Every configuration is compared over the same first ``--episodes`` episodes, under its training policy
 (epsilon; a trial's own greedy phase lies after the horizon): bottles grasped and placed per episode in windows
 of ``--window`` episodes, the realizations' mean.  A trial helps where its placed per episode in the last
-window exceeds the kept runs' by more than twice their spread across realizations (or, with one kept
-realization, doubles it).
+window exceeds the kept runs' by more than twice their spread across realizations (with one kept
+realization: at least doubles it) and by at least 0.05.
 
 A trial with fewer episodes than the horizon is left out and named.
 
@@ -34,6 +34,8 @@ from ._upright import change, change_label, run_config
 
 KEPT = "standard-bottles-cpu"
 """The variant folder (no clutter, cpu preset) of the kept runs that every trial is measured against."""
+MIN_GAIN = 0.05
+"""Placed per episode a trial must gain over the kept runs to count as helping, whatever their spread."""
 COLOURS = ("tab:red", "tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan")
 
 
@@ -83,7 +85,8 @@ def compare(runs: Path, folder: Path, episodes: int = 24_000, variant: str = KEP
         if k != "kept":
             d = blocks["placed"][-1] - float(kept_last.mean())
             rec["placed_gain"] = d
-            rec["helps"] = bool(d > 2 * spread) if spread is not None else bool(blocks["placed"][-1] > 2 * float(kept_last.mean()))
+            rec["helps"] = bool(d > max(2 * spread, MIN_GAIN) if spread is not None
+                                else d > max(float(kept_last.mean()), MIN_GAIN))
         out[k] = rec
     return {"episodes": episodes, "window": window, "starts": starts, "kept_spread": spread, "configurations": out,
             "helps": [k for k, r in out.items() if r.get("helps")], "left_out": left_out}

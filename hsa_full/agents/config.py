@@ -247,23 +247,15 @@ epoch every 1,000, lists of 50,000, Adam 1e-4 without weight decay, epsilon floo
 fewer than 2,000 experiences skip a round."""
 
 BOTTLES_CPU_CHANGES = {
-    "n_episodes": "25,000 instead of 200,000: 1.73 h per realization on one core of a 2-core AMD EPYC in float32, "
-                  "two realizations at once (the preset before 2026-12-18: 60,000 episodes in bfloat16, 1.42 h on an "
-                  "AMX CPU, 4.8 h in float32 on the EPYC)",
-    "greedy_from": "24,000: the last 1,000 episodes greedy (4 %; paper: 10,000 of 200,000)",
+    "n_episodes": "60,000 instead of 200,000: the 2-hour budget per realization on two cores",
+    "greedy_from": "57,000: the last 3,000 episodes greedy (paper: 10,000; the same 5 %)",
     "train_every": "250 instead of 1,000: rounds 4x as often, as the upright cpu preset",
     "max_experiences": "25,000 instead of 50,000: epsilon = 1 - |list| / max reaches its floor after ~6,000 "
                        "episodes instead of ~12,500 (a random grasp succeeds about once in 400 tries)",
     "steps_per_round": "79 minibatches of 64 per network per round instead of a full epoch (upright cpu preset)",
     "min_experiences": "500 = train_every * tmax / 2, the authors' rule for their 2,000 at train_every 1,000",
-    "eps_decay": "(0, 1000): place networks reach eps_min at 1,000 experiences, grasp networks at max_experiences as "
-                 "the authors'. A place list grows only with grasps that held: under the authors' rule each place list "
-                 "held ~3,100 experiences at episode 10,000 (epsilon 0.88), a place was greedy at all 4 levels in "
-                 "~0.02 % of tries, and places took off only from ~25,000 episodes. Same seed and lr: placed per episode "
-                 "0.370 against 0.013 in episodes 22,000-24,000 (docs/bottles.md, paper_figs/data/bottles_trials)",
-    "lr": "3e-4 instead of 1e-4: with eps_decay, placed per episode 0.452 against 0.370 in episodes 22,000-24,000 "
-          "(same seed; greedy at 24,000-25,000: 0.50 against 0.40). This domain has no weight decay, so the upright "
-          "preset's reason to keep 1e-4 (Adam shrinking an L2-penalised network flat) does not arise",
+    "precision": "bfloat16 autocast (AMX on the CPU it was tuned on), float32 output layer and Adam; emulated "
+                 "~14x slower without AVX-512 BF16 / AMX: there, precision=float32",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5",
 }
@@ -313,8 +305,8 @@ _PRESETS = {
                             steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10),
                 "tiny": _TINY},
     "bottles": {"paper": BOTTLES_PAPER,
-                "cpu": dict(n_episodes=25_000, greedy_from=24_000, train_every=250, max_experiences=25_000,
-                            steps_per_round=79, min_experiences=500, lr=3e-4, eps_decay=(0, 1000), n_scenes=50,
+                "cpu": dict(n_episodes=60_000, greedy_from=57_000, train_every=250, max_experiences=25_000,
+                            steps_per_round=79, min_experiences=500, precision="bfloat16", n_scenes=50,
                             checkpoint_every=10),
                 "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=8",))},
     "sixdof": {"paper": SIXDOF_PAPER,

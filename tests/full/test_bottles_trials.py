@@ -45,7 +45,7 @@ def test_trials_are_measured_window_by_window_against_the_kept_runs(folders, tmp
     trial = _placed(folders / "trials" / "eps10", 0, 4, 8)
     assert conf["eps10"]["placed_gain"] == pytest.approx(trial - kept[1])
     spread = np.std([_placed(folders / "kept", i, 4, 8) for i in range(2)], ddof=1)
-    assert conf["eps10"]["helps"] == (trial - kept[1] > 2 * spread)
+    assert conf["eps10"]["helps"] == (trial - kept[1] > max(2 * spread, bt.MIN_GAIN))
     assert ("eps10" in r["helps"]) == conf["eps10"]["helps"]
     for f in ("bottles_trials.png", "bottles_trials.md", "bottles_trials.json"):
         assert (tmp_path / f).stat().st_size > 200
