@@ -55,7 +55,7 @@ def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345)
                 recs.append({"trained": label, "tested": tested, "realization": int(folder.name[1:]),
                              "placed_mean": e["placed_mean"], "grasped_mean": e["grasped_mean"],
                              "return_mean": e["greedy_return_mean"], "episodes": e["scenes"],
-                             "world_settings": ws, "folder": str(folder)})
+                             "world_settings": ws, "folder": str(folder), "tally": e.get("tally")})
                 print(f"{label} r{folder.name[1:]} tested {tested}: placed {e['placed_mean']:.3f}, "
                       f"grasped {e['grasped_mean']:.3f}, return {e['greedy_return_mean']:.3f} ({e['scenes']} scenes)")
     return recs

@@ -89,8 +89,41 @@ def read_cross(path: Path) -> list[dict]:
         if key in seen:
             raise ValueError(f"{path}: record {i} repeats trained {key[0]!r}, tested {key[1]!r}, realization {key[2]}")
         seen.add(key)
-        out.append({k: float(r[k]) if _FIELDS[k] is float else r[k] for k in _FIELDS})
+        tally = r.get("tally")
+        if tally is not None and not (isinstance(tally, dict) and all(
+                isinstance(tally.get(h), dict) and all(isinstance(v, int) and v >= 0 for v in tally[h].values())
+                for h in ("grasp", "place"))):
+            raise ValueError(f"{path}: record {i}: tally must map grasp and place to counts >= 0, got {tally!r}")
+        out.append({**{k: float(r[k]) if _FIELDS[k] is float else r[k] for k in _FIELDS}, "tally": tally})
     return out
+
+
+def tally_rows(recs: list[dict]) -> list[dict]:
+    """Per (trained, tested): the world's test counts summed over realizations, as shares of the attempts.
+
+    A grasp that held may still be ``too_low`` or ``from_coaster``; a failed one is counted once, by the first test
+    it failed (``hsa_full.bottles.world.GRASP_TALLY``, ``PLACE_TALLY``).  Records without a tally are left out.
+    """
+    from hsa_full.bottles.world import GRASP_TALLY, PLACE_TALLY
+    sums: dict = {}
+    for r in recs:
+        if r.get("tally"):
+            key = (r["trained"], r["tested"])
+            got = sums.setdefault(key, {"realizations": [], "grasp": dict.fromkeys(GRASP_TALLY, 0),
+                                        "place": dict.fromkeys(PLACE_TALLY, 0)})
+            got["realizations"].append(r["realization"])
+            for h in ("grasp", "place"):
+                for k, v in r["tally"][h].items():
+                    got[h][k] = got[h].get(k, 0) + v
+    rows = []
+    for (trained, tested), g in sums.items():
+        row = {"trained": trained, "tested": tested, "realizations": ", ".join(f"r{k:04d}" for k in g["realizations"])}
+        for h, names in (("grasp", GRASP_TALLY), ("place", PLACE_TALLY)):
+            n = g[h]["attempts"]
+            row[f"{h} attempts"] = f"{n:,}"
+            row.update({f"{h}: {k}": f"{g[h][k] / n:.0%}" if n else "-" for k in names[1:]})
+        rows.append(row)
+    return rows
 
 
 def cross_groups(recs: list[dict]) -> dict:
@@ -251,6 +284,11 @@ def make(runs: Path, out: Path, preset: str = "cpu", cross: Path | None = None) 
             f"Cross-test records: {cross if cross is not None else 'none given (--cross FILE.json)'}", "",
             markdown_table(_cross_rows(groups, clutter), ["trained", "tested", "realizations", "episodes", *METRICS,
                                                                 "paper placed", "source"]), ""]
+    tallies = tally_rows(cross_recs or [])
+    if tallies:
+        text += ["## What the greedy tests' grasps and places ran into (shares of the attempts, summed over "
+                 "realizations; a failure counts once, at the first test it failed)", "",
+                 markdown_table(tallies, list(tallies[0])), ""]
     for s in cols.values():
         if s["missing"]:
             text.append(f"- {s['configuration']}: {s['missing']}")

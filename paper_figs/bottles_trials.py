@@ -92,6 +92,11 @@ def compare(runs: Path, folder: Path, episodes: int = 24_000, variant: str = KEP
             "helps": [k for k, r in out.items() if r.get("helps")], "left_out": left_out}
 
 
+def _ids(realizations: list[int]) -> str:
+    """Realization folder names, e.g. ``r0000, r0001`` (a trial may run other seeds than the kept runs)."""
+    return ", ".join(f"r{k:04d}" for k in realizations)
+
+
 def make(runs: Path, folder: Path, out: Path, episodes: int = 24_000, variant: str = KEPT, window: int = 2_000,
          name: str = "bottles_trials") -> dict:
     result = compare(runs, folder, episodes, variant, window)
@@ -99,7 +104,7 @@ def make(runs: Path, folder: Path, out: Path, episodes: int = 24_000, variant: s
     rows = []
     for k, r in confs.items():
         row = {"configuration": k, "change": "kept run" if k == "kept" else change_label(
-            {f: tuple(x) for f, x in r["change"].items()}), "realizations": len(r["realizations"])}
+            {f: tuple(x) for f, x in r["change"].items()}), "realizations": _ids(r["realizations"])}
         row.update({f"{s:,}": f"{g:.2f} / {p:.3f}" for s, g, p in zip(starts, r["grasped"], r["placed"])})
         rows.append(row)
     last = f"{starts[-1]:,}-{starts[-1] + window - 1:,}"
@@ -109,7 +114,7 @@ def make(runs: Path, folder: Path, out: Path, episodes: int = 24_000, variant: s
                + "".join(f" Left out: {k} ({why})." for k, why in result["left_out"].items()))
     md = [f"# Bottles on coasters: trials of the cpu preset ({variant}), first {episodes:,} episodes", "",
           f"Grasped / placed per episode under the training policy, per {window:,}-episode window (column: its first "
-          "episode), mean over realizations; change: the protocol fields in which a trial differs from the kept run. "
+          "episode), mean over the realizations named; change: the protocol fields in which a trial differs from the kept run. "
           "`python -m paper_figs.bottles_trials`.", "", markdown_table(rows, list(rows[0])), "", verdict, ""]
     _figure(result, out, name, variant)
     write_text(Path(out) / f"{name}.md", "\n".join(md))
@@ -128,7 +133,8 @@ def _figure(result: dict, out: Path, name: str, variant: str) -> None:
     mid = [s + w / 2 for s in result["starts"]]
     for i, (k, r) in enumerate(result["configurations"].items()):
         c = "tab:blue" if k == "kept" else COLOURS[(i - 1) % len(COLOURS)]
-        label = "kept run" if k == "kept" else f"{k}: {change_label({f: tuple(x) for f, x in r['change'].items()})}"
+        label = (f"kept run ({_ids(r['realizations'])})" if k == "kept" else
+                 f"{k} ({_ids(r['realizations'])}): {change_label({f: tuple(x) for f, x in r['change'].items()})}")
         for ax, m in zip(axes, ("grasped", "placed")):
             draw(ax, pd.DataFrame({"episode": mid, "mean": r[m], "std": 0.0}), label, c)
     for ax, m in zip(axes, ("grasped", "placed")):

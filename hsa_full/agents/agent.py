@@ -149,10 +149,15 @@ class Agent:
 
     # ------------------------------------------------------------------ acting
     def epsilons(self) -> np.ndarray:
-        """``(L, 2)`` epsilon per network from the size of its own list (``cfg.eps_decay`` per e.e. status)."""
+        """``(L, 2)`` epsilon per network from its own list: its length (``cfg.eps_decay``) or, where
+        ``cfg.eps_successes`` is set for that e.e. status, its count of positive targets."""
         m = np.array([d or self.cfg.max_experiences for d in self.cfg.eps_decay], np.float64)
-        sizes = np.array([[len(r) for r in lv] for lv in self.replay], np.float64)
-        return np.maximum(self.cfg.eps_min, 1.0 - sizes / m)
+        counts = np.array([[len(r) for r in lv] for lv in self.replay], np.float64)
+        for h, s in enumerate(self.cfg.eps_successes):
+            if s:
+                m[h] = s
+                counts[:, h] = [lv[h].n_positive() for lv in self.replay]
+        return np.maximum(self.cfg.eps_min, 1.0 - counts / m)
 
     def _tensor(self, a: np.ndarray) -> torch.Tensor:
         """Images as a float32 NCHW tensor in channels-last memory (the fast layout for oneDNN and cuDNN)."""

@@ -71,6 +71,10 @@ class TrainConfig:
     """List lengths (grasp, place networks) at which epsilon reaches eps_min, in place of max_experiences:
     epsilon = max(eps_min, 1 - |own list| / n); 0 = max_experiences (the authors' rule).  A place list grows only
     with the grasps that held, so on a short budget it may never fill (6-DoF: docs/sixdof.md)."""
+    eps_successes: tuple[int, int] = (0, 0)
+    """Successes (experiences with a positive target) in a network's own list at which its epsilon reaches eps_min:
+    epsilon = max(eps_min, 1 - successes / n), replacing the list-length rule for that network; 0 = off.  A place
+    network then explores at random until a place has succeeded (bottles trials: docs/bottles.md)."""
     width: float = 1.0
     """Multiplier of the paper's channel counts (32, 64, 32, 32); 1 = the paper's network."""
     precision: str = "float32"
@@ -101,12 +105,13 @@ class TrainConfig:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))
         object.__setattr__(self, "world_settings", tuple(self.world_settings))
-        decay = tuple(self.eps_decay)
-        if len(decay) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0
-                                      and float(v).is_integer() for v in decay):
-            raise ValueError(f"eps_decay must be two integers >= 0 (grasp, place; 0 = max_experiences), got "
-                             f"{self.eps_decay!r}")
-        object.__setattr__(self, "eps_decay", tuple(int(v) for v in decay))
+        for name in ("eps_decay", "eps_successes"):
+            pair = tuple(getattr(self, name))
+            if len(pair) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0
+                                         and float(v).is_integer() for v in pair):
+                raise ValueError(f"{name} must be two integers >= 0 (grasp, place; 0 = "
+                                 f"{'max_experiences' if name == 'eps_decay' else 'off'}), got {getattr(self, name)!r}")
+            object.__setattr__(self, name, tuple(int(v) for v in pair))
         for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every",
                      "image_px"):
             v = getattr(self, name)

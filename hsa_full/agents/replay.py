@@ -64,6 +64,10 @@ class Replay:
             self.count = self.max_experiences
         return self.count
 
+    def n_positive(self) -> int:
+        """Kept experiences whose target is above 0 (a grasp that held, a place that succeeded)."""
+        return int(np.count_nonzero(self.targets[self.slots(np.arange(self.count))] > 0))
+
     def actions_in_order(self) -> np.ndarray:
         return self.actions[self.slots(np.arange(self.count))]
 

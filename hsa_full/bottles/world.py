@@ -64,6 +64,14 @@ PLACE_ROTATIONS = np.array([
 """The authors' three place hand rotations (columns: hand x, y, z = -approach)."""
 
 
+GRASP_TALLY = ("attempts", "held", "collision", "not_one_bottle", "antipodal_failed", "too_low", "from_coaster")
+"""What :attr:`BottlesBatch.tally` counts of the grasp tests: ``held`` every grasp that took a bottle, of which
+``too_low`` (reward 0) and ``from_coaster`` (-1); the failed ones by the first test that failed (docs/bottles.md)."""
+PLACE_TALLY = ("attempts", "placed", "tilted", "off_coaster", "height_failed")
+"""What it counts of the place tests: a failed place by the first test that failed (axis beyond the place angle;
+origin inside no free coaster's rim; bottom too far from the top of each coaster whose rim holds the origin)."""
+
+
 class BottlesBatch(BatchBase):
     """``B`` scenes of bottles on coasters under HSA constraints, stepped together (module doc)."""
 
@@ -105,6 +113,8 @@ class BottlesBatch(BatchBase):
         self.crops = np.array([lv.z for lv in self.levels.levels] + [self.levels.orientations[0].z], np.float64)
         self._cos_place = math.cos(math.radians(self.world.place_angle_deg))
         self._cone = math.radians(self.world.grasp_cone_deg)
+        self.tally = {"grasp": dict.fromkeys(GRASP_TALLY, 0), "place": dict.fromkeys(PLACE_TALLY, 0)}
+        """Counts over every grasp and place since the world was made (:data:`GRASP_TALLY`, :data:`PLACE_TALLY`)."""
 
     # ------------------------------------------------------------------ views
     def placed(self) -> np.ndarray:
@@ -212,17 +222,21 @@ class BottlesBatch(BatchBase):
 
     def grasp_check(self, b: int, R: np.ndarray, c: np.ndarray) -> int:
         """Slot of the bottle a grasp at hand pose ``(R, c)`` would hold in scene ``b``, or -1 (no change)."""
+        return self._grasp_test(b, R, c)[0]
+
+    def _grasp_test(self, b: int, R: np.ndarray, c: np.ndarray) -> tuple[int, str]:
+        """``(slot or -1, the first test that failed or "held")`` of :meth:`grasp_check`."""
         cfg, s = self.world, self.scenes
         if hand.hand_collides(self.cloud[b, :self.cloud_count[b]], R, c, cfg.table_z):
-            return -1
+            return -1, "collision"
         inside = [k for k in range(cfg.n_bottles)
                   if s["present"][b, k] and hand.count_in_closing(self._points(b, k)[0], R, c) > 0]
         if len(inside) != 1:
-            return -1
+            return -1, "not_one_bottle"
         pts, nrm = self._points(b, inside[0])
         if not hand.antipodal(pts, nrm, R, c, self._cone, hand.CONTACT_WIDTH, hand.MAX_ANTIPODAL_DIST):
-            return -1
-        return inside[0]
+            return -1, "antipodal_failed"
+        return inside[0], "held"
 
     def too_low(self, b: int, k: int, c: np.ndarray) -> bool:
         """Whether the hand centre ``c`` lies within ``min_grasp_height`` of bottle ``k``'s bottom, along its axis."""
@@ -234,7 +248,10 @@ class BottlesBatch(BatchBase):
         """Move-effect of a grasp stage in scene ``b`` at hand yaw ``theta`` and centre ``c``; returns the reward."""
         s = self.scenes
         R, c = hand.rz(theta), np.array(c, np.float64)
-        k = self.grasp_check(b, R, c)
+        k, why = self._grasp_test(b, R, c)
+        n = self.tally["grasp"]
+        n["attempts"] += 1
+        n[why] += 1
         if k < 0:
             return 0.0
         self.grasped[b] += 1
@@ -245,7 +262,9 @@ class BottlesBatch(BatchBase):
         self.held[b] = k
         s["present"][b, k] = False
         reward = 0.0 if low else 1.0
+        n["too_low"] += int(low)
         j = s["link"][b, k]
+        n["from_coaster"] += int(j >= 0)
         if j >= 0:
             s["link"][b, j] = s["link"][b, k] = -1
             self.placed_count[b] -= 1
@@ -255,13 +274,18 @@ class BottlesBatch(BatchBase):
 
     def place_check(self, b: int, Rp: np.ndarray, c: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
         """Coaster slot that accepts the held bottle released at hand pose ``(Rp, c)`` (or -1), and its pose there."""
+        return self._place_test(b, Rp, c)[:3]
+
+    def _place_test(self, b: int, Rp: np.ndarray, c: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, str]:
+        """:meth:`place_check` and the first test that failed (or ``"placed"``), as :data:`PLACE_TALLY` names them."""
         cfg, s, o = self.world, self.scenes, self.objects
         k = int(self.held[b])
         R = Rp @ self.grip_rot[b]
         p = c + Rp @ self.grip_pos[b]
         if k < 0 or R[2, 2] < self._cos_place:
-            return -1, R, p
+            return -1, R, p, "tilted"
         bottom = p[2] + o.bbox[s["obj"][b, k], 2, 0]
+        why = "off_coaster"
         for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
             if not s["present"][b, j] or s["link"][b, j] >= 0:
                 continue
@@ -269,18 +293,24 @@ class BottlesBatch(BatchBase):
             rim = o.dims[cj, 0] - cfg.place_margin
             top = s["pos"][b, j, 2] + o.bbox[cj, 2, 1]
             d2 = (p[0] - s["pos"][b, j, 0]) ** 2 + (p[1] - s["pos"][b, j, 1]) ** 2
-            if rim > 0 and d2 < rim * rim and abs(bottom - top) <= cfg.place_height_tol:
+            if rim > 0 and d2 < rim * rim:
+                if abs(bottom - top) > cfg.place_height_tol:
+                    why = "height_failed"
+                    continue
                 if cfg.settle:
                     R = hand.rz(math.atan2(R[1, 0], R[0, 0]))
                     p = np.array([p[0], p[1], top - o.bbox[s["obj"][b, k], 2, 0]])
-                return j, R, p
-        return -1, R, p
+                return j, R, p, "placed"
+        return -1, R, p, why
 
     def place(self, b: int, rotation: int, c) -> float:
         """Move-effect of a place stage in scene ``b`` with hand rotation ``PLACE_ROTATIONS[rotation]`` at ``c``."""
         s = self.scenes
         k = int(self.held[b])
-        j, R, p = self.place_check(b, PLACE_ROTATIONS[rotation], np.asarray(c, np.float64))
+        j, R, p, why = self._place_test(b, PLACE_ROTATIONS[rotation], np.asarray(c, np.float64))
+        n = self.tally["place"]
+        n["attempts"] += 1
+        n[why] += 1
         self.held[b] = -1
         self.images[b, 1] = 0.0
         if j < 0:

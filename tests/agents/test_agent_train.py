@@ -72,6 +72,14 @@ def test_records_targets_and_epsilon_follow_the_original():
     want = np.maximum(TINY.eps_min, 1 - sizes / np.array([7, TINY.max_experiences]))
     np.testing.assert_allclose(ag.epsilons(), want)
     assert ((sizes[:, 0] > 0) & (sizes[:, 0] < TINY.max_experiences)).any()   # the two rules differ there
+    # eps_successes: the floor is reached at that many positive targets in the network's own list
+    for lv, row in enumerate(ag.replay):           # level lv's grasp list: lv + 1 successes, nothing else
+        r = row[0]
+        r.set_targets(r.slots(np.arange(len(r))), np.where(np.arange(len(r)) <= lv, 1.0, 0.0))
+    assert [lv[0].n_positive() for lv in ag.replay] == list(range(1, L + 1)) and (sizes[:, 0] > L).all()
+    ag.cfg = dataclasses.replace(TINY, eps_successes=(3, 0), eps_decay=(7, 0))
+    want[:, 0] = np.maximum(TINY.eps_min, 1 - np.arange(1, L + 1) / 3)
+    np.testing.assert_allclose(ag.epsilons(), want)
     ag.cfg = TINY
     # MC target with gamma = 0: each stage's reward; returns sum them; targets are rewards in {-1, 0, 1}
     targets = np.concatenate([r.state()["targets"] for lv in ag.replay for r in lv])

@@ -179,3 +179,17 @@ def test_cross_test_records_feed_the_table(tmp_path):
     path = tmp_path / "cross.json"
     path.write_text(json.dumps(recs))
     assert bottles_table.read_cross(path)[0]["placed_mean"] == recs[0]["placed_mean"]
+    # each test's world counts its grasp and place tests: every stage is one attempt, each failure has one cause
+    for r in recs:
+        g, pl = r["tally"]["grasp"], r["tally"]["place"]
+        assert g["attempts"] + pl["attempts"] == 4 * 4
+        assert g["held"] + g["collision"] + g["not_one_bottle"] + g["antipodal_failed"] == g["attempts"]
+        assert pl["placed"] + pl["tilted"] + pl["off_coaster"] + pl["height_failed"] == pl["attempts"] <= g["held"]
+        assert g["too_low"] + g["from_coaster"] <= g["held"]
+    bottles_table.make(tmp_path / "runs", tmp_path, preset="t", cross=path)
+    md = (tmp_path / "bottles_table.md").read_text()
+    assert "## What the greedy tests' grasps and places ran into" in md
+    assert f"| no clutter | novel family | r0000 | {recs[2]['tally']['grasp']['attempts']} |" in md
+    path.write_text(json.dumps([{**recs[0], "tally": {"grasp": {"attempts": -1}, "place": {}}}]))
+    with pytest.raises(ValueError, match="record 0: tally must map"):
+        bottles_table.read_cross(path)

@@ -49,7 +49,7 @@ def test_trials_are_measured_window_by_window_against_the_kept_runs(folders, tmp
     assert ("eps10" in r["helps"]) == conf["eps10"]["helps"]
     for f in ("bottles_trials.png", "bottles_trials.md", "bottles_trials.json"):
         assert (tmp_path / f).stat().st_size > 200
-    assert "| eps10 | eps_decay [0, 0] -> [0, 10] | 1 |" in (tmp_path / "bottles_trials.md").read_text()
+    assert "| eps10 | eps_decay [0, 0] -> [0, 10] | r0000 |" in (tmp_path / "bottles_trials.md").read_text()
     assert "Helps:" in capsys.readouterr().out
 
 

@@ -160,6 +160,8 @@ def test_failed_grasps_change_nothing():
     assert w.grasp(0, 0.0, c + [0.0, 0.03, 0.0]) == 0.0                 # a finger inside the bottle
     assert w.grasp(0, 0.0, [0.1, -0.1, 0.05]) == 0.0                    # nothing in the hand
     assert w.held[0] == -1 and w.grasped[0] == 0
+    assert w.tally["grasp"] == {"attempts": 3, "held": 0, "collision": 2, "not_one_bottle": 1, "antipodal_failed": 0,
+                                "too_low": 0, "from_coaster": 0}
     assert all(np.array_equal(before[k], w.scenes[k]) for k in before)
 
 
@@ -181,6 +183,7 @@ def test_too_low_grasp_holds_the_bottle_for_no_reward():
     assert not w.too_low(0, 0, body_grasp_centre(w, 0.0, along=zmin + 0.0401))
     assert w.grasp(0, 0.0, body_grasp_centre(w, 0.0, along=zmin + 0.02)) == 0.0
     assert w.held[0] == 0 and w.grasped[0] == 1
+    assert w.tally["grasp"]["held"] == w.tally["grasp"]["too_low"] == 1
 
 
 def test_grasping_a_placed_bottle_costs_one_and_frees_its_coaster():
@@ -190,6 +193,7 @@ def test_grasping_a_placed_bottle_costs_one_and_frees_its_coaster():
     w.placed_count[0] = 1
     assert w.grasp(0, 0.0, body_grasp_centre(w, 0.0)) == -1.0
     assert w.scenes["link"][0].tolist() == [-1, -1, -1, -1] and w.placed_count[0] == 0
+    assert w.tally["grasp"]["held"] == w.tally["grasp"]["from_coaster"] == 1
 
 
 # ---------------------------------------------------------------------------------------- places
@@ -229,15 +233,20 @@ def test_place_tolerances():
         w, r = _held()
         assert (w.place(0, r, _release(w, r, dxy, dz)) == 1.0) == ok, (dxy, dz)
         assert w.scenes["present"][0, 0] == ok                         # a failed place deletes the bottle
+        why = "placed" if ok else ("height_failed" if dxy == (0.0, 0.0) else "off_coaster")
+        assert w.tally["place"] == {"attempts": 1, "placed": 0, "tilted": 0, "off_coaster": 0, "height_failed": 0,
+                                    why: 1}
 
 
 def test_place_needs_upright_and_a_free_coaster():
     w, r = _held()
     wrong = [k for k in range(3) if k != r]
     assert w.place(0, wrong[0], _release(w, r)) == 0.0 and not w.scenes["present"][0, 0]
+    assert w.tally["place"]["tilted"] == 1
     w, r = _held()
     w.scenes["link"][0, 2] = 1                                          # coaster 2 holds the other bottle
     assert w.place(0, r, _release(w, r)) == 0.0
+    assert w.tally["place"]["off_coaster"] == 1                          # an occupied coaster is not a target
     w, r = _held()
     assert w.place(0, r, _release(w, r, j=3)) == 1.0 and w.scenes["link"][0, 0] == 3   # any free coaster
 
