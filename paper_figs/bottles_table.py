@@ -48,6 +48,11 @@ _FIELDS = {"trained": str, "tested": str, "realization": int, "placed_mean": flo
            "return_mean": float, "episodes": int}
 
 
+def realization_ids(realizations: list[int]) -> str:
+    """Realization folder names, e.g. ``r0000, r0001`` (a trial may run other seeds than the kept runs)."""
+    return ", ".join(f"r{k:04d}" for k in realizations)
+
+
 def paper_protocol() -> dict:
     """Episodes and greedy start of the authors' protocol (``hsa_full.agents.config`` preset ``paper``)."""
     from hsa_full.agents.config import preset
@@ -117,7 +122,7 @@ def tally_rows(recs: list[dict]) -> list[dict]:
                     got[h][k] = got[h].get(k, 0) + v
     rows = []
     for (trained, tested), g in sums.items():
-        row = {"trained": trained, "tested": tested, "realizations": ", ".join(f"r{k:04d}" for k in g["realizations"])}
+        row = {"trained": trained, "tested": tested, "realizations": realization_ids(g["realizations"])}
         for h, names in (("grasp", GRASP_TALLY), ("place", PLACE_TALLY)):
             n = g[h]["attempts"]
             row[f"{h} attempts"] = f"{n:,}"
@@ -205,7 +210,7 @@ def _cross_rows(groups: dict, clutter: dict) -> list[dict]:
             return {"trained": trained, "tested": tested, "realizations": why, "episodes": "-",
                     "placed": why, "grasped": "-", "return": "-", "paper placed": paper, "source": source}
         return {"trained": trained, "tested": tested,
-                "realizations": ", ".join(f"r{r:04d}" for r in g["realizations"]),
+                "realizations": realization_ids(g["realizations"]),
                 "episodes": _list(g["episodes"]), **{m: _pm(g[m]) for m in METRICS}, "paper placed": paper,
                 "source": source}
     p124 = f"{PAPER['placed_trained_no_clutter_tested_clutter']['value']:.2f}"

@@ -11,7 +11,7 @@ realization: at least doubles it) and by at least 0.05.
 
 A trial with fewer episodes than the horizon is left out and named.
 
-Run: ``python -m paper_figs.bottles_trials RUNS TRIALS [--episodes 24000] [--window 2000] [--variant V] [--name N]
+Run: ``python -m paper_figs.bottles_trials RUNS TRIALS [--episodes 19000] [--window 1000] [--variant V] [--name N]
 [--out DIR]`` with RUNS holding the kept ``standard-bottles-cpu`` (``paper_figs/data/bottles``; ``--variant
 standard-bottles-n_clutter3-cpu`` for the clutter runs) and TRIALS e.g. ``paper_figs/data/bottles_trials``.  Writes
 ``N.png/.pdf/.md/.json`` (default ``bottles_trials``) into ``--out`` (default TRIALS).
@@ -31,6 +31,7 @@ from analysis.runner import FINISHED
 from . import exit_code
 from ._tabular import draw, save
 from ._upright import change, change_label, run_config
+from .bottles_table import realization_ids
 
 KEPT = "standard-bottles-cpu"
 """The variant folder (no clutter, cpu preset) of the kept runs that every trial is measured against."""
@@ -62,7 +63,7 @@ def trials(folder: Path, variant: str) -> list[tuple[str, Path]]:
     return found
 
 
-def compare(runs: Path, folder: Path, episodes: int = 24_000, variant: str = KEPT, window: int = 2_000) -> dict:
+def compare(runs: Path, folder: Path, episodes: int = 19_000, variant: str = KEPT, window: int = 1_000) -> dict:
     """Window means of the kept runs and every trial, and which trials help; writes nothing."""
     if not 1 <= window <= episodes:
         raise ValueError(f"--episodes must be at least the window of {window:,} episodes, got {episodes:,}")
@@ -92,19 +93,14 @@ def compare(runs: Path, folder: Path, episodes: int = 24_000, variant: str = KEP
             "helps": [k for k, r in out.items() if r.get("helps")], "left_out": left_out}
 
 
-def _ids(realizations: list[int]) -> str:
-    """Realization folder names, e.g. ``r0000, r0001`` (a trial may run other seeds than the kept runs)."""
-    return ", ".join(f"r{k:04d}" for k in realizations)
-
-
-def make(runs: Path, folder: Path, out: Path, episodes: int = 24_000, variant: str = KEPT, window: int = 2_000,
+def make(runs: Path, folder: Path, out: Path, episodes: int = 19_000, variant: str = KEPT, window: int = 1_000,
          name: str = "bottles_trials") -> dict:
     result = compare(runs, folder, episodes, variant, window)
     starts, confs = result["starts"], result["configurations"]
     rows = []
     for k, r in confs.items():
         row = {"configuration": k, "change": "kept run" if k == "kept" else change_label(
-            {f: tuple(x) for f, x in r["change"].items()}), "realizations": _ids(r["realizations"])}
+            {f: tuple(x) for f, x in r["change"].items()}), "realizations": realization_ids(r["realizations"])}
         row.update({f"{s:,}": f"{g:.2f} / {p:.3f}" for s, g, p in zip(starts, r["grasped"], r["placed"])})
         rows.append(row)
     last = f"{starts[-1]:,}-{starts[-1] + window - 1:,}"
@@ -133,8 +129,8 @@ def _figure(result: dict, out: Path, name: str, variant: str) -> None:
     mid = [s + w / 2 for s in result["starts"]]
     for i, (k, r) in enumerate(result["configurations"].items()):
         c = "tab:blue" if k == "kept" else COLOURS[(i - 1) % len(COLOURS)]
-        label = (f"kept run ({_ids(r['realizations'])})" if k == "kept" else
-                 f"{k} ({_ids(r['realizations'])}): {change_label({f: tuple(x) for f, x in r['change'].items()})}")
+        label = (f"kept run ({realization_ids(r['realizations'])})" if k == "kept" else
+                 f"{k} ({realization_ids(r['realizations'])}): {change_label({f: tuple(x) for f, x in r['change'].items()})}")
         for ax, m in zip(axes, ("grasped", "placed")):
             draw(ax, pd.DataFrame({"episode": mid, "mean": r[m], "std": 0.0}), label, c)
     for ax, m in zip(axes, ("grasped", "placed")):
@@ -153,9 +149,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("runs", type=Path, help="results folder with the kept standard-bottles-cpu runs")
     p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
     p.add_argument("--out", type=Path, default=None, help="where to write the figure and table (default: TRIALS)")
-    p.add_argument("--episodes", type=int, default=24_000, help="horizon compared (default 24000)")
+    p.add_argument("--episodes", type=int, default=19_000, help="horizon compared (default 19000: the preset's greedy_from)")
     p.add_argument("--variant", default=KEPT, help=f"variant folder compared (default {KEPT})")
-    p.add_argument("--window", type=int, default=2_000, help="episodes per window (default 2000)")
+    p.add_argument("--window", type=int, default=1_000, help="episodes per window (default 1000)")
     p.add_argument("--name", default="bottles_trials", help="file name of the outputs (default bottles_trials)")
     a = p.parse_args(argv)
     return exit_code(p.prog, lambda: make(a.runs, a.trials, a.out or a.trials, a.episodes, a.variant, a.window, a.name))

@@ -252,19 +252,30 @@ epoch every 1,000, lists of 50,000, Adam 1e-4 without weight decay, epsilon floo
 fewer than 2,000 experiences skip a round."""
 
 BOTTLES_CPU_CHANGES = {
-    "n_episodes": "60,000 instead of 200,000: the 2-hour budget per realization on two cores",
-    "greedy_from": "57,000: the last 3,000 episodes greedy (paper: 10,000; the same 5 %)",
+    "n_episodes": "20,000 instead of 200,000: 1.1-1.2 h per realization on one core of a 2-core AMD EPYC without "
+                  "AVX-512 BF16 / AMX (two realizations at once, one torch thread each, float32), inside the 2-hour "
+                  "budget; the earlier 60,000-episode preset took 4.8 h there (paper_figs/data/bottles_trials/preset-60k)",
+    "greedy_from": "19,000: the last 1,000 episodes greedy (5 %, as the paper's 10,000 of 200,000)",
     "train_every": "250 instead of 1,000: rounds 4x as often, as the upright cpu preset",
-    "max_experiences": "25,000 instead of 50,000: epsilon = 1 - |list| / max reaches its floor after ~6,000 "
-                       "episodes instead of ~12,500 (a random grasp succeeds about once in 400 tries)",
+    "max_experiences": "25,000 instead of 50,000: a grasp network's epsilon = 1 - |list| / max reaches its floor "
+                       "after ~6,000 episodes instead of ~12,500 (a random grasp succeeds about once in 400 tries)",
     "steps_per_round": "79 minibatches of 64 per network per round instead of a full epoch (upright cpu preset)",
     "min_experiences": "500 = train_every * tmax / 2, the authors' rule for their 2,000 at train_every 1,000",
-    "precision": "bfloat16 autocast (AMX on the CPU it was tuned on), float32 output layer and Adam; emulated "
-                 "~14x slower without AVX-512 BF16 / AMX: there, precision=float32",
+    "lr": "3e-4 instead of 1e-4: over 60,000 episodes greedy 1.86 grasped / 0.87 placed against 1.73 / 0.85, and "
+          "with eps_decay=(0, 1000) 0.452 placed per episode at 22,000-24,000 against 0.370 (one seed each)",
+    "eps_successes": "(0, 2): a place network explores at random until one of its places has succeeded and reaches "
+                     "eps_min at the second (the grasp networks keep the authors' rule). A place list grows only "
+                     "with grasps that held, so under the authors' rule place epsilon was 0.88 at episode 10,000 "
+                     "and 0.013 bottles per episode were placed at 22,000-24,000; eps_decay=(0, 1000) placed on one "
+                     "seed and on none of two others in 7,500 episodes; this rule placed on all six realizations "
+                     "(docs/bottles.md, Learning protocol)",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5",
 }
-"""Every field in which the bottles ``cpu`` preset differs from the bottles ``paper`` preset, with the reason."""
+"""Every field in which the bottles ``cpu`` preset differs from the bottles ``paper`` preset, with the reason.
+
+Precision stays the paper's float32: bfloat16 autocast trains 3-6x faster on a CPU with AMX but ~14x slower
+where it is emulated, as on the machine this preset is sized for (``--set precision=bfloat16`` where it pays)."""
 
 
 SIXDOF_PAPER = dict(domain="sixdof", levels="sixdof", image_px=60, n_episodes=400_000, greedy_from=390_000,
@@ -310,8 +321,8 @@ _PRESETS = {
                             steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10),
                 "tiny": _TINY},
     "bottles": {"paper": BOTTLES_PAPER,
-                "cpu": dict(n_episodes=60_000, greedy_from=57_000, train_every=250, max_experiences=25_000,
-                            steps_per_round=79, min_experiences=500, precision="bfloat16", n_scenes=50,
+                "cpu": dict(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=25_000,
+                            steps_per_round=79, min_experiences=500, lr=3e-4, eps_successes=(0, 2), n_scenes=50,
                             checkpoint_every=10),
                 "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=8",))},
     "sixdof": {"paper": SIXDOF_PAPER,
