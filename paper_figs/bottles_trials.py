@@ -27,12 +27,15 @@ import numpy as np
 from analysis.curves import episode_stats, finished_realizations, load_episodes, segment_stats
 from analysis.results import markdown_table, write_json, write_text
 from analysis.runner import FINISHED
+from hsa_full.agents.config import preset
 
 from . import exit_code
 from ._tabular import draw, save
 from ._upright import change, change_label, run_config
 from .bottles_table import realization_ids
 
+HORIZON = preset("cpu", domain="bottles").greedy_from
+"""Episodes compared by default: the cpu preset's training-policy episodes (19,000), before its greedy phase."""
 KEPT = "standard-bottles-cpu"
 """The variant folder (no clutter, cpu preset) of the kept runs that every trial is measured against."""
 MIN_GAIN = 0.05
@@ -63,7 +66,7 @@ def trials(folder: Path, variant: str) -> list[tuple[str, Path]]:
     return found
 
 
-def compare(runs: Path, folder: Path, episodes: int = 19_000, variant: str = KEPT, window: int = 1_000) -> dict:
+def compare(runs: Path, folder: Path, episodes: int = HORIZON, variant: str = KEPT, window: int = 1_000) -> dict:
     """Window means of the kept runs and every trial, and which trials help; writes nothing."""
     if not 1 <= window <= episodes:
         raise ValueError(f"--episodes must be at least the window of {window:,} episodes, got {episodes:,}")
@@ -93,7 +96,7 @@ def compare(runs: Path, folder: Path, episodes: int = 19_000, variant: str = KEP
             "helps": [k for k, r in out.items() if r.get("helps")], "left_out": left_out}
 
 
-def make(runs: Path, folder: Path, out: Path, episodes: int = 19_000, variant: str = KEPT, window: int = 1_000,
+def make(runs: Path, folder: Path, out: Path, episodes: int = HORIZON, variant: str = KEPT, window: int = 1_000,
          name: str = "bottles_trials") -> dict:
     result = compare(runs, folder, episodes, variant, window)
     starts, confs = result["starts"], result["configurations"]
@@ -149,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("runs", type=Path, help="results folder with the kept standard-bottles-cpu runs")
     p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
     p.add_argument("--out", type=Path, default=None, help="where to write the figure and table (default: TRIALS)")
-    p.add_argument("--episodes", type=int, default=19_000, help="horizon compared (default 19000: the preset's greedy_from)")
+    p.add_argument("--episodes", type=int, default=HORIZON, help=f"horizon compared (default {HORIZON}: the preset's greedy_from)")
     p.add_argument("--variant", default=KEPT, help=f"variant folder compared (default {KEPT})")
     p.add_argument("--window", type=int, default=1_000, help="episodes per window (default 1000)")
     p.add_argument("--name", default="bottles_trials", help="file name of the outputs (default bottles_trials)")
