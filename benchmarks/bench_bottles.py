@@ -6,8 +6,10 @@ Run on demand (not a test):  ``.venv/bin/python benchmarks/bench_bottles.py [--o
   for the level-1 crop (36 cm, every point tested) and a level-2 crop (10.5 cm);
 * ``grasp_check``: the hand collision, closing-region and antipodal tests of one grasp pose;
 * ``stage_50``: one overt stage (4 levels: sense + greedy network call per level, then move-effect)
-  for 50 scenes in lockstep with the cpu preset's networks (bfloat16, 1 torch thread), per scene;
-* ``episode_50``: a whole 4-stage episode per scene, same setting.
+  for 50 scenes in lockstep with the cpu preset's networks (float32, 1 torch thread), per scene;
+* ``episode_50``: a whole 4-stage episode per scene, same setting;
+* ``train_step_64_ms``: one Adam step on a minibatch of 64 (float32), the mean of a position level's and
+  the orientation level's network, per network ``width`` in ``--widths`` (training is ~93 % of a run).
 
 Each figure is the median (and minimum) over ``--repeats`` after a warm-up (numba compile time
 excluded); the machine's load average is recorded beside them: compare ratios within one run.
@@ -25,6 +27,7 @@ import torch
 from analysis.results import write_json
 from bench_sense import per_call_us
 from hsa_full.agents.config import preset
+from hsa_full.agents.nets import adam, bottles_network
 from hsa_full.agents.train import Trainer
 from hsa_full.bottles import hand
 from hsa_full.bottles.config import BottlesConfig
@@ -36,10 +39,30 @@ def timed(fn, repeats: int, calls: int = 1) -> list[float]:
     return [float(x) * 1e-6 for x in per_call_us(fn, calls, repeats)]
 
 
+def train_step_ms(width: float, repeats: int) -> list[float]:
+    """``[median, min]`` ms of one Adam step of 64 samples, averaged over a position and an orientation network."""
+    g = torch.Generator().manual_seed(0)
+    x, y = torch.rand(64, 2, 48, 48, generator=g), torch.rand(64, generator=g)
+    got = []
+    for net in (bottles_network(2, 216, samples=6, width=width), bottles_network(2, 60, width=width)):
+        opt = adam(net, 3e-4, 0.0)
+
+        def step() -> None:
+            loss = ((net(x).reshape(64, -1)[:, 0] - y) ** 2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        step()
+        got.append(timed(step, repeats))
+    return [1e3 * (p + o) / 2 for p, o in zip(*got)]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=11)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--widths", type=lambda t: [float(x) for x in t.split(",")], default=[1.0, 0.5],
+                    help="network widths for train_step_64_ms, comma-separated (default 1,0.5)")
     a = ap.parse_args()
     torch.set_num_threads(1)
     w = BottlesBatch(50, world=BottlesConfig())
@@ -70,6 +93,7 @@ def main() -> None:
     tw.reset(np.random.default_rng(1))
     out["stage_50_ms_per_scene"] = [t * 1e3 / 50 for t in timed(stage, a.repeats)]
     out["episode_50_ms_per_scene"] = [t * 1e3 / 50 for t in timed(episode, max(3, a.repeats // 3))]
+    out["train_step_64_ms"] = {str(wd): train_step_ms(wd, a.repeats) for wd in a.widths}
     out["load_average_1min"] = os.getloadavg()[0]
     out["machine"] = {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                       "torch": torch.__version__, "torch_threads": torch.get_num_threads()}

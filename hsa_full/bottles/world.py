@@ -70,6 +70,10 @@ GRASP_TALLY = ("attempts", "held", "collision", "not_one_bottle", "antipodal_fai
 PLACE_TALLY = ("attempts", "placed", "tilted", "off_coaster", "height_failed")
 """What it counts of the place tests: a failed place by the first test that failed (axis beyond the place angle;
 origin inside no free coaster's rim; bottom too far from the top of each coaster whose rim holds the origin)."""
+PLACE_SPLIT_TALLY = ("second_attempts", "second_placed", "lying_attempts", "lying_placed")
+"""Also counted under ``"place"``, each with how many succeeded: the places tried while another bottle already stood
+on a coaster (a second place must find the free coaster), and the places of bottles that were grasped lying (they
+need a side rotation; an upright one the top-down rotation): docs/bottles.md."""
 
 
 class BottlesBatch(BatchBase):
@@ -113,7 +117,8 @@ class BottlesBatch(BatchBase):
         self.crops = np.array([lv.z for lv in self.levels.levels] + [self.levels.orientations[0].z], np.float64)
         self._cos_place = math.cos(math.radians(self.world.place_angle_deg))
         self._cone = math.radians(self.world.grasp_cone_deg)
-        self.tally = {"grasp": dict.fromkeys(GRASP_TALLY, 0), "place": dict.fromkeys(PLACE_TALLY, 0)}
+        self.tally = {"grasp": dict.fromkeys(GRASP_TALLY, 0),
+                      "place": dict.fromkeys(PLACE_TALLY + PLACE_SPLIT_TALLY, 0)}
         """Counts over every grasp and place since the world was made (:data:`GRASP_TALLY`, :data:`PLACE_TALLY`)."""
 
     # ------------------------------------------------------------------ views
@@ -311,6 +316,10 @@ class BottlesBatch(BatchBase):
         n = self.tally["place"]
         n["attempts"] += 1
         n[why] += 1
+        for split, yes in (("second", (s["link"][b, :self.world.n_bottles] >= 0).any()),
+                           ("lying", k >= 0 and not self.grip_rot[b, 2, 2] > self._cos_place)):
+            n[f"{split}_attempts"] += int(yes)
+            n[f"{split}_placed"] += int(yes and j >= 0)
         self.held[b] = -1
         self.images[b, 1] = 0.0
         if j < 0:

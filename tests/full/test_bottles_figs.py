@@ -186,10 +186,14 @@ def test_cross_test_records_feed_the_table(tmp_path):
         assert g["held"] + g["collision"] + g["not_one_bottle"] + g["antipodal_failed"] == g["attempts"]
         assert pl["placed"] + pl["tilted"] + pl["off_coaster"] + pl["height_failed"] == pl["attempts"] <= g["held"]
         assert g["too_low"] + g["from_coaster"] <= g["held"]
+        for split in ("second", "lying"):
+            assert pl[f"{split}_placed"] <= pl[f"{split}_attempts"] <= pl["attempts"]
+            assert pl[f"{split}_placed"] <= pl["placed"]
     bottles_table.make(tmp_path / "runs", tmp_path, preset="t", cross=path)
     md = (tmp_path / "bottles_table.md").read_text()
     assert "## What the greedy tests' grasps and places ran into" in md
     assert f"| no clutter | novel family | r0000 | {recs[2]['tally']['grasp']['attempts']} |" in md
+    assert "| second places: attempts, placed | lying places: attempts, placed |" in md
     path.write_text(json.dumps([{**recs[0], "tally": {"grasp": {"attempts": -1}, "place": {}}}]))
     with pytest.raises(ValueError, match="record 0: tally must map"):
         bottles_table.read_cross(path)

@@ -235,7 +235,8 @@ def test_place_tolerances():
         assert w.scenes["present"][0, 0] == ok                         # a failed place deletes the bottle
         why = "placed" if ok else ("height_failed" if dxy == (0.0, 0.0) else "off_coaster")
         assert w.tally["place"] == {"attempts": 1, "placed": 0, "tilted": 0, "off_coaster": 0, "height_failed": 0,
-                                    why: 1}
+                                    "second_attempts": 0, "second_placed": 0, "lying_attempts": 1,
+                                    "lying_placed": int(ok), why: 1}
 
 
 def test_place_needs_upright_and_a_free_coaster():
@@ -244,11 +245,20 @@ def test_place_needs_upright_and_a_free_coaster():
     assert w.place(0, wrong[0], _release(w, r)) == 0.0 and not w.scenes["present"][0, 0]
     assert w.tally["place"]["tilted"] == 1
     w, r = _held()
-    w.scenes["link"][0, 2] = 1                                          # coaster 2 holds the other bottle
+    w.scenes["link"][0, 2], w.scenes["link"][0, 1] = 1, 2               # coaster 2 holds the other bottle
     assert w.place(0, r, _release(w, r)) == 0.0
     assert w.tally["place"]["off_coaster"] == 1                          # an occupied coaster is not a target
+    assert (w.tally["place"]["second_attempts"], w.tally["place"]["second_placed"]) == (1, 0)
+    w, r = _held()
+    w.scenes["link"][0, 2], w.scenes["link"][0, 1] = 1, 2
+    assert w.place(0, r, _release(w, r, j=3)) == 1.0                    # the free coaster takes a second bottle
+    assert (w.tally["place"]["second_attempts"], w.tally["place"]["second_placed"]) == (1, 1)
     w, r = _held()
     assert w.place(0, r, _release(w, r, j=3)) == 1.0 and w.scenes["link"][0, 0] == 3   # any free coaster
+    w, _ = _held()
+    w.grip_rot[0], w.grip_pos[0] = np.eye(3), (0.0, 0.0, -0.05)          # as if grasped upright from above
+    assert w.place(0, 1, _release(w, 1)) == 1.0
+    assert (w.tally["place"]["lying_attempts"], w.tally["place"]["lying_placed"]) == (0, 0)
 
 
 def test_snap_closed_forms():
