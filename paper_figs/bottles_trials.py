@@ -9,7 +9,8 @@ of ``--window`` episodes, the realizations' mean.  A trial helps where its place
 window exceeds the kept runs' by more than twice their spread across realizations (with one kept
 realization: at least doubles it) and by at least 0.05.
 
-A trial with fewer episodes than the horizon is left out and named.
+A trial with fewer episodes than the horizon is left out and named; RUNS may be one of the trials (e.g. the
+longest one, to compare the others over more episodes), which is then not compared with itself.
 
 Run: ``python -m paper_figs.bottles_trials RUNS TRIALS [--episodes 19000] [--window 1000] [--variant V] [--name N]
 [--out DIR]`` with RUNS holding the kept ``standard-bottles-cpu`` (``paper_figs/data/bottles``; ``--variant
@@ -72,6 +73,8 @@ def compare(runs: Path, folder: Path, episodes: int = HORIZON, variant: str = KE
         raise ValueError(f"--episodes must be at least the window of {window:,} episodes, got {episodes:,}")
     got, left_out = {"kept": _load(runs, variant, episodes)}, {}
     for name, f in trials(folder, variant):
+        if Path(f).resolve() == Path(runs).resolve():
+            continue                                   # the kept runs may be one of the trials: not against itself
         n = run_config(finished_realizations(f, variant)[0])["n_episodes"]
         if n < episodes:
             left_out[name] = f"{n:,} episodes, fewer than the {episodes:,} compared"

@@ -51,6 +51,10 @@ def test_trials_are_measured_window_by_window_against_the_kept_runs(folders, tmp
         assert (tmp_path / f).stat().st_size > 200
     assert "| eps10 | eps_decay [0, 0] -> [0, 10] | r0000 |" in (tmp_path / "bottles_trials.md").read_text()
     assert "Helps:" in capsys.readouterr().out
+    # a trial as the kept runs: the others are compared with it, and it is not compared with itself
+    r = bt.make(folders / "trials" / "eps10", folders / "trials", tmp_path / "as_kept", episodes=8, variant=VARIANT,
+                window=4)
+    assert list(r["configurations"]) == ["kept"] and r["configurations"]["kept"]["realizations"] == [0]
 
 
 def test_bad_input_is_one_line_and_exit_2(folders, tmp_path, capsys):
