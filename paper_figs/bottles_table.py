@@ -109,10 +109,9 @@ def tally_rows(recs: list[dict]) -> list[dict]:
     A grasp that held may still be ``too_low`` or ``from_coaster``; a failed one is counted once, by the first test
     it failed (``hsa_full.bottles.world.GRASP_TALLY``, ``PLACE_TALLY``).  The places tried while a bottle already
     stood on a coaster and those of bottles grasped lying get columns of their own (``PLACE_SPLIT_TALLY``; "-" in
-    records that predate them).  Records
-    without a tally are left out.
+    records that predate them).  Records without a tally are left out.
     """
-    from hsa_full.bottles.world import GRASP_TALLY, PLACE_TALLY
+    from hsa_full.bottles.world import GRASP_TALLY, PLACE_SPLIT_TALLY, PLACE_TALLY
     sums: dict = {}
     for r in recs:
         if r.get("tally"):
@@ -130,9 +129,9 @@ def tally_rows(recs: list[dict]) -> list[dict]:
             n = g[h]["attempts"]
             row[f"{h} attempts"] = f"{n:,}"
             row.update({f"{h}: {k}": f"{g[h][k] / n:.0%}" if n else "-" for k in names[1:]})
-        for split in ("second", "lying"):
-            n2 = g["place"].get(f"{split}_attempts", 0)
-            row[f"{split} places: attempts, placed"] = f"{n2:,}, {g['place'][f'{split}_placed'] / n2:.0%}" if n2 else "-"
+        for tried, won in zip(PLACE_SPLIT_TALLY[::2], PLACE_SPLIT_TALLY[1::2]):
+            n2 = g["place"].get(tried, 0)
+            row[f"{tried.split('_')[0]} places: attempts, placed"] = f"{n2:,}, {g['place'][won] / n2:.0%}" if n2 else "-"
         rows.append(row)
     return rows
 

@@ -316,7 +316,7 @@ class BottlesBatch(BatchBase):
         n = self.tally["place"]
         n["attempts"] += 1
         n[why] += 1
-        for split, yes in (("second", (s["link"][b, :self.world.n_bottles] >= 0).any()),
+        for split, yes in (("second", self.placed_count[b] > 0),
                            ("lying", k >= 0 and not self.grip_rot[b, 2, 2] > self._cos_place)):
             n[f"{split}_attempts"] += int(yes)
             n[f"{split}_placed"] += int(yes and j >= 0)

@@ -245,12 +245,14 @@ def test_place_needs_upright_and_a_free_coaster():
     assert w.place(0, wrong[0], _release(w, r)) == 0.0 and not w.scenes["present"][0, 0]
     assert w.tally["place"]["tilted"] == 1
     w, r = _held()
-    w.scenes["link"][0, 2], w.scenes["link"][0, 1] = 1, 2               # coaster 2 holds the other bottle
+    w.scenes["link"][0, [1, 2]] = 2, 1                                  # coaster 2 holds the other bottle
+    w.placed_count[0] = 1
     assert w.place(0, r, _release(w, r)) == 0.0
     assert w.tally["place"]["off_coaster"] == 1                          # an occupied coaster is not a target
     assert (w.tally["place"]["second_attempts"], w.tally["place"]["second_placed"]) == (1, 0)
     w, r = _held()
-    w.scenes["link"][0, 2], w.scenes["link"][0, 1] = 1, 2
+    w.scenes["link"][0, [1, 2]] = 2, 1
+    w.placed_count[0] = 1
     assert w.place(0, r, _release(w, r, j=3)) == 1.0                    # the free coaster takes a second bottle
     assert (w.tally["place"]["second_attempts"], w.tally["place"]["second_placed"]) == (1, 1)
     w, r = _held()
