@@ -346,7 +346,8 @@ class StandardAgent(Agent):
         cfg, levels, cin = self.cfg, self.levels, len(self.channels[h])
         if cfg.domain != "upright":   # bottles and 6-DoF: the bottles CNN, any input channels, conv or dense head
             samples = levels.levels[lv].samples if lv < levels.L else 0
-            return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator)
+            return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator,
+                                   cfg.head_kernel[h])
         return q_network(cin, levels.levels[lv].samples, levels.image_px, cfg.width, generator)
 
     def _flat(self, y):

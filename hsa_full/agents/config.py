@@ -77,6 +77,9 @@ class TrainConfig:
     network then explores at random until a place has succeeded (bottles trials: docs/bottles.md)."""
     width: float = 1.0
     """Multiplier of the paper's channel counts (32, 64, 32, 32); 1 = the paper's network."""
+    head_kernel: tuple[int, int] = (2, 2)
+    """Kernel of the conv head of the bottles and 6-DoF position networks (grasp, place); 2 = the paper's. 11 on the
+    6 x 6 map lets each output cell see the whole image (``hsa_full.agents.nets.bottles_network``)."""
     precision: str = "float32"
     """``float32``, or ``bfloat16``: convolutions under bfloat16 autocast (AMX / AVX-512 BF16 on CPUs, tensor
     cores on GPUs); weights, Adam state, the output layer and the loss stay float32."""
@@ -105,6 +108,14 @@ class TrainConfig:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))
         object.__setattr__(self, "world_settings", tuple(self.world_settings))
+        head = tuple(self.head_kernel)
+        if len(head) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 1
+                                     and float(v).is_integer() for v in head):
+            raise ValueError(f"head_kernel must be two integers >= 1 (grasp, place), got {self.head_kernel!r}")
+        head = tuple(int(v) for v in head)
+        if self.domain == "upright" and head != (2, 2):
+            raise ValueError("head_kernel applies to the bottles and sixdof networks; upright pegs has the paper's 7x7 head")
+        object.__setattr__(self, "head_kernel", head)
         for name in ("eps_decay", "eps_successes"):
             pair = tuple(getattr(self, name))
             if len(pair) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0

@@ -137,7 +137,7 @@ BOTTLE_LAYERS = ((8, 2), (4, 2), (3, 2))
 
 
 def bottles_network(in_channels: int, outputs: int, samples: int = 0, image_px: int = 48, width: float = 1.0,
-                    generator: torch.Generator | None = None) -> nn.Sequential:
+                    generator: torch.Generator | None = None, head_kernel: int = 2) -> nn.Sequential:
     """The bottles CNN of one level: three strided convolutions, then the level's head.
 
     A position level whose ``samples`` per axis equal the tower's map size (6 for 48-pixel images)
@@ -145,10 +145,17 @@ def bottles_network(in_channels: int, outputs: int, samples: int = 0, image_px: 
     any other level (an orientation level, or the 4-per-axis levels of ``bottles404``) ends in a
     dense layer from the flattened map to ``outputs`` values.
 
+    ``head_kernel`` is the conv head's kernel. The paper's 2 gives each output cell a receptive field of
+    30 of the 48 pixels, centred on the cell, so a place network's z choice at a cell sees only that part of
+    the hand-contents image; ``2 n - 1`` (11 on the 6 x 6 map) lets every cell see the whole map
+    (docs/bottles.md, What limits placing).
+
     >>> import torch
     >>> net = bottles_network(2, 216, samples=6)
     >>> net(torch.zeros(1, 2, 48, 48)).shape, parameter_count(net), parameter_count(bottles_network(2, 60))
     (torch.Size([1, 6, 6, 6]), 112326, 249084)
+    >>> bottles_network(2, 216, samples=6, head_kernel=11)(torch.zeros(1, 2, 48, 48)).shape
+    torch.Size([1, 6, 6, 6])
     """
     c, px = in_channels, image_px
     ch = max(1, round(64 * width))
@@ -157,7 +164,7 @@ def bottles_network(in_channels: int, outputs: int, samples: int = 0, image_px: 
         layers += [SameConv2d(c, ch, k, st, generator), nn.ReLU()]
         c, px = ch, math.ceil(px / st)
     if samples and samples == px and samples ** 3 == outputs:
-        layers += [OutputConv2d(c, samples, 2, 1, generator), _ChannelsLast()]
+        layers += [OutputConv2d(c, samples, head_kernel, 1, generator), _ChannelsLast()]
     else:
         layers.append(OutputLinear(c * px * px, outputs, generator))
     return nn.Sequential(*layers)

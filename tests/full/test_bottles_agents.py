@@ -26,6 +26,29 @@ def test_networks_follow_the_papers_table():
     assert 15e6 < macs(pos, 2, 48) < 16e6                 # ~15.5 M multiply-accumulates per image
 
 
+def _hand_rows_seen(net: torch.nn.Module, cell: int) -> tuple[int, int]:
+    """First and last rows of the second (hand-contents) channel that output cell (cell, cell) depends on."""
+    x = torch.randn(1, 2, 48, 48, requires_grad=True)
+    net(x)[0, cell, cell].sum().backward()
+    rows = torch.nonzero(x.grad[0, 1].abs().sum(dim=1)).flatten()
+    return int(rows.min()), int(rows.max())
+
+
+def test_head_kernel_sets_how_much_of_the_hand_image_a_cell_sees():
+    torch.manual_seed(0)
+    paper = bottles_network(2, 216, 6)
+    # the paper's 2x2 head: 30 rows around the cell, so the edge cells see opposite halves of the hand image
+    assert [_hand_rows_seen(paper, c) for c in (0, 2, 5)] == [(0, 24), (11, 40), (35, 47)]
+    wide = bottles_network(2, 216, 6, head_kernel=11)
+    assert all(_hand_rows_seen(wide, c) == (0, 47) for c in (0, 2, 5))
+    assert parameter_count(wide) - parameter_count(paper) == (11 * 11 - 2 * 2) * 64 * 6
+    cfg = preset("tiny", domain="bottles", head_kernel=(2, 11))
+    ag = Trainer(cfg, 0).agent
+    heads = [[net[-2].kernel_size for net in lv] for lv in ag.nets[:3]]
+    assert heads == [[(2, 2), (11, 11)]] * 3
+    assert ag.nets[3][1][-1].in_features == ag.nets[3][0][-1].in_features   # the orientation level stays dense
+
+
 def test_presets_and_their_changes():
     paper = preset("paper", domain="bottles")
     assert (paper.n_episodes, paper.train_every, paper.max_experiences, paper.weight_decay, paper.eps_min,
