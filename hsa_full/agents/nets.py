@@ -145,10 +145,10 @@ def bottles_network(in_channels: int, outputs: int, samples: int = 0, image_px: 
     any other level (an orientation level, or the 4-per-axis levels of ``bottles404``) ends in a
     dense layer from the flattened map to ``outputs`` values.
 
-    ``head_kernel`` is the conv head's kernel. The paper's 2 gives each output cell a receptive field of
-    30 of the 48 pixels, centred on the cell, so a place network's z choice at a cell sees only that part of
-    the hand-contents image; ``2 n - 1`` (11 on the 6 x 6 map) lets every cell see the whole map
-    (docs/bottles.md, What limits placing).
+    ``head_kernel`` is the conv head's kernel. The paper's 2 lets output cell ``i`` see input rows (and columns)
+    ``8i - 5 .. 8i + 24`` only, so a place network's values at a cell depend on that part of the hand-contents
+    image alone; ``2 n - 1`` (11 on the 6 x 6 map) lets every cell see the whole map (docs/bottles.md, "What a
+    position network's cell sees of the hand").
 
     >>> import torch
     >>> net = bottles_network(2, 216, samples=6)
