@@ -108,21 +108,15 @@ class TrainConfig:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         object.__setattr__(self, "grid", tuple(self.grid))
         object.__setattr__(self, "world_settings", tuple(self.world_settings))
-        head = tuple(self.head_kernel)
-        if len(head) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 1
-                                     and float(v).is_integer() for v in head):
-            raise ValueError(f"head_kernel must be two integers >= 1 (grasp, place), got {self.head_kernel!r}")
-        head = tuple(int(v) for v in head)
-        if self.domain == "upright" and head != (2, 2):
-            raise ValueError("head_kernel applies to the bottles and sixdof networks; upright pegs has the paper's 7x7 head")
-        object.__setattr__(self, "head_kernel", head)
-        for name in ("eps_decay", "eps_successes"):
+        for name, lo, zero in (("eps_decay", 0, "; 0 = max_experiences"), ("eps_successes", 0, "; 0 = off"),
+                               ("head_kernel", 1, "")):
             pair = tuple(getattr(self, name))
-            if len(pair) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0
+            if len(pair) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= lo
                                          and float(v).is_integer() for v in pair):
-                raise ValueError(f"{name} must be two integers >= 0 (grasp, place; 0 = "
-                                 f"{'max_experiences' if name == 'eps_decay' else 'off'}), got {getattr(self, name)!r}")
+                raise ValueError(f"{name} must be two integers >= {lo} (grasp, place{zero}), got {getattr(self, name)!r}")
             object.__setattr__(self, name, tuple(int(v) for v in pair))
+        if self.domain == "upright" and self.head_kernel != (2, 2):
+            raise ValueError("head_kernel applies to the bottles and sixdof networks; upright pegs has the paper's 7x7 head")
         for name in ("n_episodes", "train_every", "max_experiences", "batch_size", "n_scenes", "checkpoint_every",
                      "image_px"):
             v = getattr(self, name)

@@ -48,6 +48,7 @@ def test_levels_and_outputs(levels, grid, outputs):
     (dict(eps_decay=(0, 2.5)), "eps_decay must be two integers"),
     (dict(eps_successes=(0, -2)), "eps_successes must be two integers >= 0 .* 0 = off"),
     (dict(head_kernel=(2, 11)), "head_kernel applies to the bottles and sixdof networks"),
+    (dict(head_kernel=(0, 11)), r"head_kernel must be two integers >= 1 \(grasp, place\)"),
     (dict(levels="L4"), "unknown HSA level preset"),
     (dict(variant="mapping"), "variant must be one of"),
     (dict(variant="lookahead", levels="L1"), "one-level lookahead is variant deictic"),
