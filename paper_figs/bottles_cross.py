@@ -6,9 +6,12 @@ learned, the same seeded scenes for every realization) in the world they were tr
 clutter (3 blocks), and on the held-out bottle family (``flask``). The paper's numbers: trained
 without clutter and tested in clutter 1.24 bottles placed per episode, trained in clutter 1.55.
 
-Run: ``python -m paper_figs.bottles_cross RUNS [--out DIR] [--preset cpu] [--scenes 500]``. Writes
-``bottles_cross.json``, the records that ``python -m paper_figs.bottles_table RUNS --cross
-DIR/bottles_cross.json`` tabulates beside the paper.
+Run: ``python -m paper_figs.bottles_cross RUNS [--out DIR] [--preset cpu] [--scenes 500]
+[--checkpoints]``. Writes ``bottles_cross.json``, the records that ``python -m paper_figs.bottles_table
+RUNS --cross DIR/bottles_cross.json`` tabulates beside the paper. ``--checkpoints`` also tests the
+unfinished realizations at their last checkpoint (a run's progress on the same scenes, mid-run); every
+record names the weights it played (``weights``, ``trained_episodes``), so write those to another
+``--out`` than the final tests'.
 """
 from __future__ import annotations
 
@@ -39,25 +42,29 @@ def tests_for(world_settings: list[str]) -> dict[str, list[str]]:
     return out
 
 
-def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345) -> list[dict]:
-    """One record per finished realization and test (the format of ``paper_figs.bottles_table --cross``)."""
+def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345,
+          checkpoints: bool = False) -> list[dict]:
+    """One record per finished realization and test (the format of ``paper_figs.bottles_table --cross``);
+    with ``checkpoints`` also per unfinished realization that has a checkpoint, played from it."""
     from analysis.upright import evaluate
     recs = []
     for cfg in configurations(runs, preset):
         label = cfg["configuration"]
         for r in cfg["runs"]:
-            if not r["finished"]:
-                continue
             folder = Path(runs) / cfg["variant"] / r["run"]
+            if not (r["finished"] or checkpoints and (folder / "checkpoint.npz").exists()):
+                continue
             task = json.loads((folder / "task.json").read_text())
             for tested, ws in tests_for(list(task["config"]["world_settings"])).items():
                 e = evaluate(folder, scenes=scenes, seed=seed, world_settings=ws)
                 recs.append({"trained": label, "tested": tested, "realization": int(folder.name[1:]),
                              "placed_mean": e["placed_mean"], "grasped_mean": e["grasped_mean"],
                              "return_mean": e["greedy_return_mean"], "episodes": e["scenes"],
-                             "world_settings": ws, "folder": str(folder), "tally": e.get("tally")})
-                print(f"{label} r{folder.name[1:]} tested {tested}: placed {e['placed_mean']:.3f}, "
-                      f"grasped {e['grasped_mean']:.3f}, return {e['greedy_return_mean']:.3f} ({e['scenes']} scenes)")
+                             "world_settings": ws, "folder": str(folder), "weights": e["weights"],
+                             "trained_episodes": e["trained_episodes"], "tally": e.get("tally")})
+                print(f"{label} r{folder.name[1:]} ({e['trained_episodes']:,} episodes) tested {tested}: placed "
+                      f"{e['placed_mean']:.3f}, grasped {e['grasped_mean']:.3f}, return {e['greedy_return_mean']:.3f} "
+                      f"({e['scenes']} scenes)")
     return recs
 
 
@@ -67,14 +74,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="where to write bottles_cross.json (default: RUNS)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--scenes", type=int, default=500, help="greedy scenes per realization and test (default 500)")
+    p.add_argument("--checkpoints", action="store_true",
+                   help="also test unfinished realizations at their last checkpoint")
     a = p.parse_args(argv)
     return exit_code(p.prog, lambda: _cross(a))
 
 
 def _cross(a) -> None:
-    recs = cross(a.runs, a.preset, a.scenes)
+    recs = cross(a.runs, a.preset, a.scenes, checkpoints=a.checkpoints)
     if not recs:
-        raise ValueError(f"{a.runs}: no finished bottles realization to test")
+        raise ValueError(f"{a.runs}: no finished bottles realization to test"
+                         + (" and no checkpoint" if a.checkpoints else ""))
     print(f"wrote {write_json((a.out or a.runs) / 'bottles_cross.json', recs)}")
 
 if __name__ == "__main__":

@@ -171,8 +171,15 @@ def test_cross_test_records_feed_the_table(tmp_path):
     cfg = preset("tiny", domain="bottles", n_episodes=8, greedy_from=8)
     train_realization(cfg, 0, tmp_path / "runs" / "standard-bottles-t" / "r0000")
     (tmp_path / "runs" / "standard-bottles-t" / "r0000" / "config.json").write_text("{}")   # the runner's marker
+    longer = preset("tiny", domain="bottles", n_episodes=3 * cfg.train_every, greedy_from=3 * cfg.train_every)
+    train_realization(longer, 1, tmp_path / "runs" / "standard-bottles-t" / "r0001", max_rounds=1)   # unfinished
     recs = bottles_cross.cross(tmp_path / "runs", preset="t", scenes=4)
     assert [r["tested"] for r in recs] == ["no clutter", "clutter", "novel family"]
+    assert {(r["realization"], r["weights"], r["trained_episodes"]) for r in recs} == {(0, "weights.npz", 8)}
+    mid = bottles_cross.cross(tmp_path / "runs", preset="t", scenes=4, checkpoints=True)
+    assert mid[:3] == recs   # the finished realization's records do not change
+    assert {(r["realization"], r["weights"], r["trained_episodes"]) for r in mid[3:]} == {
+        (1, "checkpoint.npz", longer.train_every)}
     assert recs[1]["world_settings"] == ["set_size=8", "n_clutter=3"]
     assert recs[2]["world_settings"] == ["set_size=8", "families=flask"]
     assert all(r["episodes"] == 4 and r["trained"] == "no clutter" for r in recs)
