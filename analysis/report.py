@@ -705,7 +705,9 @@ def upright_hours(ctx: Context, variant: str) -> Ours:
     s = json.loads((done[0] / "summary.json").read_text())
     return Ours(row["hours_mean"], f"{row['hours_mean']:.2f} h", _up_cmd(ctx, "upright_runs"), _files(ctx, done),
                 f"{row['realizations']} realizations of {row['episodes']:,} episodes ({variant}) on {s.get('device')} with "
-                f"{s.get('torch_threads')} torch thread(s) each, std {row['hours_std']:.2f} h")
+                f"{s.get('torch_threads')} torch thread(s) each"
+                + (f", {s['fit_threads']} networks fitted at once" if (s.get("fit_threads") or 1) > 1 else "")
+                + f", std {row['hours_std']:.2f} h")
 
 
 @source

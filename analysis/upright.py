@@ -165,9 +165,9 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
             return done
     d = prepare_results_dir(d)
     write_json(d / "task.json", {**task, "versions": versions()})
-    if threads:
-        torch.set_num_threads(threads)
-    tr = Trainer(cfg, seed, device=dev.type)
+    if threads:   # N threads: N networks fitted at once, one thread each (the same numbers for every N)
+        torch.set_num_threads(1)
+    tr = Trainer(cfg, seed, device=dev.type, workers=max(1, threads))
     ck = d / "checkpoint.npz"
     if ck.exists():
         try:
@@ -195,7 +195,7 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
             write_bytes(ck, _npz(t.state()))
         s = {"complete": t.done, **t.summary(), "wall_s": round(t.timers["wall"], 1),
              "levels": cfg.levels, "variant": cfg.variant, "device": dev.type,
-             "torch_threads": torch.get_num_threads(), "load_average_1min": [round(x, 2) for x in load]}
+             "torch_threads": torch.get_num_threads(), "fit_threads": t.workers, "load_average_1min": [round(x, 2) for x in load]}
         write_json(d / "summary.json", s)
         if t.done:
             ck.unlink(missing_ok=True)

@@ -9,7 +9,9 @@ Run on demand (not a test):  ``.venv/bin/python benchmarks/bench_bottles.py [--o
   for 50 scenes in lockstep with the cpu preset's networks (float32, 1 torch thread), per scene;
 * ``episode_50``: a whole 4-stage episode per scene, same setting;
 * ``train_step_64_ms``: one Adam step on a minibatch of 64 (float32), the mean of a position level's and
-  the orientation level's network, per network ``width`` in ``--widths`` (training is ~93 % of a run).
+  the orientation level's network, per network ``width`` in ``--widths`` (training is ~93 % of a run);
+* ``train_round_s``: one training round of the cpu preset's eight networks (79 minibatches each, lists of
+  random images), per ``width`` and per count of networks fitted at once (``--threads``, default 1,2).
 
 Each figure is the median (and minimum) over ``--repeats`` after a warm-up (numba compile time
 excluded); the machine's load average is recorded beside them: compare ratios within one run.
@@ -57,12 +59,28 @@ def train_step_ms(width: float, repeats: int) -> list[float]:
     return [1e3 * (p + o) / 2 for p, o in zip(*got)]
 
 
+def train_round_s(width: float, workers: int, repeats: int) -> list[float]:
+    """``[median, min]`` s of a cpu-preset training round with ``workers`` networks fitted at once."""
+    from hsa_full.agents.agent import Timers
+    tr = Trainer(preset("cpu", domain="bottles", width=width, n_episodes=50, greedy_from=0, train_every=50), 0)
+    ag, rng = tr.agent, np.random.default_rng(0)
+    n = ag.cfg.steps_per_round * ag.cfg.batch_size
+    for lists in ag.replay:
+        for r in lists:
+            s = r.add(rng.random((n,) + r.images.shape[1:], np.float32), np.zeros(n, np.int64))
+            r.set_targets(s, rng.random(n, np.float32))
+    ag.train_round(rng, Timers(), workers)
+    return timed(lambda: ag.train_round(rng, Timers(), workers), repeats)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=11)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--widths", type=lambda t: [float(x) for x in t.split(",")], default=[1.0, 0.5],
-                    help="network widths for train_step_64_ms, comma-separated (default 1,0.5)")
+                    help="network widths for train_step_64_ms and train_round_s, comma-separated (default 1,0.5)")
+    ap.add_argument("--threads", type=lambda t: [int(x) for x in t.split(",")], default=[1, 2],
+                    help="networks fitted at once for train_round_s, comma-separated (default 1,2)")
     a = ap.parse_args()
     torch.set_num_threads(1)
     w = BottlesBatch(50, world=BottlesConfig())
@@ -94,6 +112,8 @@ def main() -> None:
     out["stage_50_ms_per_scene"] = [t * 1e3 / 50 for t in timed(stage, a.repeats)]
     out["episode_50_ms_per_scene"] = [t * 1e3 / 50 for t in timed(episode, max(3, a.repeats // 3))]
     out["train_step_64_ms"] = {str(wd): train_step_ms(wd, a.repeats) for wd in a.widths}
+    out["train_round_s"] = {str(wd): {str(k): train_round_s(wd, k, max(3, a.repeats // 3)) for k in a.threads}
+                            for wd in a.widths}
     out["load_average_1min"] = os.getloadavg()[0]
     out["machine"] = {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                       "torch": torch.__version__, "torch_threads": torch.get_num_threads()}

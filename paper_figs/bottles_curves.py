@@ -82,7 +82,7 @@ def realization(d: Path) -> tuple[dict, pd.DataFrame | None]:
     d = Path(d)
     rec: dict = {"run": d.name, "realization": int(d.name[1:]), "finished": (d / FINISHED).exists(),
                  "episodes_done": 0, "n_episodes": None, "greedy_from": None, "n_clutter": None,
-                 "wall_s": None, "load_1min": None, "device": None, "torch_threads": None,
+                 "wall_s": None, "load_1min": None, "device": None, "torch_threads": None, "fit_threads": None,
                  "timers_s": {}, "fractions": {}, "greedy": None}
     config = None
     if (d / "task.json").exists():
@@ -100,7 +100,7 @@ def realization(d: Path) -> tuple[dict, pd.DataFrame | None]:
         wall = t.get("wall", s.get("wall_s"))
         load = s.get("load_average_1min") or []
         rec.update(episodes_done=int(s.get("episodes_done", 0)), wall_s=s.get("wall_s"), device=s.get("device"),
-                   torch_threads=s.get("torch_threads"), timers_s=t,
+                   torch_threads=s.get("torch_threads"), fit_threads=s.get("fit_threads"), timers_s=t,
                    load_1min=[float(min(load)), float(max(load)), float(np.mean(load))] if load else None)
         if wall:
             fr = {k: t.get(k, 0.0) / wall for k in TIMERS}

@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import torch
@@ -189,38 +190,52 @@ class Agent:
         return slots
 
     # ------------------------------------------------------------------ learning
-    def train_round(self, rng: np.random.Generator, timers: Timers) -> np.ndarray:
+    def train_round(self, rng: np.random.Generator, timers: Timers, workers: int = 1) -> np.ndarray:
         """Prune, shuffle and fit every network (level by level, grasp then place).
 
+        ``workers`` networks are fitted at once, each on its own thread; the networks are independent and
+        their orders are drawn from ``rng`` first, in the serial order, so the weights after the round do not
+        depend on ``workers`` (with one torch thread per op: :func:`analysis.upright.train_realization`).
         Returns ``(L, 2, 3)``: per network the mean minibatch MSE, the L2 term after the round and
         the number of minibatches.
         """
         out = np.zeros((self.levels.n_levels, 2, 3))
         bs, cap = self.cfg.batch_size, self.cfg.steps_per_round
+        jobs = []
         for lv in range(self.levels.n_levels):
             for h in (GRASP, PLACE):
-                t0 = time.perf_counter()
-                r, net, opt = self.replay[lv][h], self.nets[lv][h], self.opts[lv][h]
-                n = r.prune()
+                n = self.replay[lv][h].prune()
                 if n == 0 or n < self.cfg.min_experiences:
                     continue
-                order = r.slots(rng.permutation(n))
+                order = self.replay[lv][h].slots(rng.permutation(n))
                 batches = -(-n // bs)
-                if cap:
-                    batches = min(batches, cap)
-                total = 0.0
-                for i in range(batches):
-                    s = order[i * bs:(i + 1) * bs]
-                    g = torch.from_numpy(r.targets[s]).to(self.device)
-                    with self._autocast():
-                        y = net(self._tensor(r.images[s]))
-                    loss = torch.mean((self._fitted(y, r.actions[s]) - g) ** 2)
-                    opt.zero_grad(set_to_none=True)
-                    loss.backward()
-                    opt.step()
-                    total += loss.item()
-                out[lv, h] = total / batches, l2_penalty(net, self.cfg.weight_decay), batches
-                timers.add(f"train_l{lv + 1}_{'grasp' if h == GRASP else 'place'}", t0)
+                jobs.append((lv, h, order, min(batches, cap) if cap else batches))
+
+        def fit(job) -> None:
+            t0 = time.perf_counter()
+            lv, h, order, batches = job
+            r, net, opt = self.replay[lv][h], self.nets[lv][h], self.opts[lv][h]
+            total = 0.0
+            for i in range(batches):
+                s = order[i * bs:(i + 1) * bs]
+                g = torch.from_numpy(r.targets[s]).to(self.device)
+                with self._autocast():
+                    y = net(self._tensor(r.images[s]))
+                loss = torch.mean((self._fitted(y, r.actions[s]) - g) ** 2)
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                total += loss.item()
+            out[lv, h] = total / batches, l2_penalty(net, self.cfg.weight_decay), batches
+            timers.add(f"train_l{lv + 1}_{'grasp' if h == GRASP else 'place'}", t0)
+
+        if workers > 1 and len(jobs) > 1:
+            jobs.sort(key=lambda j: -j[3])   # the longest first: the threads finish together
+            with ThreadPoolExecutor(min(workers, len(jobs))) as pool:
+                list(pool.map(fit, jobs))
+        else:
+            for job in jobs:
+                fit(job)
         return out
 
     # ------------------------------------------------------------------ top-n sampling

@@ -43,9 +43,11 @@ SEED_STREAMS = ("scenes", "explore", "shuffle", "init")
 class Trainer:
     """One realization: world, agent, generators and records (see the module doc)."""
 
-    def __init__(self, cfg: TrainConfig, seed, device: str = "cpu"):
-        """``seed``: an int, a list of ints or a ``numpy.random.SeedSequence`` (the runner's)."""
+    def __init__(self, cfg: TrainConfig, seed, device: str = "cpu", workers: int = 1):
+        """``seed``: an int, a list of ints or a ``numpy.random.SeedSequence`` (the runner's); ``workers``: how
+        many networks a training round fits at once (:meth:`~hsa_full.agents.agent.Agent.train_round`)."""
         self.cfg = cfg
+        self.workers = int(workers)
         self.levels = cfg.hsa_levels()
         self.world = cfg.make_world()
         self.tmax = self.world.world.tmax
@@ -143,7 +145,7 @@ class Trainer:
 
     def _train_round(self) -> None:
         t0 = time.perf_counter()
-        out = self.agent.train_round(self.rng["shuffle"], self.timers)
+        out = self.agent.train_round(self.rng["shuffle"], self.timers, self.workers)
         r = self.round
         self.records["loss"][r] = out[..., 0]
         self.records["l2"][r] = out[..., 1]

@@ -256,3 +256,14 @@ def test_records_made_before_a_field_was_added_still_resume(tmp_path):
     assert [t.realization for t in todo] == [1]
     with pytest.raises(ValueError, match="eps_decay"):
         plan(tasks(dataclasses.replace(cfg, eps_decay=(0, 5)), "cpu", range(2)), out, resume=True)
+
+
+def test_networks_fitted_on_threads_give_the_same_numbers(tmp_path):
+    """``--threads N`` fits N networks at once: it changes the speed, never the weights or the records."""
+    one = train_realization(TINY, [4, 2], tmp_path / "one", threads=1)
+    three = train_realization(TINY, [4, 2], tmp_path / "three", threads=3)
+    assert (one["fit_threads"], three["fit_threads"]) == (1, 3) and three["torch_threads"] == 1
+    _same_tables(tmp_path / "one", tmp_path / "three")
+    wa, wb = np.load(tmp_path / "one" / "weights.npz"), np.load(tmp_path / "three" / "weights.npz")
+    assert wa.files == wb.files and all(np.array_equal(wa[k], wb[k]) for k in wa.files)
+    assert np.count_nonzero(pd.read_parquet(tmp_path / "one" / "rounds.parquet").filter(like="batches_").to_numpy()) > 2

@@ -148,3 +148,15 @@ def test_cli_runs_bottles_realizations_into_their_variant_folder(capsys, tmp_pat
     task = json.loads((tmp_path / r["variant"] / "r0000" / "task.json").read_text())
     cfg = TrainConfig.from_dict(task["config"])
     assert cfg.domain == "bottles" and cfg.world_config().n_clutter == 2
+
+
+def test_bottles_networks_fitted_on_threads_give_the_same_numbers():
+    serial, threaded = Trainer(TINY, 6), Trainer(TINY, 6, workers=4)
+    serial.run()
+    threaded.run()
+    for k in serial.records:
+        if k not in ("episode_time", "round_time"):
+            assert np.array_equal(serial.records[k], threaded.records[k]), k
+    assert np.count_nonzero(serial.records["batches"][-1]) == 8   # all eight networks fitted in the last round
+    sa, sb = serial.agent.state(), threaded.agent.state()
+    assert all(np.array_equal(sa[k], sb[k]) for k in sa)
