@@ -701,13 +701,12 @@ def _more_sessions(ctx: Context, variant: str, sessions: str) -> dict:
 
 @source
 def upright_hours(ctx: Context, variant: str) -> Ours:
+    from .upright import threads_text
     row, _, done = _upright(ctx, variant)
     s = json.loads((done[0] / "summary.json").read_text())
     return Ours(row["hours_mean"], f"{row['hours_mean']:.2f} h", _up_cmd(ctx, "upright_runs"), _files(ctx, done),
                 f"{row['realizations']} realizations of {row['episodes']:,} episodes ({variant}) on {s.get('device')} with "
-                f"{s.get('torch_threads')} torch thread(s) each"
-                + (f", {s['fit_threads']} networks fitted at once" if (s.get("fit_threads") or 1) > 1 else "")
-                + f", std {row['hours_std']:.2f} h")
+                f"{threads_text(s)} each, std {row['hours_std']:.2f} h")
 
 
 @source

@@ -8,7 +8,7 @@ its own folder only, atomically, and continues from the folder's checkpoint when
 Files of a realization folder:
 
 =================== =====================================================================
-``task.json``       config (protocol, device, torch threads) and seed; a folder holding another
+``task.json``       config (protocol, device, threads) and seed; a folder holding another
                     task is refused
 ``checkpoint.npz``  everything to continue bit for bit (weights, Adam moments, experience lists,
                     generator states, records), written every ``checkpoint_every`` rounds; removed
@@ -92,6 +92,16 @@ def _load_summary(d: Path) -> dict | None:
     how = (f"delete it to continue from {Path(d) / 'checkpoint.npz'}" if (Path(d) / "checkpoint.npz").exists()
            else f"delete {Path(d)} to restart that realization")
     return read_json(p, ("complete",), recover=how)
+
+
+def threads_text(summary: dict) -> str:
+    """How a realization's ``summary.json`` says it used threads, for tables and the report.
+
+    >>> threads_text({"torch_threads": 1, "fit_threads": 2})
+    '1 torch thread(s), 2 networks fitted at once'
+    """
+    fit = summary.get("fit_threads") or 1
+    return f"{summary.get('torch_threads')} torch thread(s)" + (f", {fit} networks fitted at once" if fit > 1 else "")
 
 
 def _task_record(cfg, device: str, threads: int, seed) -> dict:

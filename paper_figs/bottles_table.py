@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from analysis.results import markdown_table, write_json, write_text
+from analysis.upright import threads_text
 
 from .bottles_curves import METRICS, TIMERS, across, cli, configurations, finished, read_json, status
 
@@ -159,9 +160,7 @@ def summarize(cfg: dict) -> dict:
             "greedy_from": sorted({r["greedy_from"] for r in cfg["runs"] if r["greedy_from"] is not None}),
             "greedy": {m: across([r["greedy"][m] for r in done]) for m in METRICS},
             "greedy_episodes": [r["greedy"]["episodes"] for r in done],
-            "devices": sorted({f"{r['device']}, {r['torch_threads']} torch thread(s)"
-                                + (f", {r['fit_threads']} networks fitted at once" if (r.get("fit_threads") or 1) > 1 else "")
-                                for r in done if r["device"]}),
+            "devices": sorted({f"{r['device']}, {threads_text(r)}" for r in done if r["device"]}),
             "hours": across(hours), "seconds_per_episode": across([r["wall_s"] / r["episodes_done"] for r in done
                                                                     if r["wall_s"] is not None and r["episodes_done"]]),
             "runs": cfg["runs"]}
