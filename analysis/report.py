@@ -876,6 +876,22 @@ def bottles_hours(ctx: Context, configuration: str) -> Ours:
 
 
 @source
+def bottles_paper_price(ctx: Context) -> Ours:
+    from paper_figs.bottles_budget import paper_price
+    cfg, done, files = _bot_cfg(ctx, "no clutter")
+    cmd = (f"python -m paper_figs.bottles_budget {ctx.rel(ctx.runs('bottles'))} "
+           f"{ctx.rel(ctx.runs('bottles').parent / 'bottles_trials')}")
+    try:
+        p = paper_price([ctx.runs("bottles") / cfg["variant"] / r["run"] for r in done])
+    except FileNotFoundError as e:
+        raise Missing(f"the kept bottles runs lack their round records ({e})", cmd) from None
+    h = p["train_hours_both_cores"]
+    return Ours(h, f"{h:.1f} h", cmd, files,
+                f"an estimate: {p['minibatches']:,} minibatches x {p['seconds_per_minibatch'] * 1e3:.0f} ms measured by "
+                f"{len(done)} kept realizations (one core each), halved for 2 cores; training only")
+
+
+@source
 def bottles_realizations(ctx: Context, configuration: str) -> Ours:
     _, done, files = _bot_cfg(ctx, configuration)
     return Ours(len(done), str(len(done)), _bot_cmd(ctx), files, f"finished realizations ({configuration})")

@@ -226,6 +226,8 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
     assert rows["bot-below-upright"]["ours"] is True               # 3.6 vs 3.87
     assert rows["time-bottles"]["ours"] == pytest.approx(2.1) and rows["time-bottles"]["status"] == "not reproducible here"
     assert rows["bot-topn-p"]["status"] == "no run yet"
+    assert rows["time-bottles-paper-protocol"]["status"] == "no run yet"      # these records hold no rounds
+    assert "lack their round records" in rows["time-bottles-paper-protocol"]["reason"]
 
 
 def test_topn_row_reads_the_topn_folder_and_compares_at_the_largest_common_n(rep, tmp_path):

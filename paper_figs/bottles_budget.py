@@ -1,0 +1,220 @@
+"""Bottles on coasters: what the 2-hour budget buys on this machine, and what the paper's protocol would cost (issue 13).
+
+Every finished no-clutter realization of the kept runs and of the trials (each subfolder of TRIALS, as
+:mod:`paper_figs.bottles_trials` reads them) is put on one clock: the wall-clock hours at the end of each episode,
+from the records' own seconds (play per episode, training per round) scaled so that the last episode ends at the
+run's recorded wall time (that scaling spreads checkpoint writing evenly). Against those hours: bottles placed per
+episode under the training policy, in windows of ``--window`` episodes, with the budget (``--budget``, 2 h) and the
+issue's target (1.6 placed) drawn. The table gives per realization its network width, episodes, networks fitted at
+once, precision (the bfloat16 runs ran on a CPU with bfloat16 hardware, not this one: their hours are
+another machine's, triangles in the figure), wall hours and mean load, the greedy-phase grasped / placed, and the fresh-scene test of a
+``bottles_cross.json`` beside it (placed without clutter).
+
+The paper's protocol is priced from the same records: its minibatches (one epoch of each of the 8 networks' lists
+per round, every list growing by ``tmax / 2`` experiences per episode up to the paper's 50,000, i.e. the stages split
+evenly between grasp and place) times the seconds per minibatch that the kept runs (the paper's width, float32)
+measured, as core-hours of training; on both cores at best half of that.
+
+Run: ``python -m paper_figs.bottles_budget RUNS TRIALS [--out DIR] [--budget 2] [--window 2500] [--variant V]`` with RUNS the
+kept runs (``paper_figs/data/bottles``) and TRIALS e.g. ``paper_figs/data/bottles_trials``. Writes
+``bottles_budget.png/.pdf/.md/.json`` into ``--out`` (default TRIALS).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis.curves import finished_realizations
+from analysis.results import markdown_table, read_json, write_json, write_text
+from hsa_full.agents.config import preset
+from hsa_full.bottles.config import BottlesConfig
+from hsa_full.levels import level_preset
+
+from . import exit_code
+from ._tabular import save
+from ._upright import run_config
+from .bottles_table import read_cross
+from .bottles_trials import KEPT, trials
+
+TARGET = 1.6
+"""The issue's target: greedy bottles placed per episode, without clutter."""
+TMAX = BottlesConfig().tmax
+"""Overt stages per episode (grasp, place, grasp, place)."""
+
+
+def clock(realization: Path) -> pd.DataFrame:
+    """Per episode of one finished realization: ``episode, hours`` (wall-clock at its end), ``placed``, ``grasped``,
+    ``greedy`` (in the greedy phase); the hours come from the recorded play and round seconds, scaled to the
+    summary's wall time."""
+    e = pd.read_parquet(realization / "episodes.parquet")
+    r = pd.read_parquet(realization / "rounds.parquet")
+    wall = float(read_json(realization / "summary.json", ("wall_s",))["wall_s"])
+    done = e["episode"].to_numpy() + 1                                    # episodes done at the end of each
+    trained = np.concatenate([[0.0], np.cumsum(r["seconds"].to_numpy())])
+    seconds = np.cumsum(e["seconds"].to_numpy()) + trained[np.searchsorted(r["episode"].to_numpy(), done, "right")]
+    if seconds[-1] <= 0:
+        raise ValueError(f"{realization}: its records hold no time")
+    cfg = run_config(realization)
+    return pd.DataFrame({"episode": done, "hours": seconds * wall / seconds[-1] / 3600.0,
+                         "placed": e["placed"].to_numpy(), "grasped": e["grasped"].to_numpy(),
+                         "greedy": e["episode"].to_numpy() >= cfg["greedy_from"]})
+
+
+def _windows(c: pd.DataFrame, window: int) -> pd.DataFrame:
+    """Training-policy episodes in consecutive windows: hours at each window's end and its mean placed."""
+    c = c[~c["greedy"]]
+    k = np.arange(len(c)) // window
+    return c.groupby(k).agg(hours=("hours", "max"), placed=("placed", "mean"), n=("placed", "size")).query(
+        "n == @window")
+
+
+def _fresh(folder: Path, realization: int) -> float | None:
+    """Placed per episode on the fresh no-clutter scenes of ``folder/bottles_cross.json``, if it holds that test."""
+    path = Path(folder) / "bottles_cross.json"
+    if not path.exists():
+        return None
+    got = [r["placed_mean"] for r in read_cross(path) if r["trained"] == "no clutter" and r["tested"] == "no clutter"
+           and r["realization"] == realization]
+    return got[0] if got else None
+
+
+def runs(kept: Path, folder: Path, variant: str = KEPT) -> list[tuple[str, Path, Path]]:
+    """``(name, results folder, realization folder)`` of every finished realization: the kept runs first."""
+    out = [("preset", Path(kept), r) for r in finished_realizations(kept, variant)]
+    if not out:
+        raise FileNotFoundError(f"{Path(kept) / variant} holds no finished realization")
+    for name, f in trials(folder, variant):
+        if Path(f).resolve() != Path(kept).resolve():
+            out += [(name, f, r) for r in finished_realizations(f, variant)]
+    return out
+
+
+def row(name: str, folder: Path, realization: Path, budget: float, window: int) -> tuple[dict, pd.DataFrame]:
+    """One realization's table row and its windows."""
+    c, cfg = clock(realization), run_config(realization)
+    s = read_json(realization / "summary.json", ("wall_s",))
+    w, g, k = _windows(c, window), c[c["greedy"]], int(realization.name[1:])
+    within = w[w["hours"] <= budget]
+    loads = s.get("load_average_1min") or []
+    return {"run": name, "realization": k, "width": float(cfg.get("width", 1.0)), "episodes": int(len(c)),
+            "precision": str(cfg.get("precision", "float32")),
+            "fit_threads": int(s.get("fit_threads") or 1), "wall_h": float(s["wall_s"]) / 3600.0,
+            "load": float(np.mean(loads)) if loads else None,
+            "placed_by_budget": float(within["placed"].iloc[-1]) if len(within) else None,
+            "greedy_grasped": float(g["grasped"].mean()) if len(g) else None,
+            "greedy_placed": float(g["placed"].mean()) if len(g) else None,
+            "fresh_placed": _fresh(folder, k)}, w
+
+
+def paper_price(kept: list[Path]) -> dict:
+    """The paper's protocol priced from the kept runs' seconds per minibatch (see the module docstring)."""
+    p = preset("paper", domain="bottles")
+    per_round = TMAX // 2 * p.train_every
+    lists = [min(r * per_round, p.max_experiences) for r in range(1, p.n_episodes // p.train_every + 1)]
+    networks = 2 * level_preset(p.levels).n_levels                       # a grasp and a place network per level
+    minibatches = networks * sum(math.ceil(n / p.batch_size) for n in lists if n >= p.min_experiences)
+    train = batches = 0.0
+    for r in kept:
+        rounds = pd.read_parquet(r / "rounds.parquet")
+        train += float(read_json(r / "summary.json", ("timers_s",))["timers_s"]["train"])
+        batches += float(rounds[[c for c in rounds.columns if c.startswith("batches_")]].to_numpy().sum())
+    if not batches:
+        raise ValueError("the kept runs recorded no minibatch")
+    widths = {float(run_config(r).get("width", 1.0)) for r in kept}
+    if widths != {p.width}:
+        raise ValueError(f"the kept runs' networks have width {sorted(widths)}, not the paper's {p.width}: "
+                         "their minibatches do not price the paper's")
+    core_h = minibatches * train / batches / 3600.0
+    return {"minibatches": minibatches, "seconds_per_minibatch": train / batches,
+            "networks": networks, "train_core_hours": core_h, "train_hours_both_cores": core_h / 2, "n_episodes": p.n_episodes,
+            "max_experiences": p.max_experiences, "batch_size": p.batch_size}
+
+
+def make(kept: Path, folder: Path, out: Path, budget: float = 2.0, window: int = 2_500, variant: str = KEPT) -> dict:
+    if budget <= 0 or window < 1:
+        raise ValueError(f"--budget must be > 0 hours and --window >= 1 episode, got {budget} and {window}")
+    found = runs(kept, folder, variant)
+    rows, curves = [], []
+    for name, f, r in found:
+        got, w = row(name, f, r, budget, window)
+        rows.append(got)
+        curves.append((f"{name} r{got['realization']:04d}" + ("" if got["precision"] == "float32" else
+                                                                 f" ({got['precision']}, another CPU)"), w))
+    price = paper_price([r for n, _, r in found if n == "preset"])
+    best = max((r for r in rows if r["wall_h"] <= budget and r["greedy_placed"] is not None
+                and r["precision"] == "float32"),
+               key=lambda r: r["greedy_placed"], default=None)
+    verdict = (f"Within {budget:g} h (float32, this machine): best greedy placed {best['greedy_placed']:.2f} ({best['run']} "
+               f"r{best['realization']:04d}, {best['wall_h']:.2f} h)" if best else f"No run finished within {budget:g} h")
+    verdict += (f"; target {TARGET}. Best of all: " + max(
+        (f"{r['greedy_placed']:.2f} ({r['run']} r{r['realization']:04d}, {r['wall_h']:.2f} h)"
+         for r in rows if r["greedy_placed"] is not None), key=lambda s: float(s.split()[0]), default="-")
+        + f". The paper's protocol here: {price['minibatches']:,} minibatches x {price['seconds_per_minibatch'] * 1e3:.0f}"
+        f" ms = {price['train_core_hours']:.1f} core-hours of training, at best {price['train_hours_both_cores']:.1f} h"
+        " on both cores (the paper: 8.12 h on a GTX 1080).")
+    fmt = lambda v, f: "-" if v is None else format(v, f)
+    table = [{"run": r["run"], "realization": f"r{r['realization']:04d}", "width": f"{r['width']:g}",
+              "precision": r["precision"], "episodes": f"{r['episodes']:,}", "fit threads": r["fit_threads"], "wall h": f"{r['wall_h']:.2f}",
+              "load": fmt(r["load"], ".2f"), f"placed by {budget:g} h (training policy)": fmt(r["placed_by_budget"], ".2f"),
+              "greedy grasped / placed": f"{fmt(r['greedy_grasped'], '.2f')} / {fmt(r['greedy_placed'], '.2f')}",
+              "fresh scenes placed": fmt(r["fresh_placed"], ".2f")} for r in rows]
+    md = [f"# Bottles on coasters: what {budget:g} hours buy on this machine", "",
+          f"Per finished no-clutter realization: placed per episode under the training policy in the last "
+          f"{window:,}-episode window that ended within {budget:g} h, the greedy phase, and the fresh-scene test "
+          "(`bottles_cross.json`). `python -m paper_figs.bottles_budget`.", "",
+          markdown_table(table, list(table[0])), "", verdict, ""]
+    _figure(curves, rows, out, budget, price)
+    write_text(Path(out) / "bottles_budget.md", "\n".join(md))
+    write_json(Path(out) / "bottles_budget.json", {"budget_h": budget, "window": window, "target": TARGET,
+                                                   "rows": rows, "paper_protocol": price, "verdict": verdict})
+    print("\n".join(md))
+    return {"rows": rows, "paper_protocol": price, "verdict": verdict}
+
+
+def _figure(curves: list, rows: list[dict], out: Path, budget: float, price: dict) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
+    cmap = plt.get_cmap("tab20")
+    for i, (label, w) in enumerate(curves):
+        a.plot(w["hours"], w["placed"], lw=1.2, color=cmap(i % 20), label=label, ls="--" if "another CPU" in label else "-")
+    for r in rows:
+        if r["greedy_placed"] is not None:
+            b.scatter(r["wall_h"], r["greedy_placed"], s=18 + 48 * r["width"], alpha=0.7,
+                      color="tab:red" if r["run"] == "preset" else "tab:blue",
+                      marker="o" if r["precision"] == "float32" else "^")
+            b.annotate(r["run"], (r["wall_h"], r["greedy_placed"]), fontsize=6, xytext=(3, 2), textcoords="offset points")
+    for ax in (a, b):
+        ax.axvline(budget, color="0.3", ls="--", lw=1, label=f"budget {budget:g} h")
+        ax.axhline(TARGET, color="tab:green", ls=":", lw=1.2, label=f"target {TARGET} placed (greedy)")
+        ax.set(xlabel="wall-clock hours (this machine)", ylim=(0, 2))
+    a.set(ylabel="placed per episode (training policy)", title="placed per window against wall time")
+    b.set(ylabel="greedy placed per episode (last phase)",
+          title=f"where each run ended (paper's protocol here: ~{price['train_hours_both_cores']:.0f} h on 2 cores)")
+    a.legend(fontsize=6, ncol=2, frameon=False, loc="upper left")
+    fig.suptitle("bottles on coasters: what the wall-time budget buys", fontsize=10)
+    fig.tight_layout()
+    save(fig, out, "bottles_budget")
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_figs.bottles_budget", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path, help="results folder with the kept standard-bottles-cpu runs")
+    p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
+    p.add_argument("--out", type=Path, default=None, help="where to write the figure and table (default: TRIALS)")
+    p.add_argument("--budget", type=float, default=2.0, help="wall-clock hours per realization (default 2)")
+    p.add_argument("--window", type=int, default=2_500, help="episodes per window (default 2500)")
+    p.add_argument("--variant", default=KEPT, help=f"variant folder compared (default {KEPT})")
+    a = p.parse_args(argv)
+    return exit_code(p.prog, lambda: make(a.runs, a.trials, a.out or a.trials, a.budget, a.window, a.variant))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
