@@ -6,17 +6,17 @@ from the records' own seconds (play per episode, training per round) scaled so t
 run's recorded wall time (that scaling spreads checkpoint writing evenly). Against those hours: bottles placed per
 episode under the training policy, in windows of ``--window`` episodes, with the budget (``--budget``, 2 h) and the
 issue's target (1.6 placed) drawn. The table gives per realization its network width, episodes, networks fitted at
-once, precision (the bfloat16 runs ran on a CPU with bfloat16 hardware, not this one: their hours are
-another machine's, triangles in the figure), wall hours and mean load, the greedy-phase grasped / placed, and the fresh-scene test of a
-``bottles_cross.json`` beside it (placed without clutter).
+once, precision (the bfloat16 runs ran on a CPU with bfloat16 hardware, not this one: their hours are another
+machine's, triangles in the figure), wall hours and mean load, the greedy-phase grasped / placed, and the
+fresh-scene test of a ``bottles_cross.json`` beside it (placed without clutter).
 
 The paper's protocol is priced from the same records: its minibatches (one epoch of each of the 8 networks' lists
 per round, every list growing by ``tmax / 2`` experiences per episode up to the paper's 50,000, i.e. the stages split
 evenly between grasp and place) times the seconds per minibatch that the kept runs (the paper's width, float32)
 measured, as core-hours of training; on both cores at best half of that.
 
-Run: ``python -m paper_figs.bottles_budget RUNS TRIALS [--out DIR] [--budget 2] [--window 2500] [--variant V]`` with RUNS the
-kept runs (``paper_figs/data/bottles``) and TRIALS e.g. ``paper_figs/data/bottles_trials``. Writes
+Run: ``python -m paper_figs.bottles_budget RUNS TRIALS [--out DIR] [--budget 2] [--window 2500] [--variant V]``
+with RUNS the kept runs (``paper_figs/data/bottles``) and TRIALS e.g. ``paper_figs/data/bottles_trials``. Writes
 ``bottles_budget.png/.pdf/.md/.json`` into ``--out`` (default TRIALS).
 """
 from __future__ import annotations
@@ -38,6 +38,7 @@ from hsa_full.levels import level_preset
 from . import exit_code
 from ._tabular import save
 from ._upright import run_config
+from .bottles_curves import realization as bottles_realization
 from .bottles_table import read_cross
 from .bottles_trials import KEPT, trials
 
@@ -47,22 +48,22 @@ TMAX = BottlesConfig().tmax
 """Overt stages per episode (grasp, place, grasp, place)."""
 
 
-def clock(realization: Path) -> pd.DataFrame:
-    """Per episode of one finished realization: ``episode, hours`` (wall-clock at its end), ``placed``, ``grasped``,
-    ``greedy`` (in the greedy phase); the hours come from the recorded play and round seconds, scaled to the
-    summary's wall time."""
-    e = pd.read_parquet(realization / "episodes.parquet")
+def clock(realization: Path) -> tuple[dict, pd.DataFrame]:
+    """One finished realization: its record (:func:`paper_figs.bottles_curves.realization`: greedy means, wall,
+    load, threads) and per episode ``episode, hours`` (wall-clock at its end), ``placed``, ``grasped``, ``greedy``
+    (in the greedy phase); the hours come from the recorded play and round seconds, scaled to the summary's wall."""
+    rec, e = bottles_realization(realization)
+    if e is None or not rec["wall_s"]:
+        raise ValueError(f"{realization} is not a finished realization with a wall time")
     r = pd.read_parquet(realization / "rounds.parquet")
-    wall = float(read_json(realization / "summary.json", ("wall_s",))["wall_s"])
     done = e["episode"].to_numpy() + 1                                    # episodes done at the end of each
     trained = np.concatenate([[0.0], np.cumsum(r["seconds"].to_numpy())])
     seconds = np.cumsum(e["seconds"].to_numpy()) + trained[np.searchsorted(r["episode"].to_numpy(), done, "right")]
     if seconds[-1] <= 0:
         raise ValueError(f"{realization}: its records hold no time")
-    cfg = run_config(realization)
-    return pd.DataFrame({"episode": done, "hours": seconds * wall / seconds[-1] / 3600.0,
-                         "placed": e["placed"].to_numpy(), "grasped": e["grasped"].to_numpy(),
-                         "greedy": e["episode"].to_numpy() >= cfg["greedy_from"]})
+    return rec, pd.DataFrame({"episode": done, "hours": seconds * float(rec["wall_s"]) / seconds[-1] / 3600.0,
+                              "placed": e["placed"].to_numpy(), "grasped": e["grasped"].to_numpy(),
+                              "greedy": e["episode"].to_numpy() >= rec["greedy_from"]})
 
 
 def _windows(c: pd.DataFrame, window: int) -> pd.DataFrame:
@@ -96,19 +97,16 @@ def runs(kept: Path, folder: Path, variant: str = KEPT) -> list[tuple[str, Path,
 
 def row(name: str, folder: Path, realization: Path, budget: float, window: int) -> tuple[dict, pd.DataFrame]:
     """One realization's table row and its windows."""
-    c, cfg = clock(realization), run_config(realization)
-    s = read_json(realization / "summary.json", ("wall_s",))
-    w, g, k = _windows(c, window), c[c["greedy"]], int(realization.name[1:])
-    within = w[w["hours"] <= budget]
-    loads = s.get("load_average_1min") or []
-    return {"run": name, "realization": k, "width": float(cfg.get("width", 1.0)), "episodes": int(len(c)),
-            "precision": str(cfg.get("precision", "float32")),
-            "fit_threads": int(s.get("fit_threads") or 1), "wall_h": float(s["wall_s"]) / 3600.0,
-            "load": float(np.mean(loads)) if loads else None,
+    (rec, c), cfg = clock(realization), run_config(realization)
+    w = _windows(c, window)
+    within, g = w[w["hours"] <= budget], rec["greedy"]
+    return {"run": name, "realization": rec["realization"], "width": float(cfg.get("width", 1.0)),
+            "episodes": rec["episodes_done"], "precision": str(cfg.get("precision", "float32")),
+            "fit_threads": int(rec["fit_threads"] or 1), "wall_h": float(rec["wall_s"]) / 3600.0,
+            "load": rec["load_1min"][2] if rec["load_1min"] else None,
             "placed_by_budget": float(within["placed"].iloc[-1]) if len(within) else None,
-            "greedy_grasped": float(g["grasped"].mean()) if len(g) else None,
-            "greedy_placed": float(g["placed"].mean()) if len(g) else None,
-            "fresh_placed": _fresh(folder, k)}, w
+            "greedy_grasped": g["grasped"], "greedy_placed": g["placed"],
+            "fresh_placed": _fresh(folder, rec["realization"])}, w
 
 
 def paper_price(kept: list[Path]) -> dict:
@@ -146,20 +144,20 @@ def make(kept: Path, folder: Path, out: Path, budget: float = 2.0, window: int =
         curves.append((f"{name} r{got['realization']:04d}" + ("" if got["precision"] == "float32" else
                                                                  f" ({got['precision']}, another CPU)"), w))
     price = paper_price([r for n, _, r in found if n == "preset"])
-    best = max((r for r in rows if r["wall_h"] <= budget and r["greedy_placed"] is not None
-                and r["precision"] == "float32"),
-               key=lambda r: r["greedy_placed"], default=None)
-    verdict = (f"Within {budget:g} h (float32, this machine): best greedy placed {best['greedy_placed']:.2f} ({best['run']} "
-               f"r{best['realization']:04d}, {best['wall_h']:.2f} h)" if best else f"No run finished within {budget:g} h")
-    verdict += (f"; target {TARGET}. Best of all: " + max(
-        (f"{r['greedy_placed']:.2f} ({r['run']} r{r['realization']:04d}, {r['wall_h']:.2f} h)"
-         for r in rows if r["greedy_placed"] is not None), key=lambda s: float(s.split()[0]), default="-")
-        + f". The paper's protocol here: {price['minibatches']:,} minibatches x {price['seconds_per_minibatch'] * 1e3:.0f}"
-        f" ms = {price['train_core_hours']:.1f} core-hours of training, at best {price['train_hours_both_cores']:.1f} h"
-        " on both cores (the paper: 8.12 h on a GTX 1080).")
+    ended = [r for r in rows if r["greedy_placed"] is not None]
+    here = [r for r in ended if r["wall_h"] <= budget and r["precision"] == "float32"]
+    say = lambda r: f"{r['greedy_placed']:.2f} ({r['run']} r{r['realization']:04d}, {r['wall_h']:.2f} h)"
+    verdict = (f"Within {budget:g} h (float32, this machine): best greedy placed "
+               + (say(max(here, key=lambda r: r["greedy_placed"])) if here else "none")
+               + f"; target {TARGET}. Best of all: "
+               + (say(max(ended, key=lambda r: r["greedy_placed"])) if ended else "none")
+               + f". The paper's protocol here: {price['minibatches']:,} minibatches x "
+               f"{price['seconds_per_minibatch'] * 1e3:.0f} ms = {price['train_core_hours']:.1f} core-hours of training, "
+               f"at best {price['train_hours_both_cores']:.1f} h on both cores (the paper: 8.12 h on a GTX 1080).")
     fmt = lambda v, f: "-" if v is None else format(v, f)
     table = [{"run": r["run"], "realization": f"r{r['realization']:04d}", "width": f"{r['width']:g}",
-              "precision": r["precision"], "episodes": f"{r['episodes']:,}", "fit threads": r["fit_threads"], "wall h": f"{r['wall_h']:.2f}",
+              "precision": r["precision"], "episodes": f"{r['episodes']:,}", "fit threads": r["fit_threads"],
+              "wall h": f"{r['wall_h']:.2f}",
               "load": fmt(r["load"], ".2f"), f"placed by {budget:g} h (training policy)": fmt(r["placed_by_budget"], ".2f"),
               "greedy grasped / placed": f"{fmt(r['greedy_grasped'], '.2f')} / {fmt(r['greedy_placed'], '.2f')}",
               "fresh scenes placed": fmt(r["fresh_placed"], ".2f")} for r in rows]

@@ -32,7 +32,8 @@ def folders(tmp_path_factory):
 
 def test_the_clock_adds_play_and_round_seconds_and_ends_at_the_wall_time(folders):
     r = folders / "kept" / VARIANT / "r0001"
-    c = bb.clock(r)
+    rec, c = bb.clock(r)
+    assert rec["run"] == "r0001" and rec["finished"]
     e, rounds = pd.read_parquet(r / "episodes.parquet"), pd.read_parquet(r / "rounds.parquet")
     wall = json.loads((r / "summary.json").read_text())["wall_s"]
     raw = [e["seconds"].iloc[:i + 1].sum() + rounds.loc[rounds["episode"] <= i + 1, "seconds"].sum() for i in range(len(e))]
