@@ -309,13 +309,19 @@ def realization(ctx) -> dict:
 
 
 def normalise_config(config: dict) -> dict:
-    """A recorded task config in today's form: training fields added since it was written take their defaults
-    (the runner compares protocols through it; a config that no longer parses is returned as it is).
+    """A recorded task config in today's form, as the runner compares protocols: training fields added since it
+    was written take their defaults, and any ``threads`` of 1 or more counts as 1, because fitting N networks at
+    once, one torch thread each, changes the speed and never the numbers (``tests/agents/test_agent_train.py``);
+    ``threads`` 0 (torch's own threading, whose numbers may differ) stays apart. A config that no longer parses
+    keeps its training fields as they are.
 
-    >>> normalise_config({"train": {"levels": "L1"}, "device": "cpu"})["train"]["eps_decay"]
-    [0, 0]
+    >>> c = normalise_config({"train": {"levels": "L1"}, "device": "cpu", "threads": 2})
+    >>> c["train"]["eps_decay"], c["threads"]
+    ([0, 0], 1)
     """
     from hsa_full.agents.config import TrainConfig
+    if "threads" in config:
+        config = {**config, "threads": min(int(config["threads"]), 1)}
     try:
         return {**config, "train": json.loads(json.dumps(TrainConfig.from_dict(config["train"]).to_dict()))}
     except (KeyError, TypeError, ValueError):

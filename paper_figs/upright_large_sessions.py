@@ -37,7 +37,7 @@ COLOURS = {"bfloat16": "tab:blue", "float32": "tab:orange"}
 
 def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
     """One record per finished realization of ``variant`` in ``folders``: its folder, index, precision, mean
-    return over the last ``last`` episodes, wall hours and the return per episode.  A realization index found
+    return over the last ``last`` episodes, wall hours, networks fitted at once and the return per episode.  A realization index found
     twice is an error: the same seed run twice is one sample, not two."""
     out, seen = [], {}
     for folder in folders:
@@ -56,9 +56,10 @@ def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
                 raise ValueError(f"realization {r} is in both {seen[r]} and {folder}; keep one of them")
             seen[r] = folder
             ret = wide[r].to_numpy(np.float64)
-            hours = read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run it again")["wall_s"] / 3600
+            summary = read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run it again")
             out.append({"folder": str(folder), "realization": r, "precision": run_config(d)["precision"],
-                        "final": float(ret[-last:].mean()), "hours": float(hours), "returns": ret})
+                        "final": float(ret[-last:].mean()), "hours": float(summary["wall_s"]) / 3600,
+                        "fit_threads": int(summary.get("fit_threads") or 1), "returns": ret})
     return sorted(out, key=lambda s: s["realization"])
 
 
@@ -116,7 +117,7 @@ def make(folders: list[Path], out: Path, preset: str = "cpu", last: int = 1000, 
     got, result = summarise(folders, preset, last, threshold)
     table = [{"realization": s["realization"], "folder": s["folder"], "precision": s["precision"],
               f"return, last {last:,}": f"{s['final']:.3f}", "failed": "yes" if s["final"] < threshold else "no",
-              "wall (h)": f"{s['hours']:.2f}"} for s in got]
+              "wall (h)": f"{s['hours']:.2f}", "fit threads": s["fit_threads"]} for s in got]
     files = _figure(got, result, out, segment)
     md = ["# Upright pegs, z-d large: our realizations beside the paper's 10 sessions", "",
           f"`python -m paper_figs.upright_large_sessions {' '.join(str(f) for f in folders)}`", "",

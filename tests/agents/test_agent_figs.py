@@ -154,8 +154,11 @@ def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys
     from paper_figs import upright_large_sessions as ls
     more = tmp_path / "more"  # realization 2 in another precision: a second folder, as float32 runs beside bf16
     run_tasks(tasks(preset("tiny", levels="large", precision="bfloat16", n_episodes=8, greedy_from=4, train_every=8),
-                    "tiny", [2]), more, progress=False)
+                    "tiny", [2], threads=2), more, progress=False)
     r = ls.make([runs, more], tmp_path, preset="tiny", last=4, threshold=10.0, segment=4)
+    rows = [line.split(" | ") for line in (tmp_path / "upright_large_sessions.md").read_text().splitlines()
+            if line.startswith("| ") and line[2].isdigit()]
+    assert [(row[0], row[-1]) for row in rows] == [("| 0", "1 |"), ("| 1", "1 |"), ("| 2", "2 |")]  # fit threads
     assert r["realizations"] == 3 and r["failed"] == [0, 1, 2] and r["mixture"] is None
     assert r["precision"]["2"] == "bfloat16" and r["precision"]["0"] != "bfloat16"
     e = pd.read_parquet(more / "standard-large-tiny" / "r0002" / "episodes.parquet")["return"].to_numpy()

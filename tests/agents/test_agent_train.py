@@ -267,3 +267,21 @@ def test_networks_fitted_on_threads_give_the_same_numbers(tmp_path):
     wa, wb = np.load(tmp_path / "one" / "weights.npz"), np.load(tmp_path / "three" / "weights.npz")
     assert wa.files == wb.files and all(np.array_equal(wa[k], wb[k]) for k in wa.files)
     assert np.count_nonzero(pd.read_parquet(tmp_path / "one" / "rounds.parquet").filter(like="batches_").to_numpy()) > 2
+
+
+def test_realizations_on_other_thread_counts_pool_as_one_protocol(tmp_path):
+    """The thread count is a speed setting: a folder may hold realizations run on 1 and on 2 threads, and the
+    readers pool them; torch's own threading (0) and every other field still keep a folder to one protocol."""
+    from analysis.curves import load_episodes
+    from analysis.runner import run_tasks
+    from analysis.upright import tasks
+    cfg = dataclasses.replace(TINY, n_episodes=8, greedy_from=4, train_every=8)
+    run_tasks(tasks(cfg, "tiny", [0], threads=1), tmp_path, progress=False)
+    run_tasks(tasks(cfg, "tiny", [1], threads=2), tmp_path, progress=False)
+    v = tmp_path / "standard-L123-tiny"
+    assert [json.loads((v / r / "config.json").read_text())["config"]["threads"] for r in ("r0000", "r0001")] == [1, 2]
+    assert load_episodes(tmp_path, v.name, "return").shape == (8, 2)
+    with pytest.raises(ValueError, match=r"different train.lr \(0.0001, not 0.0003\)"):
+        run_tasks(tasks(dataclasses.replace(cfg, lr=3e-4), "tiny", [2], threads=2), tmp_path, progress=False)
+    with pytest.raises(ValueError, match=r"different threads \(1, not 0\)"):
+        run_tasks(tasks(cfg, "tiny", [2], threads=0), tmp_path, progress=False)
