@@ -37,8 +37,8 @@ COLOURS = {"bfloat16": "tab:blue", "float32": "tab:orange"}
 
 def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
     """One record per finished realization of ``variant`` in ``folders``: its folder, index, precision, mean
-    return over the last ``last`` episodes, wall hours, networks fitted at once and the return per episode.  A realization index found
-    twice is an error: the same seed run twice is one sample, not two."""
+    return over the last ``last`` episodes, wall hours, networks fitted at once and the return per episode.
+    A realization index found twice is an error: the same seed run twice is one sample, not two."""
     out, seen = [], {}
     for folder in folders:
         folder = Path(folder)
