@@ -357,7 +357,8 @@ def run_tasks(tasks: list[Task], out: Path, *, jobs: int = 1, scheduler: str | N
               resume: bool = False, seed: int = 0, progress: bool = True, unit: str = "episodes") -> dict:
     """Run every task not yet finished; returns ``{"ran", "skipped", "seconds"}``.
 
-    ``seed`` is the root seed; progress bars (realizations and ``unit``) go to stderr on a terminal.
+    ``seed`` is the root seed; progress bars (realizations and ``unit``) go to stderr on a terminal,
+    and elsewhere (a log file) a :class:`LogLines` line every 5 minutes.
     Bad tasks, folders or an unreachable scheduler raise ``ValueError`` before anything is written;
     a failing task stops the run (finished realizations stay) with a :class:`TaskError` (a
     ``RuntimeError``) naming it; a variant folder another run is writing is refused.
@@ -382,12 +383,52 @@ def run_tasks(tasks: list[Task], out: Path, *, jobs: int = 1, scheduler: str | N
     return {"ran": len(todo), "skipped": len(tasks) - len(todo), "seconds": round(time.perf_counter() - t0, 3)}
 
 
+class LogLines:
+    """Progress for a log file: a plain line on ``stream`` at most every ``every_s`` seconds.
+
+    A run in the background (``nohup hsa train ... > run.log 2>&1 &``) has no terminal for a bar;
+    this writes a line such as ``episodes: 5,000 of 30,000 (16.7 %) in 0.52 h; about 2.6 h left at
+    this rate`` instead.  It has the part of tqdm's interface that :func:`run_tasks` uses (``n``,
+    ``update``, a context manager).  ``clock`` is injectable for tests.
+
+    >>> import io
+    >>> t = iter([0.0, 600.0, 900.0])
+    >>> s = io.StringIO()
+    >>> with LogLines(100, "episodes", every_s=300, stream=s, clock=lambda: next(t)) as bar:
+    ...     bar.update(25); bar.update(25)
+    >>> s.getvalue()
+    'episodes: 25 of 100 (25.0 %) in 0.17 h; about 0.50 h left at this rate\\nepisodes: 50 of 100 (50.0 %) in 0.25 h; about 0.25 h left at this rate\\n'
+    """
+
+    def __init__(self, total: int, unit: str, *, every_s: float = 300.0, stream=None, clock=time.monotonic):
+        self.total, self.unit, self.every_s, self.n = int(total), unit, float(every_s), 0
+        self.stream, self.clock = stream if stream is not None else sys.stderr, clock
+        self.t0 = self.last = clock()
+
+    def update(self, k: int = 1) -> None:
+        self.n += int(k)
+        now = self.clock()
+        if now - self.last < self.every_s or self.n <= 0:
+            return
+        self.last, hours = now, (now - self.t0) / 3600
+        left = hours * (self.total - self.n) / self.n
+        print(f"{self.unit}: {self.n:,} of {self.total:,} ({100 * self.n / max(self.total, 1):.1f} %) in "
+              f"{hours:.2f} h; about {left:.2f} h left at this rate", file=self.stream, flush=True)
+
+    def __enter__(self) -> "LogLines":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+
 def _run(todo: list[Task], out: Path, seed: int, backend, progress: bool, unit: str) -> None:
     from tqdm import tqdm
-    disable = not (progress and sys.stderr.isatty())
-    with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=disable) as bar_r, \
-            tqdm(total=sum(t.units for t in todo), desc=unit, unit="", unit_scale=True, position=1,
-                 disable=disable) as bar_u:
+    terminal = sys.stderr.isatty()
+    units = sum(t.units for t in todo)
+    with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=not (progress and terminal)) \
+            as bar_r, (tqdm(total=units, desc=unit, unit="", unit_scale=True, position=1, disable=not progress)
+                       if terminal or not progress else LogLines(units, unit)) as bar_u:
         if backend is None:
             for t in todo:
                 with _naming(t):

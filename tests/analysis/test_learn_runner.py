@@ -102,3 +102,27 @@ def test_refusals_write_nothing(tmp_path):
         run_tasks(_demo([3], [1]), tmp_path / "never", scheduler="no-port-here", progress=False)
     assert not (tmp_path / "never").exists()
     assert sorted(str(p) for p in ours.rglob("*")) == before
+
+
+def test_log_lines_wait_every_s_between_lines():
+    import io
+    from analysis.runner import LogLines
+    clock, s = iter([0.0, 10.0, 299.0, 301.0, 400.0, 700.0]), io.StringIO()
+    bar = LogLines(40, "episodes", every_s=300, stream=s, clock=lambda: next(clock))
+    for _ in range(5):
+        bar.update(8)
+    lines = s.getvalue().splitlines()
+    assert bar.n == 40 and len(lines) == 2           # at 301 s and 700 s; 10, 299 and 400 s are too soon
+    assert lines[0] == "episodes: 24 of 40 (60.0 %) in 0.08 h; about 0.06 h left at this rate"
+    assert lines[1].startswith("episodes: 40 of 40 (100.0 %) in 0.19 h; about 0.00 h left")
+
+
+def test_a_run_into_a_log_file_writes_progress_lines(tmp_path, monkeypatch, capsys):
+    import functools
+    import analysis.runner as runner
+    monkeypatch.setattr(runner, "LogLines", functools.partial(runner.LogLines, every_s=0.0))
+    run_tasks(_demo([4, 4], range(2)), tmp_path / "a", progress=True)   # stderr is captured: not a terminal
+    err = capsys.readouterr().err.splitlines()
+    assert err and err[-1].startswith("episodes: 8 of 8 (100.0 %)")
+    run_tasks(_demo([4, 4], range(2)), tmp_path / "b", progress=False)
+    assert capsys.readouterr().err == ""
