@@ -387,33 +387,43 @@ class LogLines:
     """Progress for a log file: a plain line on ``stream`` at most every ``every_s`` seconds.
 
     A run in the background (``nohup hsa train ... > run.log 2>&1 &``) has no terminal for a bar;
-    this writes a line such as ``episodes: 5,000 of 30,000 (16.7 %) in 0.52 h; about 2.6 h left at
-    this rate`` instead.  It has the part of tqdm's interface that :func:`run_tasks` uses (``n``,
-    ``update``, a context manager).  ``clock`` is injectable for tests.
+    this writes a line such as ``episodes: 5,000 of 30,000 (16.7 %), 0.52 h into this run; about 2.6 h
+    left at this rate`` instead.  The rate is that since the previous line (the first window opens at the
+    first report), so it follows a run that slows down, and a resumed run, whose first report is the
+    units its checkpoint restored, does not count them as done in no time.
+    It has the part of tqdm's interface that :func:`run_tasks` uses (``n``, ``update``, a context
+    manager).  ``clock`` is injectable for tests.
 
     >>> import io
-    >>> t = iter([0.0, 600.0, 900.0])
+    >>> t = iter([0.0, 5.0, 600.0, 900.0])
     >>> s = io.StringIO()
     >>> with LogLines(100, "episodes", every_s=300, stream=s, clock=lambda: next(t)) as bar:
-    ...     bar.update(25); bar.update(25)
-    >>> s.getvalue()
-    'episodes: 25 of 100 (25.0 %) in 0.17 h; about 0.50 h left at this rate\\nepisodes: 50 of 100 (50.0 %) in 0.25 h; about 0.25 h left at this rate\\n'
+    ...     bar.update(40); bar.update(20); bar.update(20)    # 40 restored, then 20 in 595 s, 20 in 300 s
+    >>> print(s.getvalue(), end="")
+    episodes: 60 of 100 (60.0 %), 0.17 h into this run; about 0.33 h left at this rate
+    episodes: 80 of 100 (80.0 %), 0.25 h into this run; about 0.08 h left at this rate
     """
 
     def __init__(self, total: int, unit: str, *, every_s: float = 300.0, stream=None, clock=time.monotonic):
         self.total, self.unit, self.every_s, self.n = int(total), unit, float(every_s), 0
         self.stream, self.clock = stream if stream is not None else sys.stderr, clock
         self.t0 = self.last = clock()
+        self.mark: tuple[int, float] | None = None   # (units, time) where the rate's window starts
 
     def update(self, k: int = 1) -> None:
         self.n += int(k)
         now = self.clock()
-        if now - self.last < self.every_s or self.n <= 0:
+        if self.mark is None:     # the first report (on a resume: the units restored) opens the first window
+            self.mark = (self.n, now)
             return
-        self.last, hours = now, (now - self.t0) / 3600
-        left = hours * (self.total - self.n) / self.n
-        print(f"{self.unit}: {self.n:,} of {self.total:,} ({100 * self.n / max(self.total, 1):.1f} %) in "
-              f"{hours:.2f} h; about {left:.2f} h left at this rate", file=self.stream, flush=True)
+        n0, t0 = self.mark
+        if now - self.last < self.every_s or self.n <= n0 or now <= t0:
+            return
+        left = (now - t0) * max(self.total - self.n, 0) / (self.n - n0) / 3600
+        self.last, self.mark = now, (self.n, now)
+        print(f"{self.unit}: {self.n:,} of {self.total:,} ({100 * self.n / max(self.total, 1):.1f} %), "
+              f"{(now - self.t0) / 3600:.2f} h into this run; about {left:.2f} h left at this rate",
+              file=self.stream, flush=True)
 
     def __enter__(self) -> "LogLines":
         return self
@@ -424,11 +434,12 @@ class LogLines:
 
 def _run(todo: list[Task], out: Path, seed: int, backend, progress: bool, unit: str) -> None:
     from tqdm import tqdm
-    terminal = sys.stderr.isatty()
+    bars = progress and sys.stderr.isatty()
     units = sum(t.units for t in todo)
-    with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=not (progress and terminal)) \
-            as bar_r, (tqdm(total=units, desc=unit, unit="", unit_scale=True, position=1, disable=not progress)
-                       if terminal or not progress else LogLines(units, unit)) as bar_u:
+    lines = progress and not bars   # a log file: a plain line every 5 minutes instead of bars
+    with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=not bars) as bar_r, \
+            (LogLines(units, unit) if lines else
+             tqdm(total=units, desc=unit, unit="", unit_scale=True, position=1, disable=not bars)) as bar_u:
         if backend is None:
             for t in todo:
                 with _naming(t):
@@ -518,4 +529,5 @@ def _run_pool(backend, todo, out, seed, bar_r, bar_u) -> None:
             finished_units += t.units
             bar_r.update(1)
         live = sum(_read_progress(running[f].folder(out)) for f in pending)
-        bar_u.update(finished_units + live - bar_u.n)
+        if finished_units + live > bar_u.n:   # no empty updates: a first report opens LogLines' rate window
+            bar_u.update(finished_units + live - bar_u.n)

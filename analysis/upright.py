@@ -156,7 +156,7 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     holding this task continues from its checkpoint (or returns the summary when complete); one
     holding another task is refused with ``ValueError`` before anything is written.
     ``max_rounds`` stops after that many more rounds (for tests and time slicing); ``progress(k)``
-    is told of every ``k`` episodes done.
+    is told of every ``k`` episodes done, first of those restored from a checkpoint (0 on a fresh start).
     """
     import torch
 
@@ -189,6 +189,8 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     mark = time.perf_counter()
     load = [os.getloadavg()[0]]
     reported = tr.episode
+    if progress is not None:   # the episodes a checkpoint restored (0 on a fresh start): bars start where the run is
+        progress(reported)
 
     def save(t) -> None:
         nonlocal mark, reported

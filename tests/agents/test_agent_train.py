@@ -135,10 +135,14 @@ def test_lookahead_resume_is_bit_for_bit():
 
 def test_realization_folder_resume_and_refusals(tmp_path):
     a = train_realization(TINY, [7, 0], tmp_path / "a")
-    s = train_realization(TINY, [7, 0], tmp_path / "b", max_rounds=2)
+    first, then = [], []
+    s = train_realization(TINY, [7, 0], tmp_path / "b", max_rounds=2, progress=first.append)
     assert not s["complete"] and (tmp_path / "b" / "checkpoint.npz").exists()
-    b = train_realization(TINY, [7, 0], tmp_path / "b")
+    b = train_realization(TINY, [7, 0], tmp_path / "b", progress=then.append)
     assert b["complete"] and not (tmp_path / "b" / "checkpoint.npz").exists()
+    # progress starts at the episodes a checkpoint restored, so a resumed run's bar ends at the total
+    assert first[0] == 0 and then[0] == sum(first) == s["episodes_done"] > 0
+    assert sum(then) == TINY.n_episodes
     _same_tables(tmp_path / "a", tmp_path / "b")
     wa, wb = (np.load(tmp_path / x / "weights.npz") for x in "ab")
     assert all(np.array_equal(wa[k], wb[k]) for k in wa.files)

@@ -113,8 +113,19 @@ def test_log_lines_wait_every_s_between_lines():
         bar.update(8)
     lines = s.getvalue().splitlines()
     assert bar.n == 40 and len(lines) == 2           # at 301 s and 700 s; 10, 299 and 400 s are too soon
-    assert lines[0] == "episodes: 24 of 40 (60.0 %) in 0.08 h; about 0.06 h left at this rate"
-    assert lines[1].startswith("episodes: 40 of 40 (100.0 %) in 0.19 h; about 0.00 h left")
+    # the rate starts at the first report (8 at 10 s): 16 more in 291 s, so 16 left take 291 s more
+    assert lines[0] == "episodes: 24 of 40 (60.0 %), 0.08 h into this run; about 0.08 h left at this rate"
+    assert lines[1].startswith("episodes: 40 of 40 (100.0 %), 0.19 h into this run; about 0.00 h left")
+
+
+def test_log_lines_do_not_count_restored_units_as_done_in_no_time():
+    import io
+    from analysis.runner import LogLines
+    clock, s = iter([0.0, 2.0, 3602.0]), io.StringIO()
+    bar = LogLines(30_000, "episodes", every_s=300, stream=s, clock=lambda: next(clock))
+    bar.update(25_000)     # a checkpoint restored 25,000 episodes
+    bar.update(2_500)      # an hour for 2,500 more: 2,500 left take another hour, not 0.1 h
+    assert s.getvalue() == "episodes: 27,500 of 30,000 (91.7 %), 1.00 h into this run; about 1.00 h left at this rate\n"
 
 
 def test_a_run_into_a_log_file_writes_progress_lines(tmp_path, monkeypatch, capsys):
