@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
-from analysis.results import read_json
+from analysis.results import read_json, write_json, write_text
 
 from . import exit_code
 from ._tabular import draw, save
@@ -92,6 +92,15 @@ def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
     a = p.parse_args(argv)
     return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment))
+
+
+def publish(out: Path, stem: str, md: list[str], result: dict) -> dict:
+    """Write a script's table ``stem.md`` (the lines ``md``) and numbers ``stem.json`` (``result``) into ``out``,
+    each atomically, print the table and return ``result``."""
+    write_text(Path(out) / f"{stem}.md", "\n".join(md))
+    write_json(Path(out) / f"{stem}.json", result)
+    print("\n".join(md))
+    return result
 
 
 def run_config(folder: Path) -> dict:

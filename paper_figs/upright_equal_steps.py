@@ -32,11 +32,11 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import episode_stats, load_episodes, segment_stats
-from analysis.results import markdown_table, write_json, write_text
+from analysis.results import markdown_table
 
 from . import exit_code
 from ._tabular import draw, save
-from ._upright import first_returns, horizon_args
+from ._upright import first_returns, horizon_args, publish
 
 CONFIGS = (("L1", "runs", "standard-L1", "L = 1 (DQN), {} minibatches / round, {}", "gold"),
            ("L3", "runs", "standard-L123", "L = 3, {} minibatches / round, {}", "tab:blue"),
@@ -177,10 +177,7 @@ def make(runs: Path, steps: Path, out: Path, episodes: int = 10_000, preset: str
           "Welch t-tests on the last window's per-realization means: "
           + "; ".join(f"{k}: t = {v['t']:.2f}, p = {v['p']:.3f}" if v["p"] is not None else f"{k}: n/a"
                       for k, v in tests.items()) + ".", "", verdict, ""]
-    write_text(Path(out) / "upright_equal_steps.md", "\n".join(md))
-    write_json(Path(out) / "upright_equal_steps.json", result)
-    print("\n".join(md))
-    return result
+    return publish(out, "upright_equal_steps", md, result)
 
 
 def _figure(got: dict, out: Path, episodes: int, window: int) -> None:

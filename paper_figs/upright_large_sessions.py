@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import failure_mixtures, finished_realizations, load_episodes
-from analysis.results import markdown_table, read_json, write_json, write_text
+from analysis.results import markdown_table, read_json
 
 from . import exit_code
 from ._tabular import save
-from ._upright import PAPER_ZD, run_config
+from ._upright import PAPER_ZD, publish, run_config
 from .upright_zd_table import LOWEST_RETURN, PAPER_SESSIONS
 
 THRESHOLD = 3.0
@@ -123,10 +123,7 @@ def make(folders: list[Path], out: Path, preset: str = "cpu", last: int = 1000, 
           f"`python -m paper_figs.upright_large_sessions {' '.join(str(f) for f in folders)}`", "",
           markdown_table(table, list(table[0])), "", result["verdict"], ""]
     result["files"] = files + ["upright_large_sessions.md", "upright_large_sessions.json"]
-    write_text(Path(out) / "upright_large_sessions.md", "\n".join(md))
-    write_json(Path(out) / "upright_large_sessions.json", result)
-    print("\n".join(md))
-    return result
+    return publish(out, "upright_large_sessions", md, result)
 
 
 def _figure(got: list[dict], result: dict, out: Path, segment: int) -> list[str]:

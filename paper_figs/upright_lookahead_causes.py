@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import episode_stats, finished_realizations, segment_stats
-from analysis.results import markdown_table, write_json, write_text
+from analysis.results import markdown_table
 
 from . import exit_code
 from ._tabular import draw, save
-from ._upright import change, change_label, first_returns, horizon_args
+from ._upright import change, change_label, first_returns, horizon_args, publish
 
 STANDARD, LOOKAHEAD = "standard-L123", "lookahead-lookahead"
 """The kept 30,000-episode runs compared (variant folder names without their preset)."""
@@ -138,10 +138,7 @@ def make(runs: Path, cands: Path, out: Path, episodes: int = 10_000, preset: str
           "the reference's same realizations (the precision control where there is one, else the kept lookahead "
           "runs); gap closed: that change over standard - reference. `python -m paper_figs.upright_lookahead_causes`.", "",
           markdown_table(rows, list(rows[0])), "", result["verdict"], ""]
-    write_text(Path(out) / "upright_lookahead_causes.md", "\n".join(md))
-    write_json(Path(out) / "upright_lookahead_causes.json", result)
-    print("\n".join(md))
-    return result
+    return publish(out, "upright_lookahead_causes", md, result)
 
 
 def _figure(got: dict, result: dict, out: Path, episodes: int, window: int) -> None:

@@ -179,3 +179,43 @@ def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_p
     r = ls.make([kept], tmp_path)
     assert r["realizations"] == 3 and r["failed"] == [] and r["mixture"]["failed"] == 3  # paper: 3 failures in 10
     assert r["odds"]["p_at_most"] == pytest.approx(0.7 ** 3) and r["odds"]["rate_ci"][0] == 0.0
+
+
+def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tmp_path, capsys):
+    import pandas as pd
+    from paper_figs import upright_large_protocol as lp
+    short = dict(n_episodes=12, greedy_from=8, train_every=8, steps_per_round=3)
+    trials = tmp_path / "trials"
+    for levels in ("ideal", "large"):
+        run_tasks(tasks(preset("tiny", levels=levels, **short), "tiny", range(2)), trials / "steps3", progress=False)
+    run_tasks(tasks(preset("tiny", levels="ideal", **short), "tiny", range(1)), trials / "still-running", progress=False)
+    r = lp.make(trials, [runs], tmp_path, preset="tiny", window=4, threshold=10.0, scenes=2000)
+    (t,) = r["trials"]
+    assert t["name"] == "steps3" and t["change"] == {"steps_per_round": [2, 3]} and t["greedy_from"] == 8
+    ret = lambda folder, v, i: pd.read_parquet(folder / v / f"r{i:04d}" / "episodes.parquet")["return"].to_numpy()
+    for lv, kept in (("ideal", "L123"), ("large", "large")):
+        got = t["levels"][lv]
+        assert got["realizations"] == [0, 1] and got["stalled"] == [0, 1]      # all below a line of 10
+        for i in (0, 1):
+            x = ret(trials / "steps3", f"standard-{lv}-tiny", i)
+            assert got["per_realization"][str(i)] == {"greedy": pytest.approx(x[8:].mean()),
+                                                      "epsilon": pytest.approx(x[4:8].mean())}
+        k = [ret(runs, f"standard-{kept}-tiny", i)[4:8].mean() for i in (0, 1)]
+        assert got["kept_epsilon"] == pytest.approx(sum(k) / 2) and got["kept_realizations"] == [0, 1]
+    i, la = t["levels"]["ideal"], t["levels"]["large"]
+    assert t["gap"] == pytest.approx(la["greedy"] - i["greedy"])
+    assert t["singles_out"] == (t["gap"] < -2 * max(la["greedy_std"], i["greedy_std"]))   # equal stalls
+    assert "steps3 (steps_per_round 2 -> 3)" in r["verdict"]
+    assert r["random_first_grasp"]["scenes"] == 2000 and 0 <= r["random_first_grasp"]["large"]["p"] < 0.05
+    for f in ("upright_large_protocol.png", "upright_large_protocol.md", "upright_large_protocol.json"):
+        assert (tmp_path / f).stat().st_size > 200
+    assert lp.make(trials, [runs], tmp_path, preset="tiny", window=4, threshold=-1.0, scenes=10)["trials"][0]["levels"]["large"][
+        "stalled"] == []
+    # ideal and large of one trial must share their protocol
+    run_tasks(tasks(preset("tiny", levels="large", **dict(short, steps_per_round=4)), "tiny", range(1)),
+              trials / "unlike", progress=False)
+    run_tasks(tasks(preset("tiny", levels="ideal", **short), "tiny", range(1)), trials / "unlike", progress=False)
+    assert lp.main([str(trials), str(runs), "--preset", "tiny", "--window", "4", "--scenes", "10"]) == 2
+    assert "runs ideal and large under different protocols (steps_per_round 3 -> 4)" in capsys.readouterr().err
+    assert lp.main([str(tmp_path / "none"), str(runs), "--preset", "tiny"]) == 2
+    assert "is not a folder of trials" in capsys.readouterr().err

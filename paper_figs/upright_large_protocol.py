@@ -1,0 +1,254 @@
+"""Which part of the protocol could make z-d ``large`` fail where ``ideal`` does not?  Short trials of both
+under one changed protocol field (upright pegs on disks, issue 16 item 1).
+
+Our ``large`` realizations under the cpu preset end with ``ideal`` (:mod:`paper_figs.upright_large_sessions`),
+while the paper's ``large`` sessions look like a mixture of successes and outright failures.  A *trial* changes
+one protocol field (e.g. ``max_experiences=5000``: epsilon decays twice as fast) and runs ``ideal`` and
+``large`` alike on a short horizon with a greedy phase at its end::
+
+    hsa train upright --levels ideal --set precision=float32 --set max_experiences=5000 \\
+        --set n_episodes=15000 --set greedy_from=14000 --realizations 0-2 --out TRIALS/lists5000 --resume
+    (the same with --levels large)
+
+Each subfolder of TRIALS is one trial: a results folder holding ``standard-ideal-<preset>`` and
+``standard-large-<preset>`` run with the same protocol (they may differ only in ``levels``).  Per realization the
+table gives the mean greedy return (episodes ``greedy_from`` to the end), the mean return under epsilon over the
+``--window`` episodes before it, and whether the greedy return is below ``--threshold`` (a *stall*).  The kept
+30,000-episode runs (RUNS: ``standard-L123-<preset>`` for ideal, whose levels are the same, and
+``standard-large-<preset>`` pooled over every RUNS folder) give the same under-epsilon window for reference.
+
+A trial *singles out* ``large`` when, under it, ``large`` stalls in more realizations than ``ideal`` or its mean
+greedy return falls below ideal's by more than twice the larger seed spread (std across realizations) of the two.
+
+Run: ``python -m paper_figs.upright_large_protocol TRIALS RUNS [RUNS ...] [--out DIR]``, e.g.
+``paper_figs/data/upright_protocol paper_figs/data/upright paper_figs/data/upright_large``.  Writes
+``upright_large_protocol.png/.pdf/.md/.json`` into ``--out`` (default TRIALS).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from analysis.curves import finished_realizations, load_episodes
+from analysis.results import markdown_table
+
+from . import exit_code
+from ._tabular import save
+from ._upright import change, change_label, publish, run_config
+
+LEVELS = ("ideal", "large")
+KEPT = {"ideal": "L123", "large": "large"}
+"""The kept runs' levels name per trial levels name (``ideal`` is ``L123``'s list under its z-d table name)."""
+THRESHOLD = 3.0
+WINDOW = 1000
+SCENES = 400_000
+"""Scenes per levels list for :func:`random_first_grasp` (a standard error of about 0.009 %)."""
+COLOURS = {"ideal": "tab:blue", "large": "tab:orange"}
+
+
+def _returns(folder: Path, variant: str) -> tuple[dict[int, np.ndarray], dict]:
+    """Return per episode of each finished realization of ``variant`` in ``folder``, and its protocol."""
+    done = finished_realizations(folder, variant)
+    wide = load_episodes(folder, variant, column="return")
+    return {int(r): wide[r].to_numpy(np.float64) for r in wide.columns}, run_config(done[0])
+
+
+def trial(folder: Path, preset: str = "cpu", window: int = WINDOW, threshold: float = THRESHOLD) -> dict:
+    """The numbers of one trial folder: per levels name and realization its greedy and under-epsilon means."""
+    got, cfgs = {}, {}
+    for lv in LEVELS:
+        variant = f"standard-{lv}-{preset}"
+        if not (Path(folder) / variant).is_dir():
+            raise FileNotFoundError(f"trial {folder} has no {variant}/ (run it with hsa train upright --levels {lv})")
+        returns, cfgs[lv] = _returns(folder, variant)
+        g = int(cfgs[lv]["greedy_from"])
+        if not window <= g < int(cfgs[lv]["n_episodes"]):
+            raise ValueError(f"{Path(folder) / variant} has greedy_from {g:,} and {cfgs[lv]['n_episodes']:,} episodes; "
+                             f"a trial needs a greedy phase and {window:,} episodes under epsilon before it")
+        got[lv] = {r: {"greedy": float(x[g:].mean()), "epsilon": float(x[g - window:g].mean()),
+                       "stalled": bool(x[g:].mean() < threshold), "returns": x} for r, x in returns.items()}
+    other = change(cfgs["large"], cfgs["ideal"])
+    other.pop("levels", None)
+    if other:
+        raise ValueError(f"trial {folder} runs ideal and large under different protocols ({change_label(other)}); "
+                         "keep one protocol per trial")
+    return {"name": Path(folder).name, "folder": str(folder), "levels": got, "config": cfgs["large"]}
+
+
+def kept(folders: list[Path], lo: int, hi: int, preset: str = "cpu") -> dict:
+    """The kept runs' mean return per realization over episodes ``lo``-``hi - 1``, per trial levels name (a
+    realization found in two folders is an error: one seed is one sample)."""
+    out = {}
+    for lv, name in KEPT.items():
+        variant, got = f"standard-{name}-{preset}", {}
+        for folder in folders:
+            if not (Path(folder) / variant).is_dir():
+                continue
+            returns, cfg = _returns(folder, variant)
+            for r, x in returns.items():
+                if r in got:
+                    raise ValueError(f"realization {r} of {variant} is in two of {', '.join(map(str, folders))}")
+                if len(x) < hi:
+                    raise ValueError(f"{Path(folder) / variant} has {len(x):,} episodes, fewer than {hi:,}")
+                got[r] = {"epsilon": float(x[lo:hi].mean()), "precision": cfg["precision"], "config": cfg}
+        if not got:
+            raise FileNotFoundError(f"no finished {variant} in {', '.join(map(str, folders))}")
+        out[lv] = got
+    return out
+
+
+def random_first_grasp(levels: str, scenes: int = 200_000, seed: int = 0, chunk: int = 10_000) -> tuple[float, float]:
+    """Share of scenes whose first grasp succeeds when every level's cell is drawn uniformly, as at epsilon = 1
+    (the start of every run), and its binomial standard error: how sparse a levels list's first positive
+    targets are.  Scenes are drawn ``chunk`` at a time (each holds its images); one ``seed`` draws the same scenes
+    and cell indices for every levels list, so that two lists' rates differ by less noise than their errors say.
+
+    >>> p, se = random_first_grasp("ideal", scenes=20_000)
+    >>> 0.002 < p < 0.005 and se < 0.0005
+    True
+    """
+    from hsa_full.world import Batch
+    if int(scenes) < 1:
+        raise ValueError(f"scenes must be >= 1, got {scenes!r}")
+    rng, hits, left = np.random.default_rng(seed), 0, int(scenes)
+    while left > 0:
+        b = Batch(min(chunk, left), levels)
+        b.reset(rng)
+        for lv in range(b.levels.L):
+            r = b.advance(rng.integers(0, b.levels.n_cells(lv), b.n_scenes))
+        hits, left = hits + int((r > 0).sum()), left - b.n_scenes
+    p = hits / scenes
+    return p, float(np.sqrt(p * (1 - p) / scenes))
+
+
+def _finished(folder: Path, variant: str) -> bool:
+    try:
+        return bool(finished_realizations(folder, variant))
+    except FileNotFoundError:
+        return False
+
+
+def _stats(v: list[float]) -> tuple[float, float]:
+    return float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
+
+
+def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: int = WINDOW,
+            threshold: float = THRESHOLD, scenes: int = SCENES) -> dict:
+    """Every trial under ``trials_folder`` (a subfolder without both finished runs is skipped: still going),
+    beside the kept runs, and whether each singles out ``large``; nothing is written."""
+    if not Path(trials_folder).is_dir():
+        raise FileNotFoundError(f"{trials_folder} is not a folder of trials")
+    found = [trial(p, preset, window, threshold) for p in sorted(Path(trials_folder).iterdir())
+             if p.is_dir() and all(_finished(p, f"standard-{lv}-{preset}") for lv in LEVELS)]
+    if not found:
+        raise FileNotFoundError(f"{trials_folder} holds no trial with finished ideal and large runs")
+    out, rows, lines = [], [], []
+    for t in found:
+        g = int(t["config"]["greedy_from"])
+        ref = kept(runs, g - window, g, preset)
+        like = [k["config"] for k in ref["large"].values() if k["precision"] == t["config"]["precision"]]
+        diff = change(t["config"], (like or [next(iter(ref["large"].values()))["config"]])[0])
+        rec = {"name": t["name"], "folder": t["folder"], "change": {k: list(v) for k, v in diff.items()},
+               "greedy_from": g, "levels": {}}
+        for lv in LEVELS:
+            reals = t["levels"][lv]
+            greedy, spread = _stats([v["greedy"] for v in reals.values()])
+            eps, _ = _stats([v["epsilon"] for v in reals.values()])
+            keps, kspread = _stats([v["epsilon"] for v in ref[lv].values()])
+            stalls = sorted(r for r, v in reals.items() if v["stalled"])
+            rec["levels"][lv] = {"realizations": sorted(reals), "greedy": greedy, "greedy_std": spread,
+                                 "epsilon": eps, "stalled": stalls,
+                                 "per_realization": {str(r): {k: v[k] for k in ("greedy", "epsilon")} for r, v in reals.items()},
+                                 "kept_epsilon": keps, "kept_epsilon_std": kspread, "kept_realizations": sorted(ref[lv])}
+            rows.append({"trial": t["name"], "levels": lv, "realizations": len(reals),
+                         "greedy, per realization": " ".join(f"{reals[r]['greedy']:.2f}" for r in sorted(reals)),
+                         "greedy": f"{greedy:.3f} +- {spread:.3f}", f"stalled (< {threshold:g})": f"{len(stalls)} of {len(reals)}",
+                         f"under epsilon, {g - window:,}-{g - 1:,}": f"{eps:.3f}",
+                         "kept runs there": f"{keps:.3f} +- {kspread:.3f} ({len(ref[lv])})"})
+        i, la = rec["levels"]["ideal"], rec["levels"]["large"]
+        gap = la["greedy"] - i["greedy"]
+        kept_gap = la["kept_epsilon"] - i["kept_epsilon"]
+        more_stalls = len(la["stalled"]) > len(i["stalled"])
+        lower = gap < -2 * max(la["greedy_std"], i["greedy_std"])
+        rec.update(gap=gap, kept_gap=kept_gap, singles_out=bool(more_stalls or lower))
+        lines.append(f"{t['name']} ({change_label(diff)}): greedy ideal {i['greedy']:.3f} +- {i['greedy_std']:.3f} "
+                     f"({len(i['stalled'])} of {len(i['realizations'])} stalled), large {la['greedy']:.3f} +- "
+                     f"{la['greedy_std']:.3f} ({len(la['stalled'])} of {len(la['realizations'])} stalled); large - ideal "
+                     f"{gap:+.3f}, against {kept_gap:+.3f} under the kept protocol (episodes {g - window:,}-{g - 1:,}, "
+                     f"under epsilon). " + ("It singles out large." if rec["singles_out"] else "It does not single out large."))
+        out.append(rec)
+    rand = {lv: dict(zip(("p", "se"), random_first_grasp(lv, scenes))) for lv in LEVELS}
+    lines.append(f"With every cell drawn uniformly (epsilon = 1), the first grasp succeeds in "
+                 + " and ".join(f"{100 * rand[lv]['p']:.3f} +- {100 * rand[lv]['se']:.3f} % of scenes with {lv}" for lv in LEVELS)
+                 + f" ({scenes:,} scenes each).")
+    return {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines),
+            "random_first_grasp": dict(rand, scenes=scenes),
+            "_found": found}
+
+
+def make(trials_folder: Path, runs: list[Path], out: Path, preset: str = "cpu", window: int = WINDOW,
+         threshold: float = THRESHOLD, scenes: int = SCENES) -> dict:
+    result = compare(trials_folder, runs, preset, window, threshold, scenes)
+    found, rows = result.pop("_found"), result.pop("rows")
+    files = _figure(found, result, out, window)
+    md = ["# Upright pegs, z-d large against ideal under changed protocols (short trials)", "",
+          f"`python -m paper_figs.upright_large_protocol {trials_folder} {' '.join(map(str, runs))}`. Greedy: the mean "
+          "return of the greedy phase at the end of each trial; kept runs: the 30,000-episode cpu runs over the same "
+          "episodes (under epsilon).", "", markdown_table(rows, list(rows[0])), "", result["verdict"], ""]
+    result["files"] = files + ["upright_large_protocol.md", "upright_large_protocol.json"]
+    return publish(out, "upright_large_protocol", md, result)
+
+
+def _figure(found: list[dict], result: dict, out: Path, window: int) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    n = len(found)
+    fig, axes = plt.subplots(1, n + 1, figsize=(4.2 * n + 3.2, 3.6), squeeze=False)
+    axes = axes[0]
+    for ax, t in zip(axes, found):
+        for lv in LEVELS:
+            for j, (r, v) in enumerate(sorted(t["levels"][lv].items())):
+                x = v["returns"]
+                k = len(x) // window
+                ax.plot((np.arange(k) + 1) * window, x[: k * window].reshape(k, window).mean(axis=1),
+                        color=COLOURS[lv], lw=1, alpha=0.8, label=None if j else lv)
+        ax.axvline(int(t["config"]["greedy_from"]), color="0.4", ls=":", lw=1)
+        ax.axhline(result["threshold"], color="0.7", ls="--", lw=0.8)
+        ax.set(title=t["name"], xlabel="episode", ylabel=f"return, mean per {window:,} episodes", ylim=(0, 4))
+        ax.legend(loc="lower right", fontsize=8)
+    bx = axes[-1]
+    for i, rec in enumerate(result["trials"]):
+        for lv, dx in zip(LEVELS, (-0.15, 0.15)):
+            vals = [v["greedy"] for v in rec["levels"][lv]["per_realization"].values()]
+            bx.scatter([i + dx] * len(vals), vals, color=COLOURS[lv], s=20, zorder=3)
+    bx.axhline(result["threshold"], color="0.7", ls="--", lw=0.8)
+    bx.set(xticks=range(len(found)), xlim=(-0.6, len(found) - 0.4), ylim=(0, 4.2), ylabel="greedy return",
+           title="per realization (blue ideal, orange large)")
+    bx.set_xticklabels([t["name"] for t in found], fontsize=8)
+    fig.suptitle("upright pegs on disks: z-d large against ideal under changed protocols", fontsize=10)
+    fig.tight_layout()
+    files = save(fig, out, "upright_large_protocol")
+    plt.close(fig)
+    return files
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m paper_figs.upright_large_protocol", description=__doc__.split("\n\n")[0])
+    p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
+    p.add_argument("runs", type=Path, nargs="+", help="results folders of the kept runs (standard-L123-, standard-large-)")
+    p.add_argument("--out", type=Path, default=None, help="where to write the figure and table (default: TRIALS)")
+    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
+    p.add_argument("--window", type=int, default=WINDOW, help=f"episodes per window and curve point (default {WINDOW})")
+    p.add_argument("--threshold", type=float, default=THRESHOLD, help=f"stall line (default {THRESHOLD:g})")
+    p.add_argument("--scenes", type=int, default=SCENES, help=f"scenes per random-grasp rate (default {SCENES:,})")
+    a = p.parse_args(argv)
+    return exit_code(p.prog, lambda: make(a.trials, a.runs, a.out or a.trials, a.preset, a.window, a.threshold,
+                                          a.scenes))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
