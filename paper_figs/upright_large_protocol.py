@@ -100,7 +100,7 @@ def kept(folders: list[Path], lo: int, hi: int, preset: str = "cpu") -> dict:
     return out
 
 
-def random_first_grasp(levels: str, scenes: int = 200_000, seed: int = 0, chunk: int = 10_000) -> tuple[float, float]:
+def random_first_grasp(levels: str, scenes: int = SCENES, seed: int = 0, chunk: int = 10_000) -> tuple[float, float]:
     """Share of scenes whose first grasp succeeds when every level's cell is drawn uniformly, as at epsilon = 1
     (the start of every run), and its binomial standard error: how sparse a levels list's first positive
     targets are.  Scenes are drawn ``chunk`` at a time (each holds its images); one ``seed`` draws the same scenes
@@ -136,9 +136,9 @@ def _stats(v: list[float]) -> tuple[float, float]:
 
 
 def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: int = WINDOW,
-            threshold: float = THRESHOLD, scenes: int = SCENES) -> dict:
-    """Every trial under ``trials_folder`` (a subfolder without both finished runs is skipped: still going),
-    beside the kept runs, and whether each singles out ``large``; nothing is written."""
+            threshold: float = THRESHOLD, scenes: int = SCENES) -> tuple[list[dict], dict]:
+    """``(trials, result)``: every trial under ``trials_folder`` (:func:`trial`; a subfolder without both finished
+    runs is skipped: still going), and beside the kept runs whether each singles out ``large``; nothing is written."""
     if not Path(trials_folder).is_dir():
         raise FileNotFoundError(f"{trials_folder} is not a folder of trials")
     found = [trial(p, preset, window, threshold) for p in sorted(Path(trials_folder).iterdir())
@@ -184,15 +184,14 @@ def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: 
     lines.append(f"With every cell drawn uniformly (epsilon = 1), the first grasp succeeds in "
                  + " and ".join(f"{100 * rand[lv]['p']:.3f} +- {100 * rand[lv]['se']:.3f} % of scenes with {lv}" for lv in LEVELS)
                  + f" ({scenes:,} scenes each).")
-    return {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines),
-            "random_first_grasp": dict(rand, scenes=scenes),
-            "_found": found}
+    return found, {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines),
+            "random_first_grasp": dict(rand, scenes=scenes)}
 
 
 def make(trials_folder: Path, runs: list[Path], out: Path, preset: str = "cpu", window: int = WINDOW,
          threshold: float = THRESHOLD, scenes: int = SCENES) -> dict:
-    result = compare(trials_folder, runs, preset, window, threshold, scenes)
-    found, rows = result.pop("_found"), result.pop("rows")
+    found, result = compare(trials_folder, runs, preset, window, threshold, scenes)
+    rows = result.pop("rows")
     files = _figure(found, result, out, window)
     md = ["# Upright pegs, z-d large against ideal under changed protocols (short trials)", "",
           f"`python -m paper_figs.upright_large_protocol {trials_folder} {' '.join(map(str, runs))}`. Greedy: the mean "
