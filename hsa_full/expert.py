@@ -84,3 +84,22 @@ def expert_actions(w: Batch) -> np.ndarray:
         lv = int(w.level[b])
         out[b] = w.levels.index_of(lv, target(w, b) - w.focus[b])
     return out
+
+
+def expert_returns(levels: HSALevels | str = "L123", scenes: int = 500, seed: int = 0) -> np.ndarray:
+    """The expert's return per scene over ``scenes`` scenes drawn from ``seed``: what a level list lets an agent
+    that sees the true scene reach (a reference, not a proven optimum: the expert takes the first peg and disk
+    that work).  Scenes are drawn in row order, so every list meets the same scenes.
+
+    >>> r = expert_returns("large", scenes=8, seed=1)
+    >>> r.tolist(), bool(expert_returns("small", scenes=8, seed=1).mean() < r.mean())
+    ([4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0], True)
+    """
+    if not isinstance(scenes, (int, np.integer)) or scenes < 1:
+        raise ValueError(f"scenes must be an integer >= 1, got {scenes!r}")
+    w = Batch(int(scenes), levels)
+    w.reset(np.random.default_rng(seed))
+    total = np.zeros(w.n_scenes)
+    while not w.done.all():
+        total += w.step(expert_actions(w))
+    return total

@@ -1,6 +1,8 @@
 """Paper table "Varying standard HSA parameters z_xy and d_xy" (upright pegs on disks, L = 3):
 small / ideal / large level sizes, and the mean and std of the return over the last 1,000
-episodes of each realization, ours beside the paper's.
+episodes of each realization, ours beside the paper's.  A row gives what each level list allows: the return of
+the scripted expert (:func:`hsa_full.expert.expert_returns`), which plans on the true scene at the lattice points
+HSA reaches.
 
 The paper's sigma (0.01 for "ideal", whose mean is 3.91) can only be a spread of per-session
 means: returns are integers, so a per-episode std at a mean of 3.91 is at least 0.29.  The table
@@ -19,6 +21,7 @@ from pathlib import Path
 
 from analysis.curves import failure_mixtures
 from analysis.results import markdown_table, write_json, write_text
+from hsa_full.expert import expert_returns
 from hsa_full.levels import level_preset
 
 from ._upright import PAPER_ZD, curve
@@ -27,6 +30,8 @@ from ._upright import main as figure_main
 COLUMNS = ("small", "ideal", "large")
 PAPER_SESSIONS = 10
 """Sessions behind each of the paper's mu and sigma (its caption)."""
+EXPERT_SCENES = 500
+"""Scenes on which the scripted expert plays each level list (the same scenes for all three)."""
 LOWEST_RETURN = 0.0
 """No upright-pegs return is negative: a -1 (grasping a placed peg) undoes an earlier +1 place."""
 
@@ -72,6 +77,8 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
         return {"": label, **{n: value(found[n]) if n in found else "not finished" for n in COLUMNS}}
 
     fmt = "{:.2f}".format
+    expert = {n: float(expert_returns(n, EXPERT_SCENES).mean()) for n in COLUMNS}
+    rows.append({"": f"scripted expert on the true scene ({EXPERT_SCENES} scenes)", **{n: fmt(expert[n]) for n in COLUMNS}})
     rows.append(ours("mu return, ours", lambda f: fmt(f["final"]["mean"])))
     rows.append({"": "mu return, paper", **{n: fmt(PAPER_ZD[n][0]) for n in COLUMNS}})
     rows.append(ours("sigma across realizations, ours", lambda f: fmt(f["final"]["std"])))
@@ -85,6 +92,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
     write_text(out / "upright_zd_table.md", "Varying z_xy and d_xy, standard HSA, L = 3 (upright pegs on disks)\n\n"
                + table + "\n" + (f"\n{note}\n" if note else ""))
     result = {"columns": {n: found.get(n) for n in COLUMNS}, "paper": PAPER_ZD, "large_mixtures": mixtures,
+              "expert": {"scenes": EXPERT_SCENES, **expert},
               "files": ["upright_zd_table.md", "upright_zd_table.json"]}
     write_json(out / "upright_zd_table.json", result)
     print(table + (f"\n\n{note}" if note else ""))

@@ -45,6 +45,12 @@ def test_zd_table_prints_the_papers_numbers_beside_ours(runs, tmp_path, capsys):
     saved = json.loads((tmp_path / "upright_zd_table.json").read_text())
     assert saved["paper"]["ideal"] == [3.91, 0.01]
     assert "mu return, ours" in capsys.readouterr().out
+    # what each list allows: small's holes cost the expert whole stages, large's coarser last level does not
+    from hsa_full.expert import expert_returns
+    e = saved["expert"]
+    assert e["scenes"] == 500 and e["large"] == pytest.approx(expert_returns("large", 500).mean())
+    assert e["small"] < 3.5 < e["ideal"] and e["large"] > 3.9
+    assert f"| scripted expert on the true scene (500 scenes) | {e['small']:.2f} | {e['ideal']:.2f} | {e['large']:.2f} |" in md
 
 
 def test_missing_runs_exit_2(tmp_path, capsys):
