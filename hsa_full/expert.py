@@ -103,3 +103,28 @@ def expert_returns(levels: HSALevels | str = "L123", scenes: int = 500, seed: in
     while not w.done.all():
         total += w.step(expert_actions(w))
     return total
+
+
+def random_first_grasp(levels: HSALevels | str = "L123", scenes: int = 400_000, seed: int = 0,
+                       chunk: int = 10_000) -> tuple[float, float]:
+    """Share of scenes whose first grasp succeeds when every level's cell is drawn uniformly, as at epsilon = 1
+    (the start of every run), and its binomial standard error: how sparse a levels list's first positive
+    targets are, beside what :func:`expert_returns` says the list allows (400,000 scenes: a standard error of about
+    0.009 %).  Scenes are drawn ``chunk`` at a time (each holds its images); one ``seed`` draws the same scenes
+    and cell indices for every levels list, so that two lists' rates differ by less noise than their errors say.
+
+    >>> p, se = random_first_grasp("ideal", scenes=20_000)
+    >>> 0.002 < p < 0.005 and se < 0.0005
+    True
+    """
+    if int(scenes) < 1:
+        raise ValueError(f"scenes must be >= 1, got {scenes!r}")
+    rng, hits, left = np.random.default_rng(seed), 0, int(scenes)
+    while left > 0:
+        b = Batch(min(chunk, left), levels)
+        b.reset(rng)
+        for lv in range(b.levels.L):
+            r = b.advance(rng.integers(0, b.levels.n_cells(lv), b.n_scenes))
+        hits, left = hits + int((r > 0).sum()), left - b.n_scenes
+    p = hits / scenes
+    return p, float(np.sqrt(p * (1 - p) / scenes))

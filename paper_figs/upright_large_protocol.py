@@ -44,8 +44,6 @@ KEPT = {"ideal": "L123", "large": "large"}
 """The kept runs' levels name per trial levels name (``ideal`` is ``L123``'s list under its z-d table name)."""
 THRESHOLD = 3.0
 WINDOW = 1000
-SCENES = 400_000
-"""Scenes per levels list for :func:`random_first_grasp` (a standard error of about 0.009 %)."""
 COLOURS = {"ideal": "tab:blue", "large": "tab:orange"}
 
 
@@ -100,30 +98,6 @@ def kept(folders: list[Path], lo: int, hi: int, preset: str = "cpu") -> dict:
     return out
 
 
-def random_first_grasp(levels: str, scenes: int = SCENES, seed: int = 0, chunk: int = 10_000) -> tuple[float, float]:
-    """Share of scenes whose first grasp succeeds when every level's cell is drawn uniformly, as at epsilon = 1
-    (the start of every run), and its binomial standard error: how sparse a levels list's first positive
-    targets are.  Scenes are drawn ``chunk`` at a time (each holds its images); one ``seed`` draws the same scenes
-    and cell indices for every levels list, so that two lists' rates differ by less noise than their errors say.
-
-    >>> p, se = random_first_grasp("ideal", scenes=20_000)
-    >>> 0.002 < p < 0.005 and se < 0.0005
-    True
-    """
-    from hsa_full.world import Batch
-    if int(scenes) < 1:
-        raise ValueError(f"scenes must be >= 1, got {scenes!r}")
-    rng, hits, left = np.random.default_rng(seed), 0, int(scenes)
-    while left > 0:
-        b = Batch(min(chunk, left), levels)
-        b.reset(rng)
-        for lv in range(b.levels.L):
-            r = b.advance(rng.integers(0, b.levels.n_cells(lv), b.n_scenes))
-        hits, left = hits + int((r > 0).sum()), left - b.n_scenes
-    p = hits / scenes
-    return p, float(np.sqrt(p * (1 - p) / scenes))
-
-
 def _finished(folder: Path, variant: str) -> bool:
     try:
         return bool(finished_realizations(folder, variant))
@@ -136,7 +110,7 @@ def _stats(v: list[float]) -> tuple[float, float]:
 
 
 def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: int = WINDOW,
-            threshold: float = THRESHOLD, scenes: int = SCENES) -> tuple[list[dict], dict]:
+            threshold: float = THRESHOLD) -> tuple[list[dict], dict]:
     """``(trials, result)``: every trial under ``trials_folder`` (:func:`trial`; a subfolder without both finished
     runs is skipped: still going), and beside the kept runs whether each singles out ``large``; nothing is written."""
     if not Path(trials_folder).is_dir():
@@ -180,17 +154,12 @@ def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: 
                      f"{gap:+.3f}, against {kept_gap:+.3f} under the kept protocol (episodes {g - window:,}-{g - 1:,}, "
                      f"under epsilon). " + ("It singles out large." if rec["singles_out"] else "It does not single out large."))
         out.append(rec)
-    rand = {lv: dict(zip(("p", "se"), random_first_grasp(lv, scenes))) for lv in LEVELS}
-    lines.append(f"With every cell drawn uniformly (epsilon = 1), the first grasp succeeds in "
-                 + " and ".join(f"{100 * rand[lv]['p']:.3f} +- {100 * rand[lv]['se']:.3f} % of scenes with {lv}" for lv in LEVELS)
-                 + f" ({scenes:,} scenes each).")
-    return found, {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines),
-            "random_first_grasp": dict(rand, scenes=scenes)}
+    return found, {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines)}
 
 
 def make(trials_folder: Path, runs: list[Path], out: Path, preset: str = "cpu", window: int = WINDOW,
-         threshold: float = THRESHOLD, scenes: int = SCENES) -> dict:
-    found, result = compare(trials_folder, runs, preset, window, threshold, scenes)
+         threshold: float = THRESHOLD) -> dict:
+    found, result = compare(trials_folder, runs, preset, window, threshold)
     rows = result.pop("rows")
     files = _figure(found, result, out, window)
     md = ["# Upright pegs, z-d large against ideal under changed protocols (short trials)", "",
@@ -243,10 +212,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--window", type=int, default=WINDOW, help=f"episodes per window and curve point (default {WINDOW})")
     p.add_argument("--threshold", type=float, default=THRESHOLD, help=f"stall line (default {THRESHOLD:g})")
-    p.add_argument("--scenes", type=int, default=SCENES, help=f"scenes per random-grasp rate (default {SCENES:,})")
     a = p.parse_args(argv)
-    return exit_code(p.prog, lambda: make(a.trials, a.runs, a.out or a.trials, a.preset, a.window, a.threshold,
-                                          a.scenes))
+    return exit_code(p.prog, lambda: make(a.trials, a.runs, a.out or a.trials, a.preset, a.window, a.threshold))
 
 
 if __name__ == "__main__":

@@ -50,6 +50,9 @@ def test_zd_table_prints_the_papers_numbers_beside_ours(runs, tmp_path, capsys):
     e = saved["expert"]
     assert e["scenes"] == 500 and e["large"] == pytest.approx(expert_returns("large", 500).mean())
     assert e["small"] < 3.5 < e["ideal"] and e["large"] > 3.9
+    from hsa_full.expert import random_first_grasp    # and how sparse its first positives are at epsilon = 1
+    p, se = random_first_grasp("large", 2000)
+    assert 0 <= p < 0.05 and se == pytest.approx((p * (1 - p) / 2000) ** 0.5)
     assert f"| scripted expert on the true scene (500 scenes) | {e['small']:.2f} | {e['ideal']:.2f} | {e['large']:.2f} |" in md
 
 
@@ -195,7 +198,7 @@ def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tm
     for levels in ("ideal", "large"):
         run_tasks(tasks(preset("tiny", levels=levels, **short), "tiny", range(2)), trials / "steps3", progress=False)
     run_tasks(tasks(preset("tiny", levels="ideal", **short), "tiny", range(1)), trials / "still-running", progress=False)
-    r = lp.make(trials, [runs], tmp_path, preset="tiny", window=4, threshold=10.0, scenes=2000)
+    r = lp.make(trials, [runs], tmp_path, preset="tiny", window=4, threshold=10.0)
     (t,) = r["trials"]
     assert t["name"] == "steps3" and t["change"] == {"steps_per_round": [2, 3]} and t["greedy_from"] == 8
     ret = lambda folder, v, i: pd.read_parquet(folder / v / f"r{i:04d}" / "episodes.parquet")["return"].to_numpy()
@@ -212,16 +215,15 @@ def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tm
     assert t["gap"] == pytest.approx(la["greedy"] - i["greedy"])
     assert t["singles_out"] == (t["gap"] < -2 * max(la["greedy_std"], i["greedy_std"]))   # equal stalls
     assert "steps3 (steps_per_round 2 -> 3)" in r["verdict"]
-    assert r["random_first_grasp"]["scenes"] == 2000 and 0 <= r["random_first_grasp"]["large"]["p"] < 0.05
     for f in ("upright_large_protocol.png", "upright_large_protocol.md", "upright_large_protocol.json"):
         assert (tmp_path / f).stat().st_size > 200
-    assert lp.make(trials, [runs], tmp_path, preset="tiny", window=4, threshold=-1.0, scenes=10)["trials"][0]["levels"]["large"][
+    assert lp.make(trials, [runs], tmp_path, preset="tiny", window=4, threshold=-1.0)["trials"][0]["levels"]["large"][
         "stalled"] == []
     # ideal and large of one trial must share their protocol
     run_tasks(tasks(preset("tiny", levels="large", **dict(short, steps_per_round=4)), "tiny", range(1)),
               trials / "unlike", progress=False)
     run_tasks(tasks(preset("tiny", levels="ideal", **short), "tiny", range(1)), trials / "unlike", progress=False)
-    assert lp.main([str(trials), str(runs), "--preset", "tiny", "--window", "4", "--scenes", "10"]) == 2
+    assert lp.main([str(trials), str(runs), "--preset", "tiny", "--window", "4"]) == 2
     assert "runs ideal and large under different protocols (steps_per_round 3 -> 4)" in capsys.readouterr().err
     assert lp.main([str(tmp_path / "none"), str(runs), "--preset", "tiny"]) == 2
     assert "is not a folder of trials" in capsys.readouterr().err
