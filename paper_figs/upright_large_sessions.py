@@ -37,7 +37,8 @@ COLOURS = {"bfloat16": "tab:blue", "float32": "tab:orange"}
 
 def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
     """One record per finished realization of ``variant`` in ``folders``: its folder, index, precision, mean
-    return over the last ``last`` episodes, wall hours, networks fitted at once and the return per episode.
+    return over the last ``last`` episodes and over the ``last`` under epsilon before its greedy phase (``None``
+    without room for them), wall hours, networks fitted at once and the return per episode.
     A realization index found twice is an error: the same seed run twice is one sample, not two."""
     out, seen = [], {}
     for folder in folders:
@@ -56,9 +57,13 @@ def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
                 raise ValueError(f"realization {r} is in both {seen[r]} and {folder}; keep one of them")
             seen[r] = folder
             ret = wide[r].to_numpy(np.float64)
+            cfg = run_config(d)
+            g = int(cfg["greedy_from"])
             summary = read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run it again")
-            out.append({"folder": str(folder), "realization": r, "precision": run_config(d)["precision"],
-                        "final": float(ret[-last:].mean()), "hours": float(summary["wall_s"]) / 3600,
+            out.append({"folder": str(folder), "realization": r, "precision": cfg["precision"],
+                        "final": float(ret[-last:].mean()),
+                        "epsilon": float(ret[g - last:g].mean()) if last <= g <= len(ret) else None,
+                        "hours": float(summary["wall_s"]) / 3600,
                         "fit_threads": int(summary.get("fit_threads") or 1), "returns": ret})
     return sorted(out, key=lambda s: s["realization"])
 
@@ -107,6 +112,7 @@ def summarise(folders: list[Path], preset: str = "cpu", last: int = 1000, thresh
               "sessions": PAPER_SESSIONS}, "realizations": n, "failed": [s["realization"] for s in failed],
               "finals": {str(s["realization"]): s["final"] for s in got},
               "precision": {str(s["realization"]): s["precision"] for s in got},
+              "epsilon": {str(s["realization"]): s["epsilon"] for s in got},
               "mean": float(finals.mean()), "std": float(finals.std(ddof=1)) if n > 1 else 0.0,
               "success_mean": float(ok.mean()) if ok.size else None, "mixture": mixture, "odds": odds, "verdict": text}
     return got, result
@@ -116,7 +122,9 @@ def make(folders: list[Path], out: Path, preset: str = "cpu", last: int = 1000, 
          segment: int = 1000) -> dict:
     got, result = summarise(folders, preset, last, threshold)
     table = [{"realization": s["realization"], "folder": s["folder"], "precision": s["precision"],
-              f"return, last {last:,}": f"{s['final']:.3f}", "failed": "yes" if s["final"] < threshold else "no",
+              f"return, last {last:,}": f"{s['final']:.3f}",
+              f"under epsilon, {last:,} before greedy": "-" if s["epsilon"] is None else f"{s['epsilon']:.3f}",
+              "failed": "yes" if s["final"] < threshold else "no",
               "wall (h)": f"{s['hours']:.2f}", "fit threads": s["fit_threads"]} for s in got]
     files = _figure(got, result, out, segment)
     md = ["# Upright pegs, z-d large: our realizations beside the paper's 10 sessions", "",

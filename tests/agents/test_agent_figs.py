@@ -172,6 +172,8 @@ def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys
     assert r["precision"]["2"] == "bfloat16" and r["precision"]["0"] != "bfloat16"
     e = pd.read_parquet(more / "standard-large-tiny" / "r0002" / "episodes.parquet")["return"].to_numpy()
     assert r["finals"]["2"] == pytest.approx(e[-4:].mean())
+    assert r["epsilon"]["2"] == pytest.approx(e[:4].mean())  # greedy_from 4: the 4 episodes before it
+    assert ls.make([runs], tmp_path, preset="tiny", last=5, threshold=10.0, segment=4)["epsilon"]["0"] is None
     assert ls.make([runs], tmp_path, preset="tiny", last=4, threshold=-1.0, segment=4)["failed"] == []
     for f in ("upright_large_sessions.png", "upright_large_sessions.md", "upright_large_sessions.json"):
         assert (tmp_path / f).stat().st_size > 200
