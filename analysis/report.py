@@ -655,6 +655,10 @@ def _up_cmd(ctx: Context, script: str) -> str:
     return f"python -m paper_figs.{script} {ctx.rel(ctx.runs('upright'))}"
 
 
+STAGES_FILE = "greedy_stages.json"
+"""Where a sessions folder keeps its greedy stage-by-stage records (``paper_figs.upright_large_stages evaluate``)."""
+
+
 @source
 def upright_final(ctx: Context, variant: str, stat: str, sessions: str | None = None) -> Ours:
     """``sessions``: a records folder (under the data folder) with more realizations of ``variant`` in another
@@ -695,8 +699,15 @@ def _more_sessions(ctx: Context, variant: str, sessions: str) -> dict:
     preset = variant.rsplit("-", 1)[1]
 
     res = ctx.memo(("large_sessions", str(folder), variant), lambda: summarise(folders, preset)[1])
-    return {"done": done, "note": f"with {ctx.rel(folder)}/ (upright_large_sessions): {res['verdict']}",
-            "command": f"python -m paper_figs.upright_large_sessions {' '.join(ctx.rel(f) for f in folders)}"}
+    out = {"done": done, "note": f"with {ctx.rel(folder)}/ (upright_large_sessions): {res['verdict']}",
+           "command": f"python -m paper_figs.upright_large_sessions {' '.join(ctx.rel(f) for f in folders)}"}
+    stages = folder / STAGES_FILE
+    if stages.exists():   # greedy episodes stage by stage (paper_figs.upright_large_stages)
+        from paper_figs.upright_large_stages import summarise as stage_summary
+        got = ctx.memo(("large_stages", str(stages)), lambda: stage_summary(stages))
+        out["note"] += f" Stage by stage ({ctx.rel(stages)}, upright_large_stages): {got['verdict']}"
+        out["command"] += f"; python -m paper_figs.upright_large_stages table {ctx.rel(stages)}"
+    return out
 
 
 @source

@@ -14,7 +14,9 @@ Files of a realization folder:
                     generator states, records), written every ``checkpoint_every`` rounds; removed
                     when the run is complete
 ``episodes.parquet`` one row per episode done: ``episode, return, placed, seconds, database_size,
-                    epsilon_t0 .. epsilon_t3`` (:mod:`hsa_full.agents.train`), rewritten with each checkpoint
+                    epsilon_t0 .. epsilon_t3, reward_t0 .., holding_t0 ..`` (:mod:`hsa_full.agents.train`;
+                    reward and holding per overt stage, NaN and -1 for episodes played before a resume
+                    by a version that did not record them), rewritten with each checkpoint
 ``rounds.parquet``  one row per training round: ``round, episode, seconds`` and per network
                     (``l1_grasp`` ...) ``loss_*`` (mean minibatch MSE), ``l2_*``, ``batches_*``
 ``summary.json``    progress, final returns, wall time and where it went; ``complete`` at the end
@@ -74,6 +76,9 @@ def tables(records: dict, episodes: int, rounds: int, train_every: int):
         ep.insert(3, "grasped", r["episode_grasped"][:episodes])
     for t in range(r["step_epsilon"].shape[1]):
         ep[f"epsilon_t{t}"] = r["step_epsilon"][:episodes, t]
+    for key, name in (("step_reward", "reward"), ("step_holding", "holding")):
+        for t in range(r[key].shape[1] if key in r else 0):
+            ep[f"{name}_t{t}"] = r[key][:episodes, t]
     rd = {"round": np.arange(rounds, dtype=np.int64), "episode": train_every * np.arange(1, rounds + 1),
           "seconds": r["round_time"][:rounds]}
     for lv in range(r["loss"].shape[1]):
@@ -258,6 +263,107 @@ def load_trained(folder, seed: int = 0, world_settings=None):
     return cfg, tr, name, episode
 
 
+def stage_outcomes(reward, holding) -> dict[str, float]:
+    """Mean number per episode of grasp and place stages ending with each reward, from the per-stage
+    records ``reward, holding (N, tmax)`` (:mod:`hsa_full.agents.train`), always with the rewards -1, 0 and 1
+    (so records of several runs share their keys); episodes with an unknown stage
+    (holding -1, from before a resume) are left out, and ``episodes`` says how many were counted.
+
+    On upright pegs a grasp earns 1 (a free peg), 0 (nothing taken) or -1 (a peg taken off a disk); a place
+    earns 1 (on a free disk) or 0, so the keys tell which stage an episode's missing reward went to.
+
+    >>> stage_outcomes(np.array([[1, 1, 0, 0], [-1, 0, 1, 1]]), np.array([[0, 1, 0, 0], [0, 1, 0, 1]]))
+    {'episodes': 2, 'grasp -1': 0.5, 'grasp 0': 1.0, 'grasp 1': 1.0, 'place -1': 0.0, 'place 0': 0.5, 'place 1': 1.0}
+    """
+    reward, holding = np.asarray(reward, np.float64), np.asarray(holding)
+    known = (holding >= 0).all(axis=1)
+    reward, holding = reward[known], holding[known]
+    n = int(known.sum())
+    out: dict[str, float] = {"episodes": n}
+    for role, h in (("grasp", 0), ("place", 1)):
+        values = np.unique(np.concatenate([reward[holding == h], [-1.0, 0.0, 1.0]]))
+        for v in values:
+            out[f"{role} {v:g}"] = float(((holding == h) & (reward == v)).sum() / n) if n else float("nan")
+    return out
+
+
+def stage_patterns(reward, holding) -> dict[str, float]:
+    """The share of episodes with each sequence of stages, most common first: ``G`` a grasp and ``P`` a place,
+    each followed by its reward (episodes with an unknown stage left out, as in :func:`stage_outcomes`).
+
+    >>> stage_patterns(np.array([[1, 1, 0, 0], [1, 1, 0, 0], [1, 1, 1, 1]]), np.zeros((3, 4), int) + [0, 1, 0, 0])
+    {'G+1 P+1 G+0 G+0': 0.667, 'G+1 P+1 G+1 G+1': 0.333}
+    """
+    reward, holding = np.asarray(reward), np.asarray(holding)
+    known = (holding >= 0).all(axis=1)
+    seqs = [" ".join(("P" if h else "G") + f"{r:+g}" for r, h in zip(rr, hh))
+            for rr, hh in zip(reward[known].tolist(), holding[known].tolist())]
+    if not seqs:
+        return {}
+    names, counts = np.unique(seqs, return_counts=True)
+    order = sorted(range(len(names)), key=lambda i: (-counts[i], names[i]))
+    return {str(names[i]): round(float(counts[i] / len(seqs)), 3) for i in order}
+
+
+def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
+    """Where each level's attention went in a realization's greedy grasps, upright pegs on disks.
+
+    Plays ``scenes`` greedy episodes (as :func:`evaluate`) and, for every grasp stage, measures the xy distance
+    from the centre of the cell chosen at each level to the nearest peg not on a disk.  Grasps are grouped by how
+    many pegs were on disks when the stage began and by the stage's reward; each group gives its count and the
+    median distance per level (m).  A level whose distance jumps between the rewarded and the unrewarded grasps
+    of a group is where those grasps went wrong.
+
+    >>> import tempfile, pathlib
+    >>> from hsa_full.agents.config import preset
+    >>> d = pathlib.Path(tempfile.mkdtemp()) / "r0000"
+    >>> _ = train_realization(preset("tiny", n_episodes=8, greedy_from=8), 0, d)
+    >>> g = grasp_foci(d, scenes=8)
+    >>> sum(v["grasps"] for v in g["groups"].values()) >= 8, {len(v["median_m"]) for v in g["groups"].values()}
+    (True, {3})
+    """
+    from hsa_full.scene import LINK, PEG, PRESENT, ROLE, X, Y
+    cfg, tr, _, _ = load_trained(folder, seed)
+    w, L = tr.world, tr.levels.n_levels
+    if not hasattr(w, "objs") or not hasattr(w, "candidates"):
+        raise ValueError(f"{folder}: grasp_foci reads upright pegs on disks, not this world")
+    chosen: dict[int, list] = {}
+    rows = []   # (pegs placed before the stage, reward, distance per level)
+    play_advance = w.advance
+
+    def advance(actions):
+        hold, level, objs = w.held >= 0, w.level.copy(), w.objs.copy()
+        for b in np.flatnonzero(~hold):
+            cands = w.candidates(int(b))
+            chosen.setdefault(int(b), []).append(cands[int(actions[b]) % len(cands)][:2].copy())
+        rewards = play_advance(actions)
+        for b in np.flatnonzero(~hold & (level == L - 1)):
+            o = objs[b]
+            pegs = o[(o[:, ROLE] == PEG) & (o[:, PRESENT] > 0)]
+            free = pegs[pegs[:, LINK] < 0][:, [X, Y]]
+            path = np.array(chosen.pop(int(b)))
+            if len(free):
+                dist = np.hypot(*(path[:, None, :] - free[None]).transpose(2, 0, 1)).min(axis=1)
+                rows.append((int((pegs[:, LINK] >= 0).sum()), float(rewards[b]), dist))
+        return rewards
+
+    w.advance = advance
+    played = 0
+    while played < scenes:
+        chosen.clear()
+        tr.episode = 0
+        tr.play()
+        played += cfg.n_scenes
+        for lv in tr.agent.replay:   # as in evaluate: keep the lists from growing
+            for r in lv:
+                r.prune()
+    groups = {}
+    for placed, reward in sorted({(p, r) for p, r, _ in rows}, key=lambda k: (k[0], -k[1])):
+        d = np.array([x for p, r, x in rows if (p, r) == (placed, reward)])
+        groups[f"{placed} placed, reward {reward:g}"] = {"grasps": len(d), "median_m": np.median(d, axis=0).round(4).tolist()}
+    return {"folder": str(folder), "scenes": played, "seed": seed, "groups": groups}
+
+
 def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> dict:
     """Greedy return of a realization's networks on ``scenes`` fresh scenes drawn from ``seed``.
 
@@ -268,7 +374,9 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
     Uses the checkpoint while the run is going (so progress can be judged mid-run on the same
     scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
     Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.  A world that
-    counts its success tests (6-DoF: ``SixdofBatch.tally``) adds those counts as ``tally``.
+    counts its success tests (6-DoF: ``SixdofBatch.tally``) adds those counts as ``tally``; ``stages`` is
+    :func:`stage_outcomes` of the greedy episodes (which stage the missing reward went to) and ``patterns``
+    their :func:`stage_patterns`.
 
     >>> import tempfile, pathlib
     >>> from hsa_full.agents.config import preset
@@ -280,11 +388,13 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
     """
     cfg, tr, name, episode = load_trained(folder, seed, world_settings)
     d, B = Path(folder), cfg.n_scenes
-    returns, placed, grasped = [], [], []
+    returns, placed, grasped, stage_r, stage_h = [], [], [], [], []
     while len(returns) * B < scenes:
         tr.episode = 0
         tr.play()
         returns.append(tr.records["episode_return"].copy())
+        stage_r.append(tr.records["step_reward"].copy())
+        stage_h.append(tr.records["step_holding"].copy())
         placed.append(tr.records["episode_placed"].copy())
         if "episode_grasped" in tr.records:
             grasped.append(tr.records["episode_grasped"].copy())
@@ -295,6 +405,8 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
     return {"folder": str(d), "weights": name, "trained_episodes": episode, "scenes": int(ret.size), "seed": seed,
             "greedy_return_mean": float(ret.mean()), "greedy_return_std": float(ret.std(ddof=1)) if ret.size > 1 else 0.0,
             "placed_mean": float(np.concatenate(placed).mean()),
+            "stages": stage_outcomes(np.concatenate(stage_r), np.concatenate(stage_h)),
+            "patterns": stage_patterns(np.concatenate(stage_r), np.concatenate(stage_h)),
             **({"grasped_mean": float(np.concatenate(grasped).mean())} if grasped else {}),
             **({"tally": copy.deepcopy(tr.world.tally)} if hasattr(tr.world, "tally") else {}),
             "world_settings": list(cfg.world_settings)}

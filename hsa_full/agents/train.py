@@ -16,7 +16,9 @@ arrays at a round boundary; :meth:`Trainer.load` continues from it bit for bit.
 Records (per episode unless noted; the original's ``results-<seed>.mat`` fields, snake_case):
 ``episode_return``, ``episode_placed`` (pegs on disks at the end), ``episode_time`` (s, the
 batch's time / ``n_scenes``), ``step_epsilon (N, tmax)`` (epsilon of the last level's network at
-each stage), ``database_size`` (all lists, before pruning), and per round ``loss (R, L, 2)``
+each stage), ``step_reward (N, tmax)`` (the reward of each overt stage), ``step_holding (N, tmax)``
+(1 where the hand held a peg as the stage began, so the stage was a place; 0 for a grasp),
+``database_size`` (all lists, before pruning), and per round ``loss (R, L, 2)``
 (mean minibatch MSE, grasp and place), ``l2 (R, L, 2)``, ``batches (R, L, 2)``, ``round_time (R,)``.
 
 >>> from hsa_full.agents.config import preset
@@ -38,6 +40,8 @@ from .config import TrainConfig
 from .nets import resolve_device
 
 SEED_STREAMS = ("scenes", "explore", "shuffle", "init")
+LATER_RECORDS = {"step_reward": np.nan, "step_holding": -1}
+"""Records added after runs were checkpointed, and what marks their episodes from before a resume as unknown."""
 
 
 class Trainer:
@@ -64,6 +68,8 @@ class Trainer:
             "episode_placed": np.zeros(N, np.int8),
             "episode_time": np.zeros(N, np.float32),
             "step_epsilon": np.zeros((N, self.tmax), np.float32),
+            "step_reward": np.zeros((N, self.tmax), np.float32),
+            "step_holding": np.zeros((N, self.tmax), np.int8),
             "database_size": np.zeros(N, np.int64),
             **({"episode_grasped": np.zeros(N, np.int8)} if hasattr(self.world, "grasped") else {}),
             "loss": np.zeros((R, L, 2), np.float64),
@@ -102,6 +108,8 @@ class Trainer:
         tm.add("world", t0)
         ret = np.zeros(B)
         step_eps = np.zeros((B, self.tmax), np.float32)
+        step_r = np.zeros((B, self.tmax), np.float32)
+        step_hold = np.zeros((B, self.tmax), np.int8)
         rng = self.rng["explore"]
         for t in range(self.tmax):
             hold = w.holding.astype(np.int64)
@@ -127,7 +135,9 @@ class Trainer:
                     w.observe()
                     tm.add("sense", t0)
             step_eps[:, t] = eps[L - 1, hold]
+            step_hold[:, t] = hold
             r = w.rewards.copy()
+            step_r[:, t] = r
             ret += r
             for lv, slots in enumerate(stage):
                 for h in (GRASP, PLACE):
@@ -139,6 +149,8 @@ class Trainer:
         if "episode_grasped" in rec:
             rec["episode_grasped"][sl] = w.grasped
         rec["step_epsilon"][sl] = step_eps
+        rec["step_reward"][sl] = step_r
+        rec["step_holding"][sl] = step_hold
         rec["database_size"][sl] = db_before + self.tmax * L * np.arange(1, B + 1)
         rec["episode_time"][sl] = (time.perf_counter() - start) / B
         self.episode += B
@@ -173,6 +185,9 @@ class Trainer:
         self.timers.clear()
         self.timers.update(meta["timers"])
         for k in self.records:
+            if f"records/{k}" not in state and k in LATER_RECORDS:   # a checkpoint from before the record existed
+                self.records[k][:self.episode] = LATER_RECORDS[k]
+                continue
             a = np.asarray(state[f"records/{k}"])
             if a.shape != self.records[k].shape:
                 raise ValueError(f"checkpoint record {k} has shape {a.shape}, this config needs {self.records[k].shape}")

@@ -183,6 +183,38 @@ def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys
     assert "has no standard-large-tiny/" in capsys.readouterr().err
 
 
+def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsys):
+    from analysis.upright import evaluate
+    from paper_figs import upright_large_stages as st
+    rec = tmp_path / "stages.json"
+    assert st.main(["evaluate", str(runs), "--preset", "tiny", "--scenes", "8", "--out", str(rec)]) == 0
+    recs = st.read_eval(rec)
+    assert [r["realization"] for r in recs] == [0, 1]
+    e = evaluate(runs / "standard-large-tiny" / "r0001", scenes=8, seed=1)
+    assert recs[1]["stages"] == e["stages"] and recs[1]["greedy_return_mean"] == e["greedy_return_mean"]
+    s = e["stages"]
+    # grasps and places per episode make up the episode's stages, and their rewards its return
+    tmax = 4
+    assert sum(v for k, v in s.items() if k != "episodes") == pytest.approx(tmax)
+    assert sum(float(k.split()[1]) * v for k, v in s.items() if k != "episodes") == pytest.approx(e["greedy_return_mean"])
+    # grasp_foci plays the same scenes: its unrewarded grasps split evaluate's "grasp 0" by pegs already placed
+    assert sum(st.misses_by_peg(recs[1]).values()) == pytest.approx(s["grasp 0"])
+    assert all(len(g["median_m"]) == 3 for g in recs[1]["foci"].values())
+    # evaluating one realization again replaces its record, the other stays
+    assert st.main(["evaluate", str(runs / "standard-large-tiny" / "r0000"), "--scenes", "16", "--out", str(rec)]) == 0
+    assert [(r["realization"], r["scenes"]) for r in st.read_eval(rec)] == [(0, 16), (1, 8)]
+    r = st.make(rec, tmp_path, lower=10.0)
+    assert set(r["modes"]) == {"lower"} and r["modes"]["lower"]["realizations"] == [0, 1]
+    assert (tmp_path / "upright_large_stages.png").stat().st_size > 200
+    assert "grasp took nothing" in (tmp_path / "upright_large_stages.md").read_text()
+    assert sum(e["patterns"].values()) == pytest.approx(1, abs=0.01) and all(len(k.split()) == tmax for k in e["patterns"])
+    rec.write_text('{"records": [{"realization": 0}]}')
+    assert st.main(["table", str(rec), "--out", str(tmp_path)]) == 2
+    assert "record 0 lacks" in capsys.readouterr().err
+    assert st.main(["evaluate", str(tmp_path / "none"), "--out", str(rec)]) == 2
+    assert "neither a realization folder" in capsys.readouterr().err
+
+
 def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_path):
     from pathlib import Path
     from paper_figs import upright_large_sessions as ls

@@ -99,6 +99,36 @@ def test_each_level_of_a_stage_regresses_that_stages_reward():
     assert total == pytest.approx(tr.records["episode_return"][:4].sum())
 
 
+def test_stage_rewards_and_roles_add_up_to_the_episode():
+    tr = Trainer(TINY, 7)
+    tr.run()
+    rec, n = tr.records, tr.episode
+    r, hold = rec["step_reward"][:n], rec["step_holding"][:n]
+    np.testing.assert_array_equal(r.sum(axis=1), rec["episode_return"][:n])
+    assert set(np.unique(r)) <= {-1.0, 0.0, 1.0} and set(np.unique(hold)) <= {0, 1}
+    assert (hold[:, 0] == 0).all()                        # every episode starts with an empty hand
+    assert not (hold[:, :-1] & hold[:, 1:]).any()          # a place always empties the hand
+    # the hand holds a peg after a grasp exactly when that grasp took one (reward 1 or -1; a miss earns 0)
+    took = (hold[:, :-1] == 0) & (r[:, :-1] != 0)
+    np.testing.assert_array_equal(took, hold[:, 1:] == 1)
+    assert (r[hold == 1] >= 0).all()                       # placing never costs
+
+
+def test_a_checkpoint_without_the_stage_records_resumes_with_them_marked_unknown():
+    part = Trainer(TINY, 3)
+    part.run(max_rounds=2)
+    state = {k: v for k, v in part.state().items() if k not in ("records/step_reward", "records/step_holding")}
+    cont = Trainer(TINY, 3)
+    cont.load(state)
+    cont.run()
+    full = Trainer(TINY, 3)
+    full.run()
+    e = part.episode
+    assert np.isnan(cont.records["step_reward"][:e]).all() and (cont.records["step_holding"][:e] == -1).all()
+    np.testing.assert_array_equal(cont.records["step_reward"][e:], full.records["step_reward"][e:])
+    np.testing.assert_array_equal(cont.records["episode_return"], full.records["episode_return"])
+
+
 def test_greedy_episodes_have_zero_epsilon():
     tr = Trainer(TINY, 0)
     tr.run()

@@ -273,6 +273,9 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp
                      for f in (R.DATA / d / "standard-large-cpu").glob("r*/summary.json")]
         done = [f for f in summaries if json.loads(f.read_text()).get("complete")]
         assert f"{len(done)} realizations of standard-large-cpu" in row["reason"] and len(done) > 3
+        if (R.DATA / "upright_large" / R.STAGES_FILE).exists():   # the greedy stage-by-stage records join the note
+            assert "Stage by stage" in row["reason"] and "grasps take nothing" in row["reason"]
+            assert "upright_large_stages table" in row["command"]
     data, large = tmp_path / "data", "standard-large-cpu"   # kept realization 2 moved to the second folder
     shutil.copytree(R.DATA / "upright" / large, data / "upright" / large)
     shutil.copytree(R.DATA / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
@@ -282,3 +285,4 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp
     assert "upright_large_sessions" in other["command"] and "3 realizations of standard-large-cpu: 0 end below 3" \
         in other["reason"]
     assert any("upright_large/standard-large-cpu/r0002/" in e for e in other["evidence"])
+    assert "Stage by stage" not in other["reason"]   # no stage records in that folder
