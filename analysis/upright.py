@@ -287,6 +287,23 @@ def stage_outcomes(reward, holding) -> dict[str, float]:
     return out
 
 
+def misses_by_placed(reward, holding) -> dict[int, float]:
+    """Grasps that took nothing (reward 0) per episode, by how many pegs were on disks as the stage began
+    (a place earning 1 adds one, a grasp earning -1 takes one away); episodes with an unknown stage left out.
+
+    >>> misses_by_placed(np.array([[1, 1, 0, 0], [0, 0, 1, 1]]), np.array([[0, 1, 0, 0], [0, 0, 0, 1]]))
+    {0: 1.0, 1: 1.0}
+    """
+    reward, holding = np.asarray(reward, np.float64), np.asarray(holding)
+    known = (holding >= 0).all(axis=1)
+    reward, holding = reward[known], holding[known]
+    change = ((holding == 1) & (reward == 1)).astype(int) - ((holding == 0) & (reward == -1))
+    before = np.cumsum(change, axis=1) - change
+    miss = (holding == 0) & (reward == 0)
+    n = max(int(known.sum()), 1)
+    return {int(k): float((miss & (before == k)).sum() / n) for k in np.unique(before[miss])} if miss.any() else {}
+
+
 def stage_patterns(reward, holding) -> dict[str, float]:
     """The share of episodes with each sequence of stages, most common first: ``G`` a grasp and ``P`` a place,
     each followed by its reward (episodes with an unknown stage left out, as in :func:`stage_outcomes`).

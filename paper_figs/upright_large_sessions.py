@@ -38,7 +38,7 @@ COLOURS = {"bfloat16": "tab:blue", "float32": "tab:orange"}
 def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
     """One record per finished realization of ``variant`` in ``folders``: its folder, index, precision, mean
     return over the last ``last`` episodes and over the ``last`` under epsilon before its greedy phase (``None``
-    without room for them), wall hours, networks fitted at once and the return per episode.
+    without room for them), its :func:`second_grasp_misses`, wall hours, networks fitted at once and the return per episode.
     A realization index found twice is an error: the same seed run twice is one sample, not two."""
     out, seen = [], {}
     for folder in folders:
@@ -61,11 +61,27 @@ def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
             g = int(cfg["greedy_from"])
             summary = read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run it again")
             out.append({"folder": str(folder), "realization": r, "precision": cfg["precision"],
-                        "final": float(ret[-last:].mean()),
+                        "final": float(ret[-last:].mean()), "second_misses": second_grasp_misses(d, g),
                         "epsilon": float(ret[g - last:g].mean()) if last <= g <= len(ret) else None,
                         "hours": float(summary["wall_s"]) / 3600,
                         "fit_threads": int(summary.get("fit_threads") or 1), "returns": ret})
     return sorted(out, key=lambda s: s["realization"])
+
+
+def second_grasp_misses(d: Path, greedy_from: int) -> float | None:
+    """Grasps per greedy episode that took nothing with one peg already on a disk, from a realization's per-stage
+    records (``reward_t*``, ``holding_t*`` of ``episodes.parquet``); ``None`` for runs recorded without them."""
+    import pandas as pd
+    from analysis.upright import misses_by_placed
+    ep = pd.read_parquet(d / "episodes.parquet")
+    tmax = sum(c.startswith("reward_t") for c in ep.columns)
+    greedy = ep.iloc[greedy_from:]
+    if not tmax or greedy.empty:
+        return None
+    hold = greedy[[f"holding_t{t}" for t in range(tmax)]].to_numpy()
+    if (hold < 0).any():   # some greedy episodes were played before the records existed
+        return None
+    return misses_by_placed(greedy[[f"reward_t{t}" for t in range(tmax)]].to_numpy(), hold).get(1, 0.0)
 
 
 def failure_odds(n: int, failed: int, rate: float) -> dict:
@@ -113,6 +129,7 @@ def summarise(folders: list[Path], preset: str = "cpu", last: int = 1000, thresh
               "finals": {str(s["realization"]): s["final"] for s in got},
               "precision": {str(s["realization"]): s["precision"] for s in got},
               "epsilon": {str(s["realization"]): s["epsilon"] for s in got},
+              "second_misses": {str(s["realization"]): s["second_misses"] for s in got},
               "mean": float(finals.mean()), "std": float(finals.std(ddof=1)) if n > 1 else 0.0,
               "success_mean": float(ok.mean()) if ok.size else None, "mixture": mixture, "odds": odds, "verdict": text}
     return got, result
@@ -124,6 +141,7 @@ def make(folders: list[Path], out: Path, preset: str = "cpu", last: int = 1000, 
     table = [{"realization": s["realization"], "folder": s["folder"], "precision": s["precision"],
               f"return, last {last:,}": f"{s['final']:.3f}",
               f"under epsilon, {last:,} before greedy": "-" if s["epsilon"] is None else f"{s['epsilon']:.3f}",
+              "second grasps missed per greedy episode": "-" if s["second_misses"] is None else f"{s['second_misses']:.3f}",
               "failed": "yes" if s["final"] < threshold else "no",
               "wall (h)": f"{s['hours']:.2f}", "fit threads": s["fit_threads"]} for s in got]
     files = _figure(got, result, out, segment)

@@ -173,6 +173,10 @@ def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys
     e = pd.read_parquet(more / "standard-large-tiny" / "r0002" / "episodes.parquet")["return"].to_numpy()
     assert r["finals"]["2"] == pytest.approx(e[-4:].mean())
     assert r["epsilon"]["2"] == pytest.approx(e[:4].mean())  # greedy_from 4: the 4 episodes before it
+    from analysis.upright import misses_by_placed   # runs made today keep each stage's reward: the column is filled
+    ep = pd.read_parquet(more / "standard-large-tiny" / "r0002" / "episodes.parquet").iloc[4:]
+    want = misses_by_placed(ep[[f"reward_t{t}" for t in range(4)]].to_numpy(), ep[[f"holding_t{t}" for t in range(4)]].to_numpy())
+    assert r["second_misses"]["2"] == want.get(1, 0.0)
     assert ls.make([runs], tmp_path, preset="tiny", last=5, threshold=10.0, segment=4)["epsilon"]["0"] is None
     assert ls.make([runs], tmp_path, preset="tiny", last=4, threshold=-1.0, segment=4)["failed"] == []
     for f in ("upright_large_sessions.png", "upright_large_sessions.md", "upright_large_sessions.json"):
@@ -215,12 +219,28 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
     assert "neither a realization folder" in capsys.readouterr().err
 
 
+def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
+    import pandas as pd
+    from paper_figs.upright_large_sessions import second_grasp_misses
+    rows = {"return": [2.0, 2.0, 4.0], **{f"reward_t{t}": [1.0, 1.0, 1.0] if t < 2 else [0.0, 0.0, 1.0] for t in range(4)},
+            **{f"holding_t{t}": [0, 1, 0, 0][t:t + 1] * 2 + [t % 2] for t in range(4)}}
+    pd.DataFrame(rows).to_parquet(tmp_path / "episodes.parquet")
+    assert second_grasp_misses(tmp_path, 0) == pytest.approx(4 / 3)   # two episodes miss the second grasp twice
+    assert second_grasp_misses(tmp_path, 2) == 0.0
+    rows["holding_t0"][0] = -1                                          # played before the records existed
+    pd.DataFrame(rows).to_parquet(tmp_path / "episodes.parquet")
+    assert second_grasp_misses(tmp_path, 0) is None and second_grasp_misses(tmp_path, 1) == 1.0
+    pd.DataFrame({"return": rows["return"]}).to_parquet(tmp_path / "episodes.parquet")
+    assert second_grasp_misses(tmp_path, 0) is None
+
+
 def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_path):
     from pathlib import Path
     from paper_figs import upright_large_sessions as ls
     kept = Path(__file__).resolve().parents[2] / "paper_figs" / "data" / "upright"
     r = ls.make([kept], tmp_path)
     assert r["realizations"] == 3 and r["failed"] == [] and r["mixture"]["failed"] == 3  # paper: 3 failures in 10
+    assert set(r["second_misses"].values()) == {None}   # recorded before the trainer kept each stage's reward
     assert r["odds"]["p_at_most"] == pytest.approx(0.7 ** 3) and r["odds"]["rate_ci"][0] == 0.0
 
 
