@@ -263,6 +263,13 @@ def load_trained(folder, seed: int = 0, world_settings=None):
     return cfg, tr, name, episode
 
 
+def _known_stages(reward, holding) -> tuple[np.ndarray, np.ndarray]:
+    """The per-stage records of the episodes whose every stage is known (holding -1: played before a resume)."""
+    reward, holding = np.asarray(reward, np.float64), np.asarray(holding)
+    known = (holding >= 0).all(axis=1)
+    return reward[known], holding[known]
+
+
 def stage_outcomes(reward, holding) -> dict[str, float]:
     """Mean number per episode of grasp and place stages ending with each reward, from the per-stage
     records ``reward, holding (N, tmax)`` (:mod:`hsa_full.agents.train`), always with the rewards -1, 0 and 1
@@ -275,10 +282,8 @@ def stage_outcomes(reward, holding) -> dict[str, float]:
     >>> stage_outcomes(np.array([[1, 1, 0, 0], [-1, 0, 1, 1]]), np.array([[0, 1, 0, 0], [0, 1, 0, 1]]))
     {'episodes': 2, 'grasp -1': 0.5, 'grasp 0': 1.0, 'grasp 1': 1.0, 'place -1': 0.0, 'place 0': 0.5, 'place 1': 1.0}
     """
-    reward, holding = np.asarray(reward, np.float64), np.asarray(holding)
-    known = (holding >= 0).all(axis=1)
-    reward, holding = reward[known], holding[known]
-    n = int(known.sum())
+    reward, holding = _known_stages(reward, holding)
+    n = len(reward)
     out: dict[str, float] = {"episodes": n}
     for role, h in (("grasp", 0), ("place", 1)):
         values = np.unique(np.concatenate([reward[holding == h], [-1.0, 0.0, 1.0]]))
@@ -294,13 +299,11 @@ def misses_by_placed(reward, holding) -> dict[int, float]:
     >>> misses_by_placed(np.array([[1, 1, 0, 0], [0, 0, 1, 1]]), np.array([[0, 1, 0, 0], [0, 0, 0, 1]]))
     {0: 1.0, 1: 1.0}
     """
-    reward, holding = np.asarray(reward, np.float64), np.asarray(holding)
-    known = (holding >= 0).all(axis=1)
-    reward, holding = reward[known], holding[known]
+    reward, holding = _known_stages(reward, holding)
     change = ((holding == 1) & (reward == 1)).astype(int) - ((holding == 0) & (reward == -1))
     before = np.cumsum(change, axis=1) - change
     miss = (holding == 0) & (reward == 0)
-    n = max(int(known.sum()), 1)
+    n = max(len(reward), 1)
     return {int(k): float((miss & (before == k)).sum() / n) for k in np.unique(before[miss])} if miss.any() else {}
 
 
@@ -311,15 +314,27 @@ def stage_patterns(reward, holding) -> dict[str, float]:
     >>> stage_patterns(np.array([[1, 1, 0, 0], [1, 1, 0, 0], [1, 1, 1, 1]]), np.zeros((3, 4), int) + [0, 1, 0, 0])
     {'G+1 P+1 G+0 G+0': 0.667, 'G+1 P+1 G+1 G+1': 0.333}
     """
-    reward, holding = np.asarray(reward), np.asarray(holding)
-    known = (holding >= 0).all(axis=1)
+    reward, holding = _known_stages(reward, holding)
     seqs = [" ".join(("P" if h else "G") + f"{r:+g}" for r, h in zip(rr, hh))
-            for rr, hh in zip(reward[known].tolist(), holding[known].tolist())]
+            for rr, hh in zip(reward.tolist(), holding.astype(int).tolist())]
     if not seqs:
         return {}
     names, counts = np.unique(seqs, return_counts=True)
     order = sorted(range(len(names)), key=lambda i: (-counts[i], names[i]))
     return {str(names[i]): round(float(counts[i] / len(seqs)), 3) for i in order}
+
+
+def _greedy_batches(tr, scenes: int):
+    """Play ``tr``'s greedy batches until ``scenes`` episodes are done, yielding its records after each batch."""
+    played = 0
+    while played < scenes:
+        tr.episode = 0
+        tr.play()
+        played += tr.cfg.n_scenes
+        yield tr.records
+        for lv in tr.agent.replay:  # play() appends experiences; the ring buffers hold one interval past the cap, so prune as a round would
+            for r in lv:
+                r.prune()
 
 
 def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
@@ -340,7 +355,7 @@ def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
     (True, {3})
     """
     from hsa_full.scene import LINK, PEG, PRESENT, ROLE, X, Y
-    cfg, tr, _, _ = load_trained(folder, seed)
+    _, tr, _, _ = load_trained(folder, seed)
     w, L = tr.world, tr.levels.n_levels
     if not hasattr(w, "objs") or not hasattr(w, "candidates"):
         raise ValueError(f"{folder}: grasp_foci reads upright pegs on disks, not this world")
@@ -365,15 +380,7 @@ def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
         return rewards
 
     w.advance = advance
-    played = 0
-    while played < scenes:
-        chosen.clear()
-        tr.episode = 0
-        tr.play()
-        played += cfg.n_scenes
-        for lv in tr.agent.replay:   # as in evaluate: keep the lists from growing
-            for r in lv:
-                r.prune()
+    played = sum(len(rec["episode_return"]) for rec in _greedy_batches(tr, scenes))
     groups = {}
     for placed, reward in sorted({(p, r) for p, r, _ in rows}, key=lambda k: (k[0], -k[1])):
         d = np.array([x for p, r, x in rows if (p, r) == (placed, reward)])
@@ -392,8 +399,8 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
     scenes every time) and ``weights.npz`` once it is complete; trains nothing and writes nothing.
     Scenes are played ``n_scenes`` at a time, so ``scenes`` is rounded up to a multiple of it.  A world that
     counts its success tests (6-DoF: ``SixdofBatch.tally``) adds those counts as ``tally``; ``stages`` is
-    :func:`stage_outcomes` of the greedy episodes (which stage the missing reward went to) and ``patterns``
-    their :func:`stage_patterns`.
+    :func:`stage_outcomes` of the greedy episodes (which stage the missing reward went to), ``patterns``
+    their :func:`stage_patterns` and ``misses_by_placed`` their :func:`misses_by_placed` (keys as text, as JSON has them).
 
     >>> import tempfile, pathlib
     >>> from hsa_full.agents.config import preset
@@ -404,26 +411,22 @@ def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> d
     (8, 'weights.npz', True)
     """
     cfg, tr, name, episode = load_trained(folder, seed, world_settings)
-    d, B = Path(folder), cfg.n_scenes
+    d = Path(folder)
     returns, placed, grasped, stage_r, stage_h = [], [], [], [], []
-    while len(returns) * B < scenes:
-        tr.episode = 0
-        tr.play()
-        returns.append(tr.records["episode_return"].copy())
-        stage_r.append(tr.records["step_reward"].copy())
-        stage_h.append(tr.records["step_holding"].copy())
-        placed.append(tr.records["episode_placed"].copy())
-        if "episode_grasped" in tr.records:
-            grasped.append(tr.records["episode_grasped"].copy())
-        for lv in tr.agent.replay:  # play() appends experiences; the ring buffers hold one interval past the cap, so prune as a round would
-            for r in lv:
-                r.prune()
+    for rec in _greedy_batches(tr, scenes):
+        returns.append(rec["episode_return"].copy())
+        stage_r.append(rec["step_reward"].copy())
+        stage_h.append(rec["step_holding"].copy())
+        placed.append(rec["episode_placed"].copy())
+        if "episode_grasped" in rec:
+            grasped.append(rec["episode_grasped"].copy())
     ret = np.concatenate(returns)
+    stage_r, stage_h = np.concatenate(stage_r), np.concatenate(stage_h)
     return {"folder": str(d), "weights": name, "trained_episodes": episode, "scenes": int(ret.size), "seed": seed,
             "greedy_return_mean": float(ret.mean()), "greedy_return_std": float(ret.std(ddof=1)) if ret.size > 1 else 0.0,
             "placed_mean": float(np.concatenate(placed).mean()),
-            "stages": stage_outcomes(np.concatenate(stage_r), np.concatenate(stage_h)),
-            "patterns": stage_patterns(np.concatenate(stage_r), np.concatenate(stage_h)),
+            "stages": stage_outcomes(stage_r, stage_h), "patterns": stage_patterns(stage_r, stage_h),
+            "misses_by_placed": {str(k): v for k, v in misses_by_placed(stage_r, stage_h).items()},
             **({"grasped_mean": float(np.concatenate(grasped).mean())} if grasped else {}),
             **({"tally": copy.deepcopy(tr.world.tally)} if hasattr(tr.world, "tally") else {}),
             "world_settings": list(cfg.world_settings)}

@@ -67,7 +67,8 @@ def evaluate_folders(folders: list[Path], scenes: int = 1000, seed: int = 1) -> 
         e = evaluate(d, scenes=scenes, seed=seed)
         rec = {"realization": int(d.name[1:]), "folder": str(d), "final": float(summary["final_return_mean"]),
                "greedy_return_mean": e["greedy_return_mean"], "placed_mean": e["placed_mean"],
-               "stages": e["stages"], "patterns": e["patterns"], "scenes": e["scenes"], "seed": seed,
+               "stages": e["stages"], "patterns": e["patterns"], "misses_by_placed": e["misses_by_placed"],
+               "scenes": e["scenes"], "seed": seed,
                "foci": grasp_foci(d, scenes, seed)["groups"]}
         print(f"{d}: greedy {rec['greedy_return_mean']:.3f} over {rec['scenes']} scenes; "
               + ", ".join(f"{k} {v:.3f}" for k, v in e["stages"].items() if k != "episodes"))
@@ -90,18 +91,18 @@ def read_eval(path: Path) -> list[dict]:
     if not isinstance(recs, list) or not recs:
         raise ValueError(f"{path}: expected a non-empty list of records written by the evaluate step")
     for i, r in enumerate(recs):
-        if not isinstance(r, dict) or not {"realization", "final", "greedy_return_mean", "stages"} <= set(r):
-            raise ValueError(f"{path}: record {i} lacks realization, final, greedy_return_mean or stages")
+        if not isinstance(r, dict) or not {"realization", "final", "greedy_return_mean", "stages", "misses_by_placed"} <= set(r):
+            raise ValueError(f"{path}: record {i} lacks realization, final, greedy_return_mean, stages or misses_by_placed")
         if not isinstance(r["stages"], dict) or any(k not in r["stages"] for k, _ in OUTCOMES):
             raise ValueError(f"{path}: record {i}'s stages lack {', '.join(k for k, _ in OUTCOMES)}")
     return recs
 
 
 def misses_by_peg(rec: dict) -> dict[str, float]:
-    """Grasps that took nothing per greedy episode, split by pegs already on disks (from the record's ``foci``)."""
-    foci, n = rec.get("foci", {}), rec["stages"]["episodes"]
-    return {f"{what}": sum(g["grasps"] for k, g in foci.items() if k == f"{placed} placed, reward 0") / n
-            for placed, what in ((0, "grasp took nothing, no peg placed yet"), (1, "grasp took nothing, one peg placed"))}
+    """Grasps that took nothing per greedy episode, split by pegs already on disks (the record's ``misses_by_placed``)."""
+    m = rec["misses_by_placed"]
+    return {what: m.get(placed, 0.0) for placed, what in (("0", "grasp took nothing, no peg placed yet"),
+                                                           ("1", "grasp took nothing, one peg placed"))}
 
 
 def summarise(path: Path, lower: float = LOWER) -> dict:

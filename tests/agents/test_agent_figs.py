@@ -201,8 +201,11 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
     tmax = 4
     assert sum(v for k, v in s.items() if k != "episodes") == pytest.approx(tmax)
     assert sum(float(k.split()[1]) * v for k, v in s.items() if k != "episodes") == pytest.approx(e["greedy_return_mean"])
-    # grasp_foci plays the same scenes: its unrewarded grasps split evaluate's "grasp 0" by pegs already placed
+    # the unrewarded grasps split by pegs already placed add up to evaluate's "grasp 0", and grasp_foci, playing
+    # the same scenes, counts the same grasps in its reward-0 groups
     assert sum(st.misses_by_peg(recs[1]).values()) == pytest.approx(s["grasp 0"])
+    for placed, share in recs[1]["misses_by_placed"].items():
+        assert recs[1]["foci"][f"{placed} placed, reward 0"]["grasps"] == round(share * e["scenes"])
     assert all(len(g["median_m"]) == 3 for g in recs[1]["foci"].values())
     # evaluating one realization again replaces its record, the other stays
     assert st.main(["evaluate", str(runs / "standard-large-tiny" / "r0000"), "--scenes", "16", "--out", str(rec)]) == 0
