@@ -343,8 +343,14 @@ def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
     Plays ``scenes`` greedy episodes (as :func:`evaluate`) and, for every grasp stage, measures the xy distance
     from the centre of the cell chosen at each level to the nearest peg not on a disk.  Grasps are grouped by how
     many pegs were on disks when the stage began and by the stage's reward; each group gives its count and the
-    median distance per level (m).  A level whose distance jumps between the rewarded and the unrewarded grasps
-    of a group is where those grasps went wrong.
+    median distance per level (m) and how many chose each level-1 height (``level1_z_mm``: the hand height of the
+    level-1 cell, mm, as text).  A level whose distance jumps between the rewarded and the unrewarded grasps of a
+    group is where those grasps went wrong.
+
+    ``one_free_peg`` splits the grasps made with exactly one peg off the disks (so the target is known: the second
+    grasp, or a retry) by that peg's height, in :data:`HEIGHT_BINS_MM` bins: per bin the grasps (``grasps``) and
+    the share that took it (``took``; NaN for an empty bin).  A level-1 height from which the finer levels cannot
+    reach a peg's top (:func:`shortest_graspable`) shows as a bin of short pegs that are seldom taken.
 
     >>> import tempfile, pathlib
     >>> from hsa_full.agents.config import preset
@@ -353,39 +359,77 @@ def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
     >>> g = grasp_foci(d, scenes=8)
     >>> sum(v["grasps"] for v in g["groups"].values()) >= 8, {len(v["median_m"]) for v in g["groups"].values()}
     (True, {3})
+    >>> h = g["one_free_peg"]; len(h["grasps"]) == len(h["took"]) == len(h["bins_mm"]) - 1
+    True
     """
-    from hsa_full.scene import LINK, PEG, PRESENT, ROLE, X, Y
+    from hsa_full import shapes
+    from hsa_full.scene import KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
     _, tr, _, _ = load_trained(folder, seed)
     w, L = tr.world, tr.levels.n_levels
     if not hasattr(w, "objs") or not hasattr(w, "candidates"):
         raise ValueError(f"{folder}: grasp_foci reads upright pegs on disks, not this world")
     chosen: dict[int, list] = {}
-    rows = []   # (pegs placed before the stage, reward, distance per level)
+    rows = []   # (pegs placed before the stage, reward, distance per level, level-1 hand height, lone free peg's height)
     play_advance = w.advance
 
     def advance(actions):
         hold, level, objs = w.held >= 0, w.level.copy(), w.objs.copy()
         for b in np.flatnonzero(~hold):
             cands = w.candidates(int(b))
-            chosen.setdefault(int(b), []).append(cands[int(actions[b]) % len(cands)][:2].copy())
+            chosen.setdefault(int(b), []).append(cands[int(actions[b]) % len(cands)].copy())
         rewards = play_advance(actions)
         for b in np.flatnonzero(~hold & (level == L - 1)):
             o = objs[b]
             pegs = o[(o[:, ROLE] == PEG) & (o[:, PRESENT] > 0)]
-            free = pegs[pegs[:, LINK] < 0][:, [X, Y]]
+            free = pegs[pegs[:, LINK] < 0]
             path = np.array(chosen.pop(int(b)))
             if len(free):
-                dist = np.hypot(*(path[:, None, :] - free[None]).transpose(2, 0, 1)).min(axis=1)
-                rows.append((int((pegs[:, LINK] >= 0).sum()), float(rewards[b]), dist))
+                dist = np.hypot(*(path[:, None, :2] - free[None, :, [X, Y]]).transpose(2, 0, 1)).min(axis=1)
+                lone = (free[0, Z] + shapes.height(int(free[0, KIND]), free[0, PRM:PRM + shapes.N_PARAMS])
+                        if len(free) == 1 else np.nan)
+                rows.append((int((pegs[:, LINK] >= 0).sum()), float(rewards[b]), dist, float(path[0, 2]), lone))
         return rewards
 
     w.advance = advance
     played = sum(len(rec["episode_return"]) for rec in _greedy_batches(tr, scenes))
     groups = {}
-    for placed, reward in sorted({(p, r) for p, r, _ in rows}, key=lambda k: (k[0], -k[1])):
-        d = np.array([x for p, r, x in rows if (p, r) == (placed, reward)])
-        groups[f"{placed} placed, reward {reward:g}"] = {"grasps": len(d), "median_m": np.median(d, axis=0).round(4).tolist()}
-    return {"folder": str(folder), "scenes": played, "seed": seed, "groups": groups}
+    for placed, reward in sorted({row[:2] for row in rows}, key=lambda k: (k[0], -k[1])):
+        group = [row for row in rows if row[:2] == (placed, reward)]
+        z1, counts = np.unique(np.round([1000 * row[3] for row in group]).astype(int), return_counts=True)
+        groups[f"{placed} placed, reward {reward:g}"] = {
+            "grasps": len(group), "median_m": np.median([row[2] for row in group], axis=0).round(4).tolist(),
+            "level1_z_mm": {str(z): int(c) for z, c in zip(z1, counts)}}
+    lone = np.array([(1000 * row[4], row[1] == 1) for row in rows if np.isfinite(row[4])]).reshape(-1, 2)
+    which = np.digitize(lone[:, 0], HEIGHT_BINS_MM[1:-1])
+    n = np.bincount(which, minlength=len(HEIGHT_BINS_MM) - 1)
+    took = np.bincount(which, weights=lone[:, 1], minlength=len(n))
+    return {"folder": str(folder), "scenes": played, "seed": seed, "groups": groups,
+            "one_free_peg": {"bins_mm": list(HEIGHT_BINS_MM), "grasps": n.tolist(),
+                             "took": [round(float(t / k), 4) if k else float("nan") for t, k in zip(took, n)]}}
+
+
+def shortest_graspable(levels, closing_dz: float | None = None) -> dict[int, float]:
+    """Per level-1 hand height (mm), the shortest upright peg (top height above the table, mm) that a grasp
+    can still take after choosing that level-1 cell.
+
+    The finer levels move the hand down by at most the sum of their lowest cell offsets, and a grasp takes a peg
+    whose top lies within ``closing_dz`` (default: the gripper's closing region, 37.5 mm) below the hand centre,
+    so a level-1 cell set too high rules out every shorter peg whatever the finer levels do (a necessary
+    condition: collisions may rule out more).
+
+    >>> from hsa_full.levels import level_preset
+    >>> shortest_graspable(level_preset("large"))
+    {17: 0.0, 52: 0.0, 86: 6.2, 120: 40.6}
+    """
+    from hsa_full.gripper import CLOSING
+    dz = float(CLOSING[4]) if closing_dz is None else -float(closing_dz)
+    below = sum(float(levels.offsets(lv)[:, 2].min()) for lv in range(1, levels.L))
+    z1 = levels.centre[2] + np.unique(levels.offsets(0)[:, 2])
+    return {int(round(1000 * z)): round(max(0.0, 1000 * float(z + below + dz)), 1) for z in z1}
+
+
+HEIGHT_BINS_MM = (30, 35, 40, 45, 50, 60, 70, 80, 100)
+"""Bins of peg height (mm) for :func:`grasp_foci`'s ``one_free_peg`` (the default world draws 30-100 mm)."""
 
 
 def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> dict:

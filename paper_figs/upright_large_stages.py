@@ -7,7 +7,9 @@ stage missed.  This script plays each realization's final networks greedily on t
 per episode, the grasps and places ending with each reward (:func:`analysis.upright.stage_outcomes`): a grasp
 earning 0 took nothing, -1 took a peg off a disk; a place earning 0 left the peg off a free disk.  It also lists
 the commonest stage sequences (:func:`analysis.upright.stage_patterns`) and, per kind of grasp, how far each
-level's chosen cell lay from a free peg (:func:`analysis.upright.grasp_foci`), which names the level that erred.
+level's chosen cell lay from a free peg (:func:`analysis.upright.grasp_foci`), which names the level that erred,
+which hand height level 1 chose, and how often a lone free peg was taken by its height, beside the shortest peg the
+finer levels can still reach from each level-1 height (:func:`analysis.upright.shortest_graspable`).
 
 Two steps, as weights are not kept in the repository (records are):
 
@@ -28,7 +30,7 @@ from analysis.results import markdown_table, read_json, write_json
 
 from . import exit_code
 from ._tabular import save
-from ._upright import publish
+from ._upright import publish, run_config
 
 LOWER = 3.6
 """A realization whose final return (last 1,000 training episodes) is below this is in the lower mode."""
@@ -64,12 +66,12 @@ def evaluate_folders(folders: list[Path], scenes: int = 1000, seed: int = 1) -> 
         summary = read_json(d / "summary.json", ("complete",), recover=f"let {d} finish first")
         if not summary["complete"] or not (d / "weights.npz").exists():
             raise ValueError(f"{d} is not a finished realization (no weights.npz); let it finish first")
-        e = evaluate(d, scenes=scenes, seed=seed)
+        e, g = evaluate(d, scenes=scenes, seed=seed), grasp_foci(d, scenes, seed)
         rec = {"realization": int(d.name[1:]), "folder": str(d), "final": float(summary["final_return_mean"]),
+               "levels": run_config(d)["levels"],
                "greedy_return_mean": e["greedy_return_mean"], "placed_mean": e["placed_mean"],
                "stages": e["stages"], "patterns": e["patterns"], "misses_by_placed": e["misses_by_placed"],
-               "scenes": e["scenes"], "seed": seed,
-               "foci": grasp_foci(d, scenes, seed)["groups"]}
+               "scenes": e["scenes"], "seed": seed, "foci": g["groups"], "one_free_peg": g["one_free_peg"]}
         print(f"{d}: greedy {rec['greedy_return_mean']:.3f} over {rec['scenes']} scenes; "
               + ", ".join(f"{k} {v:.3f}" for k, v in e["stages"].items() if k != "episodes"))
         recs.append(rec)
@@ -132,7 +134,63 @@ def summarise(path: Path, lower: float = LOWER) -> dict:
                  "chooses lies a median " + ", ".join(f"{1000 * a:.0f} mm (realization {k})" for k, a, _ in level1)
                  + " from the free peg, against " + ", ".join(f"{1000 * b:.0f} mm" for _, _, b in level1)
                  + " for the second grasps that take it.")
-    return {"records": recs, "lower_line": lower, "modes": modes, "verdict": text}
+    heights = height_summary(recs, lower)
+    if heights:
+        text += " " + heights["text"]
+    return {"records": recs, "lower_line": lower, "modes": modes, "heights": heights, "verdict": text}
+
+
+def top_share(rec: dict) -> tuple[int, float]:
+    """The highest level-1 hand height (mm) among the record's grasps and the share of its grasps that chose it."""
+    counts: dict[int, int] = {}
+    for g in rec["foci"].values():
+        for z, c in g.get("level1_z_mm", {}).items():
+            counts[int(z)] = counts.get(int(z), 0) + c
+    top = max(counts)
+    return top, counts[top] / sum(counts.values())
+
+
+def short_pegs_taken(rec: dict, below_mm: float) -> tuple[float, int]:
+    """Share of grasps with one free peg that took it when the peg was in a height bin ending at or below
+    ``below_mm``, and how many such grasps there were."""
+    h = rec["one_free_peg"]
+    rows = [(n, t) for hi, n, t in zip(h["bins_mm"][1:], h["grasps"], h["took"]) if hi <= below_mm and n]
+    n = sum(k for k, _ in rows)
+    return (sum(k * t for k, t in rows) / n if n else float("nan")), n
+
+
+def height_summary(recs: list[dict], lower: float = LOWER) -> dict | None:
+    """Whether the lower mode's level 1 holds the hand too high for short pegs: per record the share of grasps at
+    the highest level-1 hand height and the share of lone short pegs taken, with the shortest peg that height can
+    reach (:func:`analysis.upright.shortest_graspable`); None when no record has the per-height counts."""
+    from analysis.upright import shortest_graspable
+    from hsa_full.levels import level_preset
+    recs = [r for r in recs if "one_free_peg" in r and all("level1_z_mm" in g for g in r["foci"].values())]
+    if not recs:
+        return None
+    floor = shortest_graspable(level_preset(recs[0].get("levels", "large")))
+    top = max(floor)
+    cut = max(b for b in recs[0]["one_free_peg"]["bins_mm"] if b <= floor[top])
+    rows = []
+    for r in recs:
+        z, share = top_share(r)
+        took, n = short_pegs_taken(r, cut)
+        rows.append({"realization": r["realization"], "lower": r["final"] < lower,
+                     "top_share": share if z == top else 0.0, "short_took": took, "short_grasps": n})
+
+    def mean(key, low):
+        v = [x[key] for x in rows if x["lower"] == low and np.isfinite(x[key])]
+        return float(np.mean(v)) if v else float("nan")
+
+    low = [x["realization"] for x in rows if x["lower"]]
+    text = (f"Level 1 holds the hand at its highest cell ({top} mm) in {mean('top_share', True):.0%} of the lower "
+            f"mode's grasps (realization{'s' if len(low) > 1 else ''} {', '.join(map(str, low))}) against "
+            f"{mean('top_share', False):.0%} of the upper mode's; from there the finer levels cannot bring the hand "
+            f"low enough to take a peg shorter than {floor[top]:.1f} mm (`shortest_graspable`), and a lone free peg "
+            f"under {cut} mm is taken in {mean('short_took', True):.0%} of the lower mode's grasps against "
+            f"{mean('short_took', False):.0%} of the upper mode's.") if low else ""
+    return {"highest_level1_mm": top, "shortest_graspable_mm": floor, "short_below_mm": cut, "rows": rows,
+            "text": text}
 
 
 def make(path: Path, out: Path, lower: float = LOWER) -> dict:
@@ -155,6 +213,19 @@ def make(path: Path, out: Path, lower: float = LOWER) -> dict:
            "cell chosen at each level (1 first) to the nearest peg not on a disk:", ""]
     md += [f"- r{r['realization']}: " + "; ".join(f"{k} ({g['grasps']}): " + "/".join(f"{1000 * m:.0f}" for m in g["median_m"])
                                                   for k, g in r.get("foci", {}).items()) for r in recs] + [""]
+    heights = result["heights"]
+    if heights:
+        with_h = [r for r in recs if "one_free_peg" in r]
+        bins = with_h[0]["one_free_peg"]["bins_mm"]
+        rows = [{"realization": r["realization"],
+                 f"level-1 hand at {heights['highest_level1_mm']} mm (share of grasps)": f"{x['top_share']:.2f}",
+                 **{f"{lo}-{hi} mm": "-" if not n else f"{t:.2f} ({n})"
+                    for lo, hi, n, t in zip(bins[:-1], bins[1:], r["one_free_peg"]["grasps"], r["one_free_peg"]["took"])}}
+                for r, x in zip(with_h, heights["rows"])]
+        floor = ", ".join(f"{z} mm: {v:.1f} mm" for z, v in heights["shortest_graspable_mm"].items())
+        md += ["Grasps with one peg off the disks (its second grasp, or a retry), by that peg's height: the share that "
+               "took it (grasps); and how often level 1 chose its highest hand height. The shortest peg a grasp can "
+               f"take from each level-1 hand height: {floor}.", "", markdown_table(rows, list(rows[0])), ""]
     result["files"] = files + ["upright_large_stages.md", "upright_large_stages.json"]
     return publish(out, "upright_large_stages", md, result)
 
@@ -163,7 +234,9 @@ def _figure(recs: list[dict], out: Path, lower: float) -> list[str]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 3.4))
+    with_h = [r for r in recs if "one_free_peg" in r]
+    fig, axes = plt.subplots(1, 2 if with_h else 1, figsize=(11.0 if with_h else 6.4, 3.6), squeeze=False)
+    ax = axes[0, 0]
     x = np.arange(len(recs))
     bars = [(what, [misses_by_peg(r)[what] for r in recs], c)
             for what, c in zip(misses_by_peg(recs[0]), ("tab:orange", "tab:red"))]
@@ -177,10 +250,30 @@ def _figure(recs: list[dict], out: Path, lower: float) -> list[str]:
     ax.set(ylabel="stages per greedy episode", xlabel="realization, final training return",
            title="standard HSA, z-d large: the stages that earn nothing or cost")
     ax.legend(fontsize=8)
+    if with_h:
+        _heights_panel(axes[0, 1], with_h, lower)
     fig.tight_layout()
     files = save(fig, out, "upright_large_stages")
     plt.close(fig)
     return files
+
+
+def _heights_panel(ax, recs: list[dict], lower: float) -> None:
+    """Share of lone free pegs taken per height bin, one line per realization, beside the shortest reachable peg."""
+    h = height_summary(recs, lower)
+    for r in recs:
+        b = np.array(r["one_free_peg"]["bins_mm"], float)
+        low = r["final"] < lower
+        ax.plot((b[:-1] + b[1:]) / 2, r["one_free_peg"]["took"], marker="o", ms=3, lw=1.5 if low else 1,
+                color="tab:red" if low else "tab:blue", alpha=1 if low else 0.6,
+                label=f"r{r['realization']} ({'lower' if low else 'upper'})")
+    if h:
+        top = h["highest_level1_mm"]
+        ax.axvline(h["shortest_graspable_mm"][top], color="k", ls="--", lw=1,
+                   label=f"shortest peg reachable from\nlevel-1 hand height {top} mm")
+    ax.set(xlabel="height of the one free peg (mm)", ylabel="share of grasps that took it", ylim=(-0.03, 1.05),
+           title="grasps with one free peg, by its height")
+    ax.legend(fontsize=7, loc="lower right")
 
 
 def main(argv: list[str] | None = None) -> int:

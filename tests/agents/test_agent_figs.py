@@ -1,6 +1,7 @@
 """The upright figure scripts regenerate their figures and table from saved runs only."""
 import json
 
+import numpy as np
 import pytest
 import torch
 
@@ -207,6 +208,14 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
     for placed, share in recs[1]["misses_by_placed"].items():
         assert recs[1]["foci"][f"{placed} placed, reward 0"]["grasps"] == round(share * e["scenes"])
     assert all(len(g["median_m"]) == 3 for g in recs[1]["foci"].values())
+    # every grasp is counted at one level-1 height; the grasps with one free peg include all those made with one
+    # peg placed (two pegs per scene), and the ones that took it include those rewarded
+    foci, lone = recs[1]["foci"], recs[1]["one_free_peg"]
+    assert all(sum(g["level1_z_mm"].values()) == g["grasps"] for g in foci.values())
+    one = {k: g["grasps"] for k, g in foci.items() if k.startswith("1 placed")}
+    assert sum(lone["grasps"]) >= sum(one.values())
+    took = sum(n * t for n, t in zip(lone["grasps"], lone["took"]) if n)
+    assert took == pytest.approx(round(took)) and took >= one.get("1 placed, reward 1", 0)
     # evaluating one realization again replaces its record, the other stays
     assert st.main(["evaluate", str(runs / "standard-large-tiny" / "r0000"), "--scenes", "16", "--out", str(rec)]) == 0
     assert [(r["realization"], r["scenes"]) for r in st.read_eval(rec)] == [(0, 16), (1, 8)]
@@ -220,6 +229,46 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
     assert "record 0 lacks" in capsys.readouterr().err
     assert st.main(["evaluate", str(tmp_path / "none"), "--out", str(rec)]) == 2
     assert "neither a realization folder" in capsys.readouterr().err
+
+
+def test_shortest_graspable_peg_is_the_lowest_reachable_hand_less_the_closing_region():
+    import itertools
+    from analysis.upright import shortest_graspable
+    from hsa_full.levels import level_preset
+    for name in ("large", "ideal", "L123"):
+        lv = level_preset(name)
+        finer = [np.unique(lv.offsets(k)[:, 2]) for k in range(1, lv.L)]
+        lowest = min(sum(c) for c in itertools.product(*finer))   # every combination of the finer levels' cells
+        got = shortest_graspable(lv, closing_dz=0.0375)
+        assert list(got) == sorted(got) and len(got) == 4
+        for z1 in np.unique(lv.centre[2] + lv.offsets(0)[:, 2]):
+            assert got[int(round(1000 * z1))] == pytest.approx(max(0.0, 1000 * (z1 + lowest - 0.0375)), abs=0.05)
+    assert shortest_graspable(level_preset("large"), closing_dz=1.0) == {17: 0.0, 52: 0.0, 86: 0.0, 120: 0.0}
+
+
+def test_height_summary_compares_the_modes_lone_short_pegs(tmp_path):
+    from paper_figs import upright_large_stages as st
+    bins = [30, 35, 40, 45, 50, 60, 70, 80, 100]
+
+    def rec(k, final, top_grasps, took):
+        return {"realization": k, "final": final, "levels": "large", "greedy_return_mean": final, "misses_by_placed": {},
+                "stages": {"episodes": 10, "grasp 0": 0.1, "grasp -1": 0.0, "place 0": 0.0},
+                "foci": {"0 placed, reward 1": {"grasps": 10, "median_m": [0.03] * 3,
+                                                "level1_z_mm": {"86": 10 - top_grasps, "120": top_grasps}}},
+                "one_free_peg": {"bins_mm": bins, "grasps": [4, 0] + [5] * 6, "took": [took, float("nan")] + [1.0] * 6}}
+    h = st.height_summary([rec(0, 3.9, 0, 1.0), rec(1, 3.4, 8, 0.25), rec(2, 3.3, 10, 0.0)])
+    assert h["highest_level1_mm"] == 120 and h["short_below_mm"] == 40 and h["shortest_graspable_mm"][120] == 40.6
+    assert [(r["top_share"], r["short_took"], r["short_grasps"]) for r in h["rows"]] == [(0.0, 1.0, 4), (0.8, 0.25, 4), (1.0, 0.0, 4)]
+    assert "in 90% of the lower mode's grasps (realizations 1, 2) against 0% of the upper mode's" in h["text"]
+    assert "under 40 mm is taken in 12% of the lower mode's grasps against 100%" in h["text"]
+    path = tmp_path / "recs.json"
+    path.write_text(json.dumps({"records": [rec(0, 3.9, 0, 1.0), rec(1, 3.4, 8, 0.25)]}))
+    st.make(path, tmp_path, lower=3.6)
+    md = (tmp_path / "upright_large_stages.md").read_text()
+    assert "| 1 | 0.80 | 0.25 (4) | - | 1.00 (5) |" in md and "120 mm: 40.6 mm" in md
+    old = rec(0, 3.9, 0, 1.0)
+    del old["one_free_peg"]
+    assert st.height_summary([old]) is None
 
 
 def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
