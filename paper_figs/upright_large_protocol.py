@@ -13,7 +13,9 @@ one protocol field (e.g. ``max_experiences=5000``: epsilon decays twice as fast)
 Each subfolder of TRIALS is one trial: a results folder holding ``standard-ideal-<preset>`` and
 ``standard-large-<preset>`` run with the same protocol (they may differ only in ``levels``).  Per realization the
 table gives the mean greedy return (episodes ``greedy_from`` to the end), the mean return under epsilon over the
-``--window`` episodes before it, and whether the greedy return is below ``--threshold`` (a *stall*).  The kept
+``--window`` episodes before it, whether the greedy return is below ``--threshold`` (a *stall*), and the greedy
+grasps per episode that took nothing with one peg already placed (the lower mode's mark:
+:mod:`paper_figs.upright_large_stages`; ``-`` for runs recorded without per-stage rewards).  The kept
 30,000-episode runs (RUNS: ``standard-L123-<preset>`` for ideal, whose levels are the same, and
 ``standard-large-<preset>`` pooled over every RUNS folder) give the same under-epsilon window for reference.
 
@@ -38,6 +40,7 @@ from analysis.results import markdown_table
 from . import exit_code
 from ._tabular import save
 from ._upright import change, change_label, publish, run_config
+from .upright_large_sessions import second_grasp_misses
 
 LEVELS = ("ideal", "large")
 KEPT = {"ideal": "L123", "large": "large"}
@@ -47,11 +50,13 @@ WINDOW = 1000
 COLOURS = {"ideal": "tab:blue", "large": "tab:orange"}
 
 
-def _returns(folder: Path, variant: str) -> tuple[dict[int, np.ndarray], dict]:
-    """Return per episode of each finished realization of ``variant`` in ``folder``, and its protocol."""
+def _returns(folder: Path, variant: str) -> tuple[dict[int, np.ndarray], dict, dict[int, Path]]:
+    """Return per episode of each finished realization of ``variant`` in ``folder``, its protocol, and the
+    realization folders by realization."""
     done = finished_realizations(folder, variant)
     wide = load_episodes(folder, variant, column="return")
-    return {int(r): wide[r].to_numpy(np.float64) for r in wide.columns}, run_config(done[0])
+    return ({int(r): wide[r].to_numpy(np.float64) for r in wide.columns}, run_config(done[0]),
+            {int(d.name[1:]): d for d in done})
 
 
 def trial(folder: Path, preset: str = "cpu", window: int = WINDOW, threshold: float = THRESHOLD) -> dict:
@@ -61,13 +66,14 @@ def trial(folder: Path, preset: str = "cpu", window: int = WINDOW, threshold: fl
         variant = f"standard-{lv}-{preset}"
         if not (Path(folder) / variant).is_dir():
             raise FileNotFoundError(f"trial {folder} has no {variant}/ (run it with hsa train upright --levels {lv})")
-        returns, cfgs[lv] = _returns(folder, variant)
+        returns, cfgs[lv], dirs = _returns(folder, variant)
         g = int(cfgs[lv]["greedy_from"])
         if not window <= g < int(cfgs[lv]["n_episodes"]):
             raise ValueError(f"{Path(folder) / variant} has greedy_from {g:,} and {cfgs[lv]['n_episodes']:,} episodes; "
                              f"a trial needs a greedy phase and {window:,} episodes under epsilon before it")
         got[lv] = {r: {"greedy": float(x[g:].mean()), "epsilon": float(x[g - window:g].mean()),
-                       "stalled": bool(x[g:].mean() < threshold), "returns": x} for r, x in returns.items()}
+                       "stalled": bool(x[g:].mean() < threshold), "returns": x,
+                       "second_misses": second_grasp_misses(dirs[r], g)} for r, x in returns.items()}
     other = change(cfgs["large"], cfgs["ideal"])
     other.pop("levels", None)
     if other:
@@ -85,7 +91,7 @@ def kept(folders: list[Path], lo: int, hi: int, preset: str = "cpu") -> dict:
         for folder in folders:
             if not (Path(folder) / variant).is_dir():
                 continue
-            returns, cfg = _returns(folder, variant)
+            returns, cfg, _ = _returns(folder, variant)
             for r, x in returns.items():
                 if r in got:
                     raise ValueError(f"realization {r} of {variant} is in two of {', '.join(map(str, folders))}")
@@ -135,12 +141,16 @@ def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: 
             stalls = sorted(r for r, v in reals.items() if v["stalled"])
             rec["levels"][lv] = {"realizations": sorted(reals), "greedy": greedy, "greedy_std": spread,
                                  "epsilon": eps, "stalled": stalls,
-                                 "per_realization": {str(r): {k: v[k] for k in ("greedy", "epsilon")} for r, v in reals.items()},
+                                 "per_realization": {str(r): {k: v[k] for k in ("greedy", "epsilon", "second_misses")}
+                                                     for r, v in reals.items()},
                                  "kept_epsilon": keps, "kept_epsilon_std": kspread, "kept_realizations": sorted(ref[lv])}
             rows.append({"trial": t["name"], "levels": lv, "realizations": len(reals),
                          "greedy, per realization": " ".join(f"{reals[r]['greedy']:.2f}" for r in sorted(reals)),
                          "greedy": f"{greedy:.3f} +- {spread:.3f}", f"stalled (< {threshold:g})": f"{len(stalls)} of {len(reals)}",
                          f"under epsilon, {g - window:,}-{g - 1:,}": f"{eps:.3f}",
+                         "second grasps missed per greedy episode, per realization": " ".join(
+                             "-" if reals[r]["second_misses"] is None else f"{reals[r]['second_misses']:.3f}"
+                             for r in sorted(reals)),
                          "kept runs there": f"{keps:.3f} +- {kspread:.3f} ({len(ref[lv])})"})
         i, la = rec["levels"]["ideal"], rec["levels"]["large"]
         gap = la["greedy"] - i["greedy"]

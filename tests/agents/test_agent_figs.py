@@ -299,6 +299,7 @@ def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_p
 def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tmp_path, capsys):
     import pandas as pd
     from paper_figs import upright_large_protocol as lp
+    from paper_figs.upright_large_sessions import second_grasp_misses
     short = dict(n_episodes=12, greedy_from=8, train_every=8, steps_per_round=3)
     trials = tmp_path / "trials"
     for levels in ("ideal", "large"):
@@ -313,8 +314,10 @@ def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tm
         assert got["realizations"] == [0, 1] and got["stalled"] == [0, 1]      # all below a line of 10
         for i in (0, 1):
             x = ret(trials / "steps3", f"standard-{lv}-tiny", i)
+            missed = second_grasp_misses(trials / "steps3" / f"standard-{lv}-tiny" / f"r{i:04d}", 8)
+            assert missed is not None and 0 <= missed <= 3
             assert got["per_realization"][str(i)] == {"greedy": pytest.approx(x[8:].mean()),
-                                                      "epsilon": pytest.approx(x[4:8].mean())}
+                                                      "epsilon": pytest.approx(x[4:8].mean()), "second_misses": missed}
         k = [ret(runs, f"standard-{kept}-tiny", i)[4:8].mean() for i in (0, 1)]
         assert got["kept_epsilon"] == pytest.approx(sum(k) / 2) and got["kept_realizations"] == [0, 1]
     i, la = t["levels"]["ideal"], t["levels"]["large"]
