@@ -402,8 +402,8 @@ def _add_run_options(u) -> None:
     u.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786")
     u.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda (default auto)")
     u.add_argument("--threads", type=int, default=1, help="threads per realization: a training round fits this many networks at once, one "
-                   "thread each, with the same numbers for every count; 0 = one network at a time on torch's "
-                   "default threads (default 1)")
+                   "thread each, with the same numbers for every count (so --resume may change it); 0 = one network at "
+                   "a time on torch's default threads, other numbers (default 1)")
     u.add_argument("--dry-run", action="store_true", help="check the config and print it; train nothing")
     u.add_argument("--json", action="store_true", help="machine-readable output")
 # ------------------------------------------------------------------------ end of hsa_full.agents section

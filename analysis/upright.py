@@ -114,10 +114,15 @@ def _task_record(cfg, device: str, threads: int, seed) -> dict:
 
 
 def _same_task(d: Path, task: dict, config_type) -> None:
-    """Refuse (``ValueError``) a folder whose ``task.json`` records another task than ``task``; say which fields differ."""
+    """Refuse (``ValueError``) a folder whose ``task.json`` records another task than ``task``; say which fields differ.
+
+    A thread count of 1 or more resumes on any other count of 1 or more (they give the same numbers), not on 0
+    (torch's own threading), nor 0 on them."""
     from .runner import describe_diff
     old = read_json(d / "task.json", ("config",), recover=f"delete {d} to restart that realization")
     old = {k: old.get(k) for k in task}
+    if old.get("threads") and task.get("threads"):   # N >= 1: N networks fitted at once, the same numbers for every N
+        old["threads"] = task["threads"]
     try:   # a config written before a field was added reads with that field's default
         old["config"] = config_type.from_dict(old["config"]).to_dict()
     except (TypeError, ValueError, AttributeError):

@@ -303,6 +303,27 @@ def test_networks_fitted_on_threads_give_the_same_numbers(tmp_path):
     assert np.count_nonzero(pd.read_parquet(tmp_path / "one" / "rounds.parquet").filter(like="batches_").to_numpy()) > 2
 
 
+def test_a_run_resumes_on_another_thread_count_with_the_same_numbers(tmp_path):
+    """A run started on one thread resumes on two (a machine with more cores) and ends where a run on one does;
+    torch's own threading (0) gives other numbers, so it is refused."""
+    cfg = dataclasses.replace(TINY, checkpoint_every=1)
+    from analysis.upright import check_folder
+    d = tmp_path / "moved" / "r0000"
+    train_realization(cfg, [4, 2], d, threads=1, max_rounds=1)
+    with pytest.raises(ValueError, match=r"different threads \(1, not 0\)"):
+        train_realization(cfg, [4, 2], d, threads=0)
+    # the runner's check before anything is written (hsa train ... --resume --threads 2) agrees
+    check_folder({"train": cfg.to_dict(), "threads": 2}, [4, 2], d)
+    with pytest.raises(ValueError, match=r"different threads \(1, not 0\)"):
+        check_folder({"train": cfg.to_dict(), "threads": 0}, [4, 2], d)
+    resumed = train_realization(cfg, [4, 2], d, threads=2)
+    clean = train_realization(cfg, [4, 2], tmp_path / "clean", threads=1)
+    assert resumed["complete"] and resumed["fit_threads"] == 2
+    _same_tables(d, tmp_path / "clean")
+    wa, wb = np.load(d / "weights.npz"), np.load(tmp_path / "clean" / "weights.npz")
+    assert all(np.array_equal(wa[k], wb[k]) for k in wa.files)
+
+
 def test_realizations_on_other_thread_counts_pool_as_one_protocol(tmp_path):
     """The thread count is a speed setting: a folder may hold realizations run on 1 and on 2 threads, and the
     readers pool them; torch's own threading (0) and every other field still keep a folder to one protocol."""
