@@ -342,6 +342,11 @@ def _greedy_batches(tr, scenes: int):
                 r.prune()
 
 
+HEIGHT_BINS_MM = (30, 35, 40, 45, 50, 60, 70, 80, 100)
+"""Bins of peg height (mm) for :func:`grasp_foci`'s ``one_free_peg`` (the default world draws 30-100 mm; the
+end bins take any shorter or taller peg)."""
+
+
 def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
     """Where each level's attention went in a realization's greedy grasps, upright pegs on disks.
 
@@ -414,8 +419,8 @@ def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
 
 
 def shortest_graspable(levels, closing_dz: float | None = None) -> dict[int, float]:
-    """Per level-1 hand height (mm), the shortest upright peg (top height above the table, mm) that a grasp
-    can still take after choosing that level-1 cell.
+    """Per level-1 hand height (mm), the shortest upright peg (its top's height, mm, on a table at z = 0 as in
+    the default world) that a grasp can still take after choosing that level-1 cell.
 
     The finer levels move the hand down by at most the sum of their lowest cell offsets, and a grasp takes a peg
     whose top lies within ``closing_dz`` (default: the gripper's closing region, 37.5 mm) below the hand centre,
@@ -431,10 +436,6 @@ def shortest_graspable(levels, closing_dz: float | None = None) -> dict[int, flo
     below = sum(float(levels.offsets(lv)[:, 2].min()) for lv in range(1, levels.L))
     z1 = levels.centre[2] + np.unique(levels.offsets(0)[:, 2])
     return {int(round(1000 * z)): round(max(0.0, 1000 * float(z + below + dz)), 1) for z in z1}
-
-
-HEIGHT_BINS_MM = (30, 35, 40, 45, 50, 60, 70, 80, 100)
-"""Bins of peg height (mm) for :func:`grasp_foci`'s ``one_free_peg`` (the default world draws 30-100 mm)."""
 
 
 def evaluate(folder, scenes: int = 200, seed: int = 0, world_settings=None) -> dict:
