@@ -20,7 +20,8 @@ grasps per episode that took nothing with one peg already placed (the lower mode
 ``standard-large-<preset>`` pooled over every RUNS folder) give the same under-epsilon window for reference.
 
 A trial *singles out* ``large`` when, under it, ``large`` stalls in more realizations than ``ideal`` or its mean
-greedy return falls below ideal's by more than twice the larger seed spread (std across realizations) of the two.
+greedy return falls below ideal's by more than twice the larger seed spread (std across realizations) of the two;
+the second test needs two realizations of each (with one, a spread is unknown and only stalls count).
 
 Run: ``python -m paper_figs.upright_large_protocol TRIALS RUNS [RUNS ...] [--out DIR]``, e.g.
 ``paper_figs/data/upright_protocol paper_figs/data/upright paper_figs/data/upright_large``.  Writes
@@ -115,6 +116,24 @@ def _stats(v: list[float]) -> tuple[float, float]:
     return float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
 
 
+def singles_out(ideal: dict, large: dict) -> bool:
+    """Whether ``large`` stalls in more realizations than ``ideal``, or (with two or more realizations of each, so
+    that a seed spread is known) its mean greedy return lies below ideal's by more than twice the larger spread.
+
+    >>> def arm(g, std, n, stalled=()):
+    ...     return {"greedy": g, "greedy_std": std, "realizations": list(range(n)), "stalled": list(stalled)}
+    >>> singles_out(arm(3.9, 0.02, 3), arm(3.7, 0.05, 3)), singles_out(arm(3.9, 0.0, 1), arm(3.7, 0.0, 1))
+    (True, False)
+    >>> singles_out(arm(3.9, 0.0, 1), arm(3.3, 0.0, 1, stalled=[0]))
+    True
+    """
+    if len(large["stalled"]) > len(ideal["stalled"]):
+        return True
+    if min(len(large["realizations"]), len(ideal["realizations"])) < 2:
+        return False
+    return bool(large["greedy"] - ideal["greedy"] < -2 * max(large["greedy_std"], ideal["greedy_std"]))
+
+
 def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: int = WINDOW,
             threshold: float = THRESHOLD) -> tuple[list[dict], dict]:
     """``(trials, result)``: every trial under ``trials_folder`` (:func:`trial`; a subfolder without both finished
@@ -155,14 +174,15 @@ def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: 
         i, la = rec["levels"]["ideal"], rec["levels"]["large"]
         gap = la["greedy"] - i["greedy"]
         kept_gap = la["kept_epsilon"] - i["kept_epsilon"]
-        more_stalls = len(la["stalled"]) > len(i["stalled"])
-        lower = gap < -2 * max(la["greedy_std"], i["greedy_std"])
-        rec.update(gap=gap, kept_gap=kept_gap, singles_out=bool(more_stalls or lower))
+        spread_known = min(len(la["realizations"]), len(i["realizations"])) > 1
+        rec.update(gap=gap, kept_gap=kept_gap, singles_out=singles_out(i, la), spread_known=spread_known)
         lines.append(f"{t['name']} ({change_label(diff)}): greedy ideal {i['greedy']:.3f} +- {i['greedy_std']:.3f} "
                      f"({len(i['stalled'])} of {len(i['realizations'])} stalled), large {la['greedy']:.3f} +- "
                      f"{la['greedy_std']:.3f} ({len(la['stalled'])} of {len(la['realizations'])} stalled); large - ideal "
                      f"{gap:+.3f}, against {kept_gap:+.3f} under the kept protocol (episodes {g - window:,}-{g - 1:,}, "
-                     f"under epsilon). " + ("It singles out large." if rec["singles_out"] else "It does not single out large."))
+                     f"under epsilon). " + ("It singles out large." if rec["singles_out"] else "It does not single out large.")
+                     + ("" if spread_known else " (One realization of ideal or large: its gap is not weighed against "
+                                                "a seed spread, only stalls are counted.)"))
         out.append(rec)
     return found, {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines)}
 

@@ -323,6 +323,13 @@ def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tm
     i, la = t["levels"]["ideal"], t["levels"]["large"]
     assert t["gap"] == pytest.approx(la["greedy"] - i["greedy"])
     assert t["singles_out"] == (t["gap"] < -2 * max(la["greedy_std"], i["greedy_std"]))   # equal stalls
+    # with one realization of an arm the spread is unknown: a gap alone singles out nothing
+    one = tmp_path / "one"
+    for levels in ("ideal", "large"):
+        run_tasks(tasks(preset("tiny", levels=levels, **short), "tiny", range(1)), one / "steps3", progress=False)
+    (t1,) = lp.compare(one, [runs], preset="tiny", window=4, threshold=-1.0)[1]["trials"]
+    assert not t1["spread_known"] and t1["singles_out"] == lp.singles_out(t1["levels"]["ideal"], t1["levels"]["large"])
+    assert "only stalls are counted" in lp.compare(one, [runs], preset="tiny", window=4, threshold=-1.0)[1]["verdict"]
     assert "steps3 (steps_per_round 2 -> 3)" in r["verdict"]
     for f in ("upright_large_protocol.png", "upright_large_protocol.md", "upright_large_protocol.json"):
         assert (tmp_path / f).stat().st_size > 200
