@@ -655,6 +655,8 @@ def _up_cmd(ctx: Context, script: str) -> str:
     return f"python -m paper_figs.{script} {ctx.rel(ctx.runs('upright'))}"
 
 
+PROTOCOL_FOLDER = "upright_protocol"
+"""The data folder of the z-d large protocol trials (``paper_figs.upright_large_protocol``), one subfolder per trial."""
 STAGES_FILE = "greedy_stages.json"
 """Where a sessions folder keeps its greedy stage-by-stage records (``paper_figs.upright_large_stages evaluate``)."""
 
@@ -707,6 +709,17 @@ def _more_sessions(ctx: Context, variant: str, sessions: str) -> dict:
         got = ctx.memo(("large_stages", str(stages)), lambda: stage_summary(stages))
         out["note"] += f" Stage by stage ({ctx.rel(stages)}, upright_large_stages): {got['verdict']}"
         out["command"] += f"; python -m paper_figs.upright_large_stages table {ctx.rel(stages)}"
+    trials = ctx.runs(PROTOCOL_FOLDER)
+    if trials.is_dir():   # short trials of ideal and large under one changed protocol field
+        from paper_figs.upright_large_protocol import compare
+        from paper_figs.upright_large_stages import LOWER
+        try:
+            got = ctx.memo(("large_protocol", str(trials)), lambda: compare(trials, folders, preset, threshold=LOWER)[1])
+        except FileNotFoundError:
+            return out
+        out["note"] += f" Protocol trials ({ctx.rel(trials)}/, upright_large_protocol, stall line {LOWER:g}): {got['verdict']}"
+        out["command"] += (f"; python -m paper_figs.upright_large_protocol {ctx.rel(trials)} "
+                           f"{' '.join(ctx.rel(f) for f in folders)} --threshold {LOWER:g}")
     return out
 
 

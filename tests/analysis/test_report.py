@@ -276,6 +276,9 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp
         if (R.DATA / "upright_large" / R.STAGES_FILE).exists():   # the greedy stage-by-stage records join the note
             assert "Stage by stage" in row["reason"] and "grasps take nothing" in row["reason"]
             assert "upright_large_stages table" in row["command"]
+        if (R.DATA / R.PROTOCOL_FOLDER).is_dir():   # and the protocol trials' verdict, with its stall line
+            assert "Protocol trials (paper_figs/data/upright_protocol/" in row["reason"] and "single out large" in row["reason"]
+            assert "upright_large_protocol paper_figs/data/upright_protocol" in row["command"]
     data, large = tmp_path / "data", "standard-large-cpu"   # kept realization 2 moved to the second folder
     shutil.copytree(R.DATA / "upright" / large, data / "upright" / large)
     shutil.copytree(R.DATA / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
@@ -286,3 +289,4 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp
         in other["reason"]
     assert any("upright_large/standard-large-cpu/r0002/" in e for e in other["evidence"])
     assert "Stage by stage" not in other["reason"]   # no stage records in that folder
+    assert "Protocol trials" not in other["reason"]   # nor trials
