@@ -290,10 +290,10 @@ CASES = [
     ("up-below-file", UP + ["--out", "FILE/sub"], "which is a file", "file"),
     # ---------------------------------------------------------------- train upright, half-done and finished runs
     ("up-part-exists", UP + ["--out", "runs"], "exists already; pass --resume", "up_part"),
-    ("up-part-threads", UP + ["--resume", "--threads", "2", "--out", "runs"], "different threads (1, not 2)", "up_part"),
+    ("up-part-threads", UP + ["--resume", "--threads", "0", "--out", "runs"], "different threads (1, not 0)", "up_part"),
     ("up-part-set", UP + ["--resume", "--set", "lr=0.001", "--out", "runs"], "different config.lr (0.0001, not 0.001)",
      "up_part"),
-    ("up-part-dry", UP + ["--resume", "--threads", "2", "--dry-run", "--out", "runs"], "different threads", "up_part"),
+    ("up-part-dry", UP + ["--resume", "--threads", "0", "--dry-run", "--out", "runs"], "different threads", "up_part"),
     ("up-part-checkpoint", UP + ["--resume", "--out", "runs"],
      f"{UD}/checkpoint.npz is damaged (File is not a zip file); delete it to restart realization r0000", "up_part",
      _truncate(f"{UD}/checkpoint.npz", 100)),
