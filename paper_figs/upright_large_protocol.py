@@ -116,6 +116,11 @@ def _stats(v: list[float]) -> tuple[float, float]:
     return float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
 
 
+def spread_known(ideal: dict, large: dict) -> bool:
+    """Whether both arms have two or more realizations, so that a seed spread can weigh their gap."""
+    return min(len(large["realizations"]), len(ideal["realizations"])) > 1
+
+
 def singles_out(ideal: dict, large: dict) -> bool:
     """Whether ``large`` stalls in more realizations than ``ideal``, or (with two or more realizations of each, so
     that a seed spread is known) its mean greedy return lies below ideal's by more than twice the larger spread.
@@ -129,7 +134,7 @@ def singles_out(ideal: dict, large: dict) -> bool:
     """
     if len(large["stalled"]) > len(ideal["stalled"]):
         return True
-    if min(len(large["realizations"]), len(ideal["realizations"])) < 2:
+    if not spread_known(ideal, large):
         return False
     return bool(large["greedy"] - ideal["greedy"] < -2 * max(large["greedy_std"], ideal["greedy_std"]))
 
@@ -174,14 +179,13 @@ def compare(trials_folder: Path, runs: list[Path], preset: str = "cpu", window: 
         i, la = rec["levels"]["ideal"], rec["levels"]["large"]
         gap = la["greedy"] - i["greedy"]
         kept_gap = la["kept_epsilon"] - i["kept_epsilon"]
-        spread_known = min(len(la["realizations"]), len(i["realizations"])) > 1
-        rec.update(gap=gap, kept_gap=kept_gap, singles_out=singles_out(i, la), spread_known=spread_known)
+        rec.update(gap=gap, kept_gap=kept_gap, singles_out=singles_out(i, la), spread_known=spread_known(i, la))
         lines.append(f"{t['name']} ({change_label(diff)}): greedy ideal {i['greedy']:.3f} +- {i['greedy_std']:.3f} "
                      f"({len(i['stalled'])} of {len(i['realizations'])} stalled), large {la['greedy']:.3f} +- "
                      f"{la['greedy_std']:.3f} ({len(la['stalled'])} of {len(la['realizations'])} stalled); large - ideal "
                      f"{gap:+.3f}, against {kept_gap:+.3f} under the kept protocol (episodes {g - window:,}-{g - 1:,}, "
                      f"under epsilon). " + ("It singles out large." if rec["singles_out"] else "It does not single out large.")
-                     + ("" if spread_known else " (One realization of ideal or large: its gap is not weighed against "
+                     + ("" if rec["spread_known"] else " (One realization of ideal or large: its gap is not weighed against "
                                                 "a seed spread, only stalls are counted.)"))
         out.append(rec)
     return found, {"threshold": threshold, "window": window, "trials": out, "rows": rows, "verdict": " ".join(lines)}

@@ -175,7 +175,7 @@ def height_summary(recs: list[dict], lower: float = LOWER) -> dict | None:
     for r in recs:
         z, share = top_share(r)
         took, n = short_pegs_taken(r, cut)
-        rows.append({"realization": r["realization"], "lower": r["final"] < lower,
+        rows.append({"realization": r["realization"], "lower": r["final"] < lower, "one_free_peg": r["one_free_peg"],
                      "top_share": share if z == top else 0.0, "short_took": took, "short_grasps": n})
 
     def mean(key, low):
@@ -201,7 +201,7 @@ def make(path: Path, out: Path, lower: float = LOWER) -> dict:
               "greedy scenes": f"{r['stages']['episodes']:,}", "greedy return": f"{r['greedy_return_mean']:.3f}",
               **{f"{what} (per episode)": f"{r['stages'][k]:.3f}" for k, what in OUTCOMES},
               **{f"{what} (per episode)": f"{v:.3f}" for what, v in misses_by_peg(r).items()}} for r in recs]
-    files = _figure(recs, out, lower)
+    files = _figure(recs, out, lower, result["heights"])
     md = ["# Upright pegs, z-d large: where greedy episodes lose reward, stage by stage", "",
           f"`python -m paper_figs.upright_large_stages table {path}`", "",
           markdown_table(table, list(table[0])), "", text, "",
@@ -215,13 +215,12 @@ def make(path: Path, out: Path, lower: float = LOWER) -> dict:
                                                   for k, g in r.get("foci", {}).items()) for r in recs] + [""]
     heights = result["heights"]
     if heights:
-        with_h = [r for r in recs if "one_free_peg" in r]
-        bins = with_h[0]["one_free_peg"]["bins_mm"]
-        rows = [{"realization": r["realization"],
+        bins = heights["rows"][0]["one_free_peg"]["bins_mm"]
+        rows = [{"realization": x["realization"],
                  f"level-1 hand at {heights['highest_level1_mm']} mm (share of grasps)": f"{x['top_share']:.2f}",
                  **{f"{lo}-{hi} mm": "-" if not n else f"{t:.2f} ({n})"
-                    for lo, hi, n, t in zip(bins[:-1], bins[1:], r["one_free_peg"]["grasps"], r["one_free_peg"]["took"])}}
-                for r, x in zip(with_h, heights["rows"])]
+                    for lo, hi, n, t in zip(bins[:-1], bins[1:], x["one_free_peg"]["grasps"], x["one_free_peg"]["took"])}}
+                for x in heights["rows"]]
         floor = ", ".join(f"{z} mm: {v:.1f} mm" for z, v in heights["shortest_graspable_mm"].items())
         md += ["Grasps with one peg off the disks (its second grasp, or a retry), by that peg's height: the share that "
                "took it (grasps); and how often level 1 chose its highest hand height. The shortest peg a grasp can "
@@ -230,12 +229,11 @@ def make(path: Path, out: Path, lower: float = LOWER) -> dict:
     return publish(out, "upright_large_stages", md, result)
 
 
-def _figure(recs: list[dict], out: Path, lower: float) -> list[str]:
+def _figure(recs: list[dict], out: Path, lower: float, heights: dict | None) -> list[str]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    with_h = [r for r in recs if "one_free_peg" in r]
-    fig, axes = plt.subplots(1, 2 if with_h else 1, figsize=(11.0 if with_h else 6.4, 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, 2 if heights else 1, figsize=(11.0 if heights else 6.4, 3.6), squeeze=False)
     ax = axes[0, 0]
     x = np.arange(len(recs))
     bars = [(what, [misses_by_peg(r)[what] for r in recs], c)
@@ -250,27 +248,26 @@ def _figure(recs: list[dict], out: Path, lower: float) -> list[str]:
     ax.set(ylabel="stages per greedy episode", xlabel="realization, final training return",
            title="standard HSA, z-d large: the stages that earn nothing or cost")
     ax.legend(fontsize=8)
-    if with_h:
-        _heights_panel(axes[0, 1], with_h, lower)
+    if heights:
+        _heights_panel(axes[0, 1], heights)
     fig.tight_layout()
     files = save(fig, out, "upright_large_stages")
     plt.close(fig)
     return files
 
 
-def _heights_panel(ax, recs: list[dict], lower: float) -> None:
-    """Share of lone free pegs taken per height bin, one line per realization, beside the shortest reachable peg."""
-    h = height_summary(recs, lower)
-    for r in recs:
-        b = np.array(r["one_free_peg"]["bins_mm"], float)
-        low = r["final"] < lower
-        ax.plot((b[:-1] + b[1:]) / 2, r["one_free_peg"]["took"], marker="o", ms=3, lw=1.5 if low else 1,
+def _heights_panel(ax, heights: dict) -> None:
+    """Share of lone free pegs taken per height bin (:func:`height_summary`), one line per realization, beside the
+    shortest peg reachable from the highest level-1 hand height."""
+    for x in heights["rows"]:
+        b = np.array(x["one_free_peg"]["bins_mm"], float)
+        low = x["lower"]
+        ax.plot((b[:-1] + b[1:]) / 2, x["one_free_peg"]["took"], marker="o", ms=3, lw=1.5 if low else 1,
                 color="tab:red" if low else "tab:blue", alpha=1 if low else 0.6,
-                label=f"r{r['realization']} ({'lower' if low else 'upper'})")
-    if h:
-        top = h["highest_level1_mm"]
-        ax.axvline(h["shortest_graspable_mm"][top], color="k", ls="--", lw=1,
-                   label=f"shortest peg reachable from\nlevel-1 hand height {top} mm")
+                label=f"r{x['realization']} ({'lower' if low else 'upper'})")
+    top = heights["highest_level1_mm"]
+    ax.axvline(heights["shortest_graspable_mm"][top], color="k", ls="--", lw=1,
+               label=f"shortest peg reachable from\nlevel-1 hand height {top} mm")
     ax.set(xlabel="height of the one free peg (mm)", ylabel="share of grasps that took it", ylim=(-0.03, 1.05),
            title="grasps with one free peg, by its height")
     ax.legend(fontsize=7, loc="lower right")
