@@ -324,7 +324,7 @@ def _cmd_train_upright(a) -> None:
         raise ValueError("--out is required: the results folder (new, empty, or one of ours)")
     if a.threads < 0 or a.jobs < 1:
         raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
-    from hsa_theory.limits import require_memory
+    from hsa_theory.memory import require_memory
     device = resolve_device(a.device).type
     # the per-episode records (returns, placed, epsilons, ...) are preallocated for the whole run
     require_memory(cfg.n_episodes * 64.0 * (1 if a.scheduler else min(a.jobs, len(a.realizations))),

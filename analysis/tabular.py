@@ -88,9 +88,9 @@ EPISODE_BYTES = 64
 
 
 def check_memory(cfg: TabularConfig, parallel: int = 1) -> None:
-    """Refuse (:class:`~hsa_theory.limits.TooLarge`, one line) a run whose episode logs, ``parallel``
+    """Refuse (:class:`~hsa_theory.memory.TooLarge`, one line) a run whose episode logs, ``parallel``
     realizations at a time, would not fit the memory budget; before anything is written."""
-    from hsa_theory.limits import require_memory
+    from hsa_theory.memory import require_memory
     require_memory(cfg.episodes * EPISODE_BYTES * max(1, parallel),
                    f"{parallel} realization(s) of {cfg.episodes:,} episodes at a time")
 

@@ -2,8 +2,10 @@
 
 Modules, in the order data flows: ``grid`` (cells, octants, foci), ``world`` (ground and augmented
 MDP kernels), ``sensors`` (observations and encodings), ``envs`` (Gymnasium), ``solve`` (exact
-Q*/V*), ``records`` and ``verify`` (abstraction verdicts), ``counts``, ``learners`` and ``tables``
-(tabular Sarsa, Q-learning, Monte Carlo), ``draw`` (text pictures).
+Q*/V*), ``decisions`` (the decision records of reachable
+augmented states) and ``verify`` (abstraction verdicts), ``counts``, ``learners`` and ``hash_index``
+(tabular Sarsa, Q-learning, Monte Carlo; the state index), ``memory`` (the memory budget), ``draw`` (text
+pictures).
 """
 from ._numba_cache import configure as _configure
 

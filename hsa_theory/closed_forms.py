@@ -35,7 +35,7 @@ from .sensors import SIGMA
 from .solve import type_counts
 
 U, D, PD, E = range(4)
-"""Cell types, the bits of an octant's type set (as in :mod:`hsa_theory.records`)."""
+"""Cell types, the bits of an octant's type set (as in :mod:`hsa_theory.decisions`)."""
 
 
 def j_max(n: int, h: int, t: int) -> int:

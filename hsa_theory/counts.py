@@ -9,7 +9,7 @@
   observations each standard sensor (``full``, ``reduced``, ``faulty``) produces over all
   reachable augmented states, by up to three independent methods: closed forms
   (:mod:`hsa_theory.closed_forms`, any grid, observations where a closed form exists), orbit
-  counting (:func:`reachable_ground_states`, :func:`~hsa_theory.records.symmetry_records`) and
+  counting (:func:`reachable_ground_states`, :func:`~hsa_theory.decisions.symmetry_records`) and
   explicit enumeration (small grids).
 
 >>> from hsa_theory.grid import Grid
@@ -27,7 +27,7 @@ import numpy as np
 from . import closed_forms
 from .grid import Grid
 from .sensors import SIGMA
-from .records import check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
+from .decisions import check_records_memory, exhaustive_cost, exhaustive_records, symmetry_records
 from .solve import foci_per_ground_state, reachable_ground_states  # defined in solve (records needs them); still served from here
 
 

@@ -45,7 +45,7 @@ from numba import njit
 
 from .grid import HAND, Grid
 from .sensors import SENSORS, cell_code, channels, full_masks, octant_code
-from .tables import find, find_or_insert, grow_rows, grown, has_room, new_index
+from .hash_index import find, find_or_insert, grow_rows, grown, has_room, new_index
 from .world import held_peg, hsa_step, move_effect, placed_count, sample_initial
 
 VARIANTS = ("standard", "lookahead", "deictic", "ground")
@@ -167,7 +167,7 @@ class Tables(NamedTuple):
     """Every array a learner keeps, handed to the kernels as one argument (numba types it as a tuple)."""
 
     slots: np.ndarray
-    """The state index's slots (:mod:`hsa_theory.tables`)."""
+    """The state index's slots (:mod:`hsa_theory.hash_index`)."""
     keys: np.ndarray
     """The state index's keys, one row per state."""
     imeta: np.ndarray

@@ -52,7 +52,7 @@ _TYPE_SETS = np.arange(16)
 SIGMA = {name: sum((((_TYPE_SETS & bits) > 0).astype(np.int64) << c) for c, (_, bits) in enumerate(chans))
          for name, chans in SENSOR_TABLE.items()}
 """Each sensor's bits of one octant as a function of the octant's type set ``S`` (bit ``x`` of
-``S``: a cell of type ``x`` lies in the octant), for the exact tools (:mod:`hsa_theory.records`)."""
+``S``: a cell of type ``x`` lies in the octant), for the exact tools (:mod:`hsa_theory.decisions`)."""
 
 
 @njit(cache=True)

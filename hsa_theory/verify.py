@@ -32,7 +32,7 @@ from numba import njit
 
 from .draw import draw_state
 from .grid import HAND, Grid, cell_xyz
-from .records import (SIGMA, CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize,
+from .decisions import (SIGMA, CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize,
                       symmetry_records)
 from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import ENCODINGS, SENSORS

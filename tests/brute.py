@@ -1,6 +1,6 @@
 """An independent, deliberately naive Q*: recursive search over explicit ground states.
 
-It uses nothing of ``hsa_theory.solve`` or ``hsa_theory.records``; only the rules themselves
+It uses nothing of ``hsa_theory.solve`` or ``hsa_theory.decisions``; only the rules themselves
 (``move_effect``).  Exponential in the time left, so for small grids only.
 """
 from __future__ import annotations

@@ -110,7 +110,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_graph_is_read():
     g = import_graph()
     assert "hsa_theory.grid" in g["hsa_theory.solve"]
-    assert {"hsa_theory.solve", "hsa_theory.records"} <= g["hsa_theory.verify"]
+    assert {"hsa_theory.solve", "hsa_theory.decisions"} <= g["hsa_theory.verify"]
     assert "hsa_theory._numba_cache" in g["hsa_theory"]
 
 

@@ -458,7 +458,7 @@ def test_memory_refusals_are_immediate_and_small(tmp_path):
 
 def test_the_records_bound_is_an_upper_bound_and_close():
     from hsa_theory.grid import Grid
-    from hsa_theory.records import reach_times, records_bound, symmetry_records
+    from hsa_theory.decisions import reach_times, records_bound, symmetry_records
     from hsa_theory.solve import reachable_orbits
     for m, n in ((2, 1), (2, 4), (4, 1), (4, 3), (8, 2), (16, 3)):
         g = Grid(m, n)

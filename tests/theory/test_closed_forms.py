@@ -8,9 +8,9 @@ from hypothesis import strategies as st
 
 from hsa_theory.closed_forms import ground_states, j_max, observations
 from hsa_theory.counts import METHODS, check, counts, observation_counts
-from hsa_theory.limits import TooLarge
+from hsa_theory.memory import TooLarge
 from hsa_theory.grid import Grid
-from hsa_theory.records import exhaustive_records, symmetry_records
+from hsa_theory.decisions import exhaustive_records, symmetry_records
 from hsa_theory.solve import reachable_ground_states, reachable_orbits, type_counts
 
 SENSORS = ("full", "reduced", "faulty")

@@ -5,7 +5,7 @@ import pytest
 
 from hsa_theory.counts import counts, reachable_ground_states
 from hsa_theory.grid import Grid
-from hsa_theory.records import exhaustive_records
+from hsa_theory.decisions import exhaustive_records
 
 
 @pytest.mark.parametrize("m,n", [(2, 1), (2, 2), (2, 3), (2, 4), (4, 1), (8, 1)])

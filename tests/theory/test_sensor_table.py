@@ -3,7 +3,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hsa_theory.records import SIGMA as RECORDS_SIGMA
+from hsa_theory.decisions import SIGMA as RECORDS_SIGMA
 from hsa_theory.sensors import _MIX, CHANNELS, FAULTY, FULL, REDUCED, SENSOR_TABLE, SENSORS, SIGMA, _mixed, channels, masks
 
 S = np.arange(16)   # type sets: bit 0 unplaced peg, 1 free disk, 2 placed peg, 3 empty

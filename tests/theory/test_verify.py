@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from brute import brute_q_cells, brute_q_values, random_reachable
 from hsa_theory.grid import Grid
-from hsa_theory.records import exhaustive_records, hall_feasible, realize, symmetry_records
+from hsa_theory.decisions import exhaustive_records, hall_feasible, realize, symmetry_records
 from hsa_theory.sensors import cell_code, faulty_masks, full_masks, reduced_masks
 from hsa_theory.solve import orbit_of, q_values, reachable_orbits, type_counts
 from hsa_theory.verify import ABSTRACTIONS, SIGMA, verify

@@ -3,7 +3,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hsa_theory.tables import find, find_or_insert, grown, has_room, new_index
+from hsa_theory.hash_index import find, find_or_insert, grown, has_room, new_index
 
 
 @given(st.integers(1, 3), st.lists(st.integers(-2**62, 2**62), min_size=1, max_size=300))

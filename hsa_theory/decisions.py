@@ -31,11 +31,11 @@ import numpy as np
 from numba import njit, prange
 
 from .grid import HAND, Grid
-from .limits import memory_budget, require_memory
+from .memory import memory_budget, require_memory
 from .sensors import SIGMA  # each sensor's bits of one octant, by its type set (the sensor table)
 from .solve import (INVALID, binomials, explicit_successors, reachable_ground_states, reachable_orbits, state_q,
                     type_counts, type_q, unrank_set)
-from .tables import EMPTY, find_or_insert, has_room
+from .hash_index import EMPTY, find_or_insert, has_room
 
 _MARK = np.int64(1) << np.int64(62)
 
@@ -83,7 +83,7 @@ def _pack_key(h, j, t, l, low32):
 
 @njit(cache=True, inline="always")
 def _insert(slots, keys, meta, kbuf, k1, k2) -> None:
-    """Add the record ``(k1, k2)`` to a set held in a :mod:`~hsa_theory.tables` index (rows: the records);
+    """Add the record ``(k1, k2)`` to a set held in a :mod:`~hsa_theory.hash_index` index (rows: the records);
     a full index sets ``meta[1]`` and the caller retries with a larger one."""
     if not has_room(slots, keys, meta, 1):
         meta[1] = 1
@@ -430,10 +430,10 @@ def records_bound(grid: Grid, stop: float | None = None) -> tuple[int, bool]:
 
 
 def check_records_memory(grid: Grid, what: str = "enumerating the decision records of") -> int:
-    """Refuse (:class:`~hsa_theory.limits.TooLarge`) before enumerating records that would not fit the
+    """Refuse (:class:`~hsa_theory.memory.TooLarge`) before enumerating records that would not fit the
     memory budget; returns the bound of the records otherwise.  Takes milliseconds at any size.
 
-    >>> from hsa_theory.limits import TooLarge
+    >>> from hsa_theory.memory import TooLarge
     >>> try:
     ...     check_records_memory(Grid(16, 10), "verifying")
     ... except TooLarge as e:
