@@ -83,8 +83,8 @@ def _ns(ns) -> tuple[int, ...]:
 
 def play_topn(agent, world, n: int, rank: str, reach: Reach, scene_rng, reach_rng) -> dict:
     """Greedy top-n episodes in every scene of ``world`` (reset from ``scene_rng``); counts (module doc)."""
-    from hsa_full.bottles import hand
     from hsa_full.bottles.world import PLACE_ROTATIONS
+    from hsa_full.core.rotations import rz
 
     B, T = world.n_scenes, world.world.tmax
     world.reset(scene_rng)
@@ -100,7 +100,7 @@ def play_topn(agent, world, n: int, rank: str, reach: Reach, scene_rng, reach_rn
             c[f"{kind}_stages"] += 1
             chosen = None
             for i, (pos, k, p, _path) in enumerate(agent.top_n(world, b, n, rank)):
-                R = PLACE_ROTATIONS[k] if hold else hand.rz(float(world.angles[k]))
+                R = PLACE_ROTATIONS[k] if hold else rz(float(world.angles[k]))
                 why = reach.check(pos, R, reach_rng)
                 if not why:
                     chosen = i, pos, k, p

@@ -84,7 +84,7 @@ _DESIGN_DEFAULTS = {"workspace": [0.36, 0.36, 0.36], "precision": [0.005625], "s
 
 
 def _cmd_design(a) -> None:
-    from hsa_full.design import design, format_design, paper_examples
+    from hsa_full.core.design import design, format_design, paper_examples
     given = [k for k in _DESIGN_DEFAULTS if getattr(a, k) is not None]
     if a.paper:
         if given:
@@ -221,7 +221,7 @@ def _add_train(sub):
 # ------------------------------------------------------------ continuous world (hsa_full; issue 4)
 def _cmd_render(a) -> None:
     from analysis.results import check_results_dir, prepare_results_dir, write_figure
-    from hsa_full.levels import LEVEL_PRESETS, level_preset
+    from hsa_full.core.levels import LEVEL_PRESETS, level_preset
     if a.preset in LEVEL_PRESETS and LEVEL_PRESETS[a.preset].domain == "sixdof":
         raise ValueError("hsa render has no 6-DoF scene picture yet (python -m paper_figs.sixdof_objects draws its "
                          "scenes); hsa levels --preset sixdof describes the levels")
@@ -230,8 +230,8 @@ def _cmd_render(a) -> None:
         from hsa_full.bottles.config import BottlesConfig as World
         from hsa_full.bottles.draw import levels_figure
     else:
-        from hsa_full.config import WorldConfig as World
-        from hsa_full.draw import levels_figure
+        from hsa_full.upright.config import WorldConfig as World
+        from hsa_full.upright.draw import levels_figure
     world = (World.original() if a.original else World()).with_settings(a.set)
     if a.fields:
         from analysis.options import fields_table
@@ -255,13 +255,13 @@ def _cmd_render(a) -> None:
 
 
 def _cmd_levels(a) -> None:
-    from hsa_full.levels import describe, format_levels, level_preset
+    from hsa_full.core.levels import describe, format_levels, level_preset
     _emit(describe(level_preset(a.preset, **({} if a.image_px is None else {"image_px": a.image_px}))), a.json,
           format_levels)
 
 
 def _add_full_commands(sub) -> None:
-    from hsa_full.levels import presets_help
+    from hsa_full.core.levels import presets_help
     presets = f"HSA level list (default L123): {presets_help()}"
     r = sub.add_parser("render", help="picture of a scene and what each HSA level sees (PNG)")
     r.add_argument("--preset", default="L123", help=presets)
@@ -292,7 +292,7 @@ def _train_config(a):
     import dataclasses
 
     from hsa_full.agents.config import preset
-    from hsa_full.config import apply_settings
+    from hsa_full.core.settings import apply_settings
     # world.FIELD=VALUE addresses the domain's world config (a value may hold commas: ranges lo,hi)
     world = [item.split(".", 1)[1] for item in a.set if item.partition("=")[0].strip().startswith("world.")]
     rest = [item for item in a.set if not item.partition("=")[0].strip().startswith("world.")]
@@ -356,7 +356,7 @@ def _format_train(r: dict) -> str:
 def _add_train_upright(train) -> None:
     from hsa_full.agents.config import VARIANTS, TrainConfig
     from hsa_full.bottles.config import BottlesConfig
-    from hsa_full.levels import presets_help, presets_of
+    from hsa_full.core.levels import presets_help, presets_of
     u = train.add_parser("upright", help="CNN HSA agents on upright pegs on disks (standard, lookahead, deictic)")
     u.add_argument("--preset", default="cpu",
                    help="protocol: paper (published, for a GPU), cpu (budgeted, default) or tiny (tests)")

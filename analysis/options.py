@@ -27,14 +27,14 @@ import re
 import textwrap
 from functools import lru_cache
 
-_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")   # :class:`hsa_full.config.WorldConfig` -> hsa_full.config.WorldConfig
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")   # :class:`hsa_full.upright.config.WorldConfig` -> hsa_full.upright.config.WorldConfig
 
 
 def plain(text: str) -> str:
     """A docstring's reStructuredText made plain for a terminal: ``x`` -> x, :mod:`a.b` -> a.b.
 
-    >>> plain("``standard`` or :class:`~hsa_full.config.WorldConfig`")
-    'standard or hsa_full.config.WorldConfig'
+    >>> plain("``standard`` or :class:`~hsa_full.upright.config.WorldConfig`")
+    'standard or hsa_full.upright.config.WorldConfig'
     """
     return " ".join(_ROLE.sub(r"\1", text).replace("``", "").split())
 
@@ -43,7 +43,7 @@ def plain(text: str) -> str:
 def field_docs(cls) -> dict[str, str]:
     """The string literal written under each field of the dataclass ``cls``, made :func:`plain`.
 
-    >>> from hsa_full.config import WorldConfig
+    >>> from hsa_full.upright.config import WorldConfig
     >>> field_docs(WorldConfig)["n_pegs"]
     'Pegs per scene (original nObjects).'
     """
@@ -122,7 +122,7 @@ def given(args: argparse.Namespace, cls, names=None) -> dict:
 def fields_table(cfg, prefix: str = "") -> str:
     """Every field of the config instance ``cfg``: name, its value here, and its docstring.
 
-    >>> from hsa_full.config import WorldConfig
+    >>> from hsa_full.upright.config import WorldConfig
     >>> print(fields_table(WorldConfig()).splitlines()[0])
     n_pegs = 2: Pegs per scene (original nObjects).
     """

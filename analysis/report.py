@@ -200,7 +200,7 @@ def source(fn: Callable) -> Callable:
 @source
 def design_halving(ctx: Context, max_levels: int = 8) -> Ours:
     """HSA with 2 samples per axis (d halves per level) against a flat grid, for L = 1..max_levels."""
-    from hsa_full.design import design
+    from hsa_full.core.design import design
     per, flat, ok = [], [], True
     for L in range(1, max_levels + 1):
         r = design(workspace=[1.0] * 3, precision=[2.0 ** -L], samples=[2])
@@ -211,32 +211,32 @@ def design_halving(ctx: Context, max_levels: int = 8) -> Ours:
     return Ours(ok, f"{'yes' if ok else 'no'}: {', '.join(map(str, per))} samples per decision for L = 1..{max_levels} "
                     f"(flat: {flat[0]:,} .. {flat[-1]:,})",
                 "hsa design --workspace 1 --precision 0.0078125 --samples 2",
-                [f"tool: hsa_full.design.design(samples=[2], L = 1..{max_levels})"],
+                [f"tool: hsa_full.core.design.design(samples=[2], L = 1..{max_levels})"],
                 "HSA grows by 8 per level while the flat count grows 8-fold")
 
 
 @source
 def design_example(ctx: Context, example: int, field: str) -> Ours:
-    from hsa_full.design import paper_examples
+    from hsa_full.core.design import paper_examples
     r = ctx.memo("paper_examples", paper_examples)[example]
     v = r[field]
-    return Ours(v, f"{v:,} ({v:.3g})", "hsa design --paper", [f"tool: hsa_full.design.paper_examples()[{example}]"],
+    return Ours(v, f"{v:,} ({v:.3g})", "hsa design --paper", [f"tool: hsa_full.core.design.paper_examples()[{example}]"],
                 r.get("note", r["name"]))
 
 
 @source
 def design_rules(ctx: Context, workspace: float, precision: float, samples: int, largest_object: float) -> Ours:
-    from hsa_full.design import design
+    from hsa_full.core.design import design
     r = design(workspace=[workspace] * 3, precision=[precision], samples=[samples], largest_object=largest_object)
     v = [_r(x * 100, 6) for lv in r["position_levels"] for x in (lv["z_m"][0], lv["d_m"][0])]
     return Ours(v, fmt(v) + f" (L = {r['levels']})",
                 f"hsa design --workspace {workspace} --precision {precision} --samples {samples} "
-                f"--largest-object {largest_object}", ["tool: hsa_full.design.design"],
+                f"--largest-object {largest_object}", ["tool: hsa_full.core.design.design"],
                 f"{r['hsa_actions_per_decision']} outputs per decision")
 
 
 def _preset(name: str):
-    from hsa_full.levels import level_preset
+    from hsa_full.core.levels import level_preset
     return level_preset(name)
 
 
@@ -254,7 +254,7 @@ def levels_sizes(ctx: Context, preset: str, what: str) -> Ours:
     else:
         raise ValueError(f"levels_sizes: what must be z or half_d, got {what!r}")
     return Ours(v, "; ".join(" x ".join(fmt(x) for x in s) for s in v), _levels_cmd(preset),
-                [f"tool: hsa_full.levels.level_preset({preset!r})"], f"preset {preset}")
+                [f"tool: hsa_full.core.levels.level_preset({preset!r})"], f"preset {preset}")
 
 
 @source
@@ -262,7 +262,7 @@ def levels_grid(ctx: Context, preset: str) -> Ours:
     lv = _preset(preset)
     v = [l.samples for l in lv.levels] + [o.samples for o in lv.orientations] + \
         [_r(math.degrees(o.d), 6) for o in lv.orientations]
-    return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.levels.level_preset({preset!r})"],
+    return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.core.levels.level_preset({preset!r})"],
                 "samples per axis per position level, then orientation samples and their range in degrees")
 
 
@@ -270,7 +270,7 @@ def levels_grid(ctx: Context, preset: str) -> Ours:
 def levels_image(ctx: Context, preset: str) -> Ours:
     lv = _preset(preset)
     v = [lv.image_px, lv.L] + ([len(lv.orientations)] if lv.orientations else [])
-    return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.levels.level_preset({preset!r})"],
+    return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.core.levels.level_preset({preset!r})"],
                 "pixels per side, position levels" + (", orientation levels" if lv.orientations else ""))
 
 
@@ -278,7 +278,7 @@ def levels_image(ctx: Context, preset: str) -> Ours:
 def levels_zd_xy(ctx: Context, preset: str) -> Ours:
     lv = _preset(preset)
     v = [_r(x * 100, 6) for l in lv.levels for x in (l.z[0], l.d[0])]
-    return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.levels.level_preset({preset!r})"],
+    return Ours(v, fmt(v), _levels_cmd(preset), [f"tool: hsa_full.core.levels.level_preset({preset!r})"],
                 f"preset {preset}, x (= y) sizes")
 
 
@@ -289,14 +289,14 @@ def levels_spacing(ctx: Context, presets: list[str]) -> Ours:
         c = _preset(p).coverage()
         v.append(_r(max(c["x"]["spacing"], c["y"]["spacing"]) * 1000, 6))
         z.append(_r(c["z"]["spacing"] * 1000, 4))
-    return Ours(v, fmt(v) + " mm", _levels_cmd(*presets), [f"tool: hsa_full.levels.level_preset(...).coverage() for {', '.join(presets)}"],
+    return Ours(v, fmt(v) + " mm", _levels_cmd(*presets), [f"tool: hsa_full.core.levels.level_preset(...).coverage() for {', '.join(presets)}"],
                 f"finest reachable x, y spacing (z: {fmt(z)} mm)")
 
 
 @source
 def levels_cells(ctx: Context, presets: list[str]) -> Ours:
     v = [[_preset(p).n_cells(i) for i in range(_preset(p).L)] for p in presets]
-    return Ours(v, fmt(v), _levels_cmd(*presets), [f"tool: hsa_full.levels.level_preset(...).n_cells for {', '.join(presets)}"],
+    return Ours(v, fmt(v), _levels_cmd(*presets), [f"tool: hsa_full.core.levels.level_preset(...).n_cells for {', '.join(presets)}"],
                 f"outputs per level of {', '.join(presets)}")
 
 
@@ -309,14 +309,14 @@ def levels_outputs(ctx: Context, presets: list[str]) -> Ours:
     if place != v:
         note += f" ({fmt(place)} per place decision)"
     return Ours(v, fmt(v), _levels_cmd(*presets),
-                [f"tool: hsa_full.levels.level_preset(...).outputs_per_decision for {', '.join(presets)}"], note)
+                [f"tool: hsa_full.core.levels.level_preset(...).outputs_per_decision for {', '.join(presets)}"], note)
 
 
 @source
 def levels_orientation_step(ctx: Context, preset: str) -> Ours:
     o = _preset(preset).orientations[0]
     v = _r(math.degrees(o.d) / o.samples, 6)
-    return Ours(v, f"{fmt(v)} degrees", _levels_cmd(preset), [f"tool: hsa_full.levels.level_preset({preset!r})"],
+    return Ours(v, f"{fmt(v)} degrees", _levels_cmd(preset), [f"tool: hsa_full.core.levels.level_preset({preset!r})"],
                 f"{o.samples} grasp angles over {math.degrees(o.d):g} degrees, as the authors' code "
                 f"(6 degrees would take {round(math.degrees(o.d) / 6)})")
 
@@ -324,7 +324,7 @@ def levels_orientation_step(ctx: Context, preset: str) -> Ours:
 @source
 def levels_leaves(ctx: Context, preset: str) -> Ours:
     lv = _preset(preset)
-    return Ours(lv.leaf_actions, f"{lv.leaf_actions:,}", _levels_cmd(preset), [f"tool: hsa_full.levels.level_preset({preset!r})"],
+    return Ours(lv.leaf_actions, f"{lv.leaf_actions:,}", _levels_cmd(preset), [f"tool: hsa_full.core.levels.level_preset({preset!r})"],
                 f"distinct e.e. choices of preset {preset} (the flat action space at its precision)")
 
 
@@ -333,7 +333,7 @@ def levels_same(ctx: Context, a: str, b: str) -> Ours:
     import dataclasses
     x, y = _preset(a), _preset(b)
     same = dataclasses.replace(x, name="") == dataclasses.replace(y, name="")
-    return Ours(same, "yes" if same else "no", _levels_cmd(a, b), [f"tool: hsa_full.levels.level_preset({a!r}) == level_preset({b!r})"],
+    return Ours(same, "yes" if same else "no", _levels_cmd(a, b), [f"tool: hsa_full.core.levels.level_preset({a!r}) == level_preset({b!r})"],
                 f"presets {a} and {b} {'are' if same else 'are not'} the same level list")
 
 
@@ -354,7 +354,7 @@ def _world(domain: str):
     if domain == "bottles":
         from hsa_full.bottles.config import BottlesConfig
         return BottlesConfig()
-    from hsa_full.config import WorldConfig
+    from hsa_full.upright.config import WorldConfig
     return WorldConfig()
 
 
@@ -374,10 +374,10 @@ def world_fields(ctx: Context, domain: str, fields: list[str], scale=1.0) -> Our
 
 @source
 def bottle_heights(ctx: Context) -> Ours:
-    from hsa_full.bottles.objects import HEIGHT
+    from hsa_full.objects.sets import HEIGHT
     v = [_r(h * 100) for h in HEIGHT]
-    return Ours(v, fmt(v) + " cm", "python -c \"from hsa_full.bottles.objects import HEIGHT; print(HEIGHT)\"",
-                ["tool: hsa_full.bottles.objects.HEIGHT"], "height range of the procedural bottles")
+    return Ours(v, fmt(v) + " cm", "python -c \"from hsa_full.objects.sets import HEIGHT; print(HEIGHT)\"",
+                ["tool: hsa_full.objects.sets.HEIGHT"], "height range of the procedural bottles")
 
 
 @source

@@ -88,7 +88,7 @@ def _verdicts_step(p: Preset, out: Path, jobs: int) -> dict:
 
 
 def _design_step(p: Preset, out: Path, jobs: int) -> dict:
-    from hsa_full.design import format_design, paper_examples
+    from hsa_full.core.design import format_design, paper_examples
     ex = paper_examples()
     write_json(out / "design.json", ex)
     write_text(out / "design.md", "# HSA action counts\n\n```\n" + "\n\n".join(format_design(r) for r in ex) + "\n```\n")
@@ -100,8 +100,8 @@ def _world_step(p: Preset, out: Path, jobs: int) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hsa_full.draw import levels_figure
     from .results import write_figure
+    from hsa_full.upright.draw import levels_figure
     fig, info = levels_figure("L123", seed=8)
     write_figure(fig, out / "upright_sense_images.png")
     plt.close(fig)

@@ -372,8 +372,8 @@ def grasp_foci(folder, scenes: int = 1000, seed: int = 0) -> dict:
     >>> h = g["one_free_peg"]; len(h["grasps"]) == len(h["took"]) == len(h["bins_mm"]) - 1
     True
     """
-    from hsa_full import shapes
-    from hsa_full.scene import KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
+    from hsa_full.upright import shapes
+    from hsa_full.upright.scene import KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
     _, tr, _, _ = load_trained(folder, seed)
     w, L = tr.world, tr.levels.n_levels
     if not hasattr(w, "objs") or not hasattr(w, "candidates"):
@@ -427,11 +427,11 @@ def shortest_graspable(levels, closing_dz: float | None = None) -> dict[int, flo
     so a level-1 cell set too high rules out every shorter peg whatever the finer levels do (a necessary
     condition: collisions may rule out more).
 
-    >>> from hsa_full.levels import level_preset
+    >>> from hsa_full.core.levels import level_preset
     >>> shortest_graspable(level_preset("large"))
     {17: 0.0, 52: 0.0, 86: 6.2, 120: 40.6}
     """
-    from hsa_full.gripper import CLOSING
+    from hsa_full.upright.gripper import CLOSING
     dz = float(CLOSING[4]) if closing_dz is None else -float(closing_dz)
     below = sum(float(levels.offsets(lv)[:, 2].min()) for lv in range(1, levels.L))
     z1 = levels.centre[2] + np.unique(levels.offsets(0)[:, 2])

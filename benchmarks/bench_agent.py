@@ -25,7 +25,7 @@ import torch
 from hsa_full.agents.agent import Timers, make_agent
 from hsa_full.agents.config import preset
 from hsa_full.agents.nets import critic, macs, parameter_count, q_network
-from hsa_full.world import Batch
+from hsa_full.upright.world import Batch
 
 
 def min_time(fn, repeats: int) -> float:

@@ -31,9 +31,9 @@ from bench_sense import per_call_us
 from hsa_full.agents.config import preset
 from hsa_full.agents.nets import adam, bottles_network
 from hsa_full.agents.train import Trainer
-from hsa_full.bottles import hand
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.world import BottlesBatch
+from hsa_full.core.rotations import rz
 
 
 def timed(fn, repeats: int, calls: int = 1) -> list[float]:
@@ -93,7 +93,7 @@ def main() -> None:
     out["image_level1_us"] = [t * 1e6 for t in timed(lambda: w.render([b], c1[0], c1[1], out=img), a.repeats, 200)]
     out["image_level2_us"] = [t * 1e6 for t in timed(lambda: w.render([b], c2[0], c2[1], out=img), a.repeats, 200)]
     cand = np.array([w.scenes["pos"][b, 0, 0], w.scenes["pos"][b, 0, 1], 0.05])
-    out["grasp_check_us"] = [t * 1e6 for t in timed(lambda: w.grasp_check(b, hand.rz(0.3), cand), a.repeats, 200)]
+    out["grasp_check_us"] = [t * 1e6 for t in timed(lambda: w.grasp_check(b, rz(0.3), cand), a.repeats, 200)]
 
     tr = Trainer(preset("cpu", domain="bottles", n_episodes=50, greedy_from=0, train_every=50), 0)
     tw, ag = tr.world, tr.agent

@@ -16,13 +16,15 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import write_json
-from hsa_full.camera import DepthCamera, capture
-from hsa_full.config import WorldConfig
-from hsa_full.env import UprightPegsEnv
-from hsa_full.expert import expert_actions
-from hsa_full.scene import new_scenes, scene_cloud
-from hsa_full.sense import heightmaps, pose, sense_many
-from hsa_full.world import Batch
+from hsa_full.core.rotations import transform
+from hsa_full.core.sense import sense_many
+from hsa_full.upright.camera import DepthCamera, capture
+from hsa_full.upright.config import WorldConfig
+from hsa_full.upright.env import UprightPegsEnv
+from hsa_full.upright.expert import expert_actions
+from hsa_full.upright.heightmap import analytic_heightmaps
+from hsa_full.upright.scene import new_scenes, scene_cloud
+from hsa_full.upright.world import Batch
 
 
 def per_call_us(fn, calls: int, repeats: int) -> np.ndarray:
@@ -64,7 +66,7 @@ def main() -> None:
     for label, (x, y, z, w, d) in crops.items():
         for K in (1, 64):
             out = np.empty((K, 1, 64, 64), np.float32)
-            poses = np.ascontiguousarray(np.broadcast_to(pose(x, y, z), (K, 4, 4)))
+            poses = np.ascontiguousarray(np.broadcast_to(transform(np.eye(3), (x, y, z)), (K, 4, 4)))
             sizes = np.tile([w, w, d], (K, 1))
             so = np.zeros(K, np.int64)
             t = per_call_us(lambda: sense_many(pts, starts, so, poses, sizes, out), max(1, 200 // K), a.repeats)
@@ -72,7 +74,7 @@ def main() -> None:
             hm = np.empty((K, 64, 64), np.float32)
             cen = np.ascontiguousarray(poses[:, :3, 3])
             o3 = objs[None]
-            t = per_call_us(lambda: heightmaps(o3, so, cen, sizes, 0.0, False, hm), max(1, 2000 // K), a.repeats)
+            t = per_call_us(lambda: analytic_heightmaps(o3, so, cen, sizes, 0.0, False, hm), max(1, 2000 // K), a.repeats)
             us[f"analytic height map, {label}, batch {K}, per image"] = t / K
     us["depth camera 256x256 rays, 4 objects"] = per_call_us(lambda: capture(objs, DepthCamera()), 5, a.repeats)
 

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import write_json
-from hsa_full.bottles.hand import rz
+from hsa_full.core.rotations import rz
 from hsa_full.sixdof.camera import CAMERAS, crop_image, depth_image, sense_scene
 from hsa_full.sixdof.config import TASKS, SixdofConfig
 from hsa_full.sixdof.scene import new_scenes, task_objects

@@ -1,21 +1,16 @@
-"""The continuous half: scenes, sense images, HSA levels and upright pegs on disks.
+"""The continuous half: a core every domain shares, the shared objects and hands, three sibling domains, agents.
 
 Importing the package registers its Gymnasium environments (:data:`GYM_IDS`), so that
 ``gymnasium.make("hsa/UprightPegs-v0")`` works after ``import hsa_full``.
 
-Modules, in the order data flows (none imports torch; matplotlib loads only in ``draw``):
+Packages, bottom to top (a lower one never imports a higher one; a domain never imports another):
 
-* ``design``  - the paper's HSA parameter rules and action counts;
-* ``config``  - :class:`~hsa_full.config.WorldConfig`, the world's numbers (and ``original()``);
-* ``shapes``  - the shape protocol (cylinder, box, surface of revolution);
-* ``scene``   - object tables, seeded generation, complete surface clouds;
-* ``camera``  - a simulated top-down depth camera (ray casting);
-* ``sense``   - ``Proj(Crop(Trans(T, C), z))`` on clouds and the analytic height map;
-* ``levels``  - HSA level lists and presets (``L1``, ``L12``, ``L123``, ``small``/``ideal``/``large``, ...);
-* ``gripper`` - hand boxes, collisions, grasp and place checks;
-* ``world``   - :class:`~hsa_full.world.Batch`, many scenes stepped at once (the training API);
-* ``env``     - :class:`~hsa_full.env.UprightPegsEnv`, the Gymnasium face of one scene;
-* ``expert``  - a scripted reference policy; ``draw`` - pictures.
+* ``core``    - what every domain shares: the batch and env bases, HSA level lists and design rules,
+  point-cloud sensing, the experts' descent and loop, ``--set`` settings, rotations;
+* ``objects`` - what bottles and 6-DoF share: object sets, the parallel-jaw hand, scene clouds, footprints;
+* ``upright``, ``bottles``, ``sixdof`` - the three domains (upright pegs on disks, bottles on coasters,
+  6-DoF pick-place), each a config, scene, world (the batched MDP), env, expert and pictures;
+* ``agents``  - networks, agents, replay and the trainer, for any domain (the only package that imports torch).
 """
 
 import importlib
@@ -27,7 +22,7 @@ import hsa_theory  # noqa: E402,F401  (keys numba's cache on the source of both 
 GYM_IDS = {
     "hsa/TabularGroundPegs-v0": "hsa_theory.envs:GroundEnv",
     "hsa/TabularHSAPegs-v0": "hsa_theory.envs:HSAEnv",
-    "hsa/UprightPegs-v0": "hsa_full.env:UprightPegsEnv",
+    "hsa/UprightPegs-v0": "hsa_full.upright.env:UprightPegsEnv",
     "hsa/BottlesOnCoasters-v0": "hsa_full.bottles.env:BottlesEnv",
     "hsa/SixdofPickPlace-v0": "hsa_full.sixdof.env:SixdofEnv",
 }

@@ -1,7 +1,7 @@
 """Actions per decision against precision: a flat (DQN) action space versus HSA, for the paper's
 three continuous domains (upright pegs on disks, bottles on coasters, 6-DoF pick-place).
 
-Every count comes from :func:`hsa_full.design.design`: the flat space has ``prod ceil(w / p)``
+Every count comes from :func:`hsa_full.core.design.design`: the flat space has ``prod ceil(w / p)``
 positions times the product of the orientation samples, and HSA evaluates ``sum_i n_i^3 + sum_j o_j``
 outputs per decision, with ``L = ceil(log_n(w / p))`` position levels (section "HSA Parameter
 Values").  Top row: the position precision swept from 10 times coarser to 10 times finer than the
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import check_folder_path, markdown_table, write_figure, write_json, write_text
-from hsa_full.design import design
+from hsa_full.core.design import design
 
 SPAN = 10.0
 """The sweeps run from ``SPAN`` times coarser to ``SPAN`` times finer than the paper's value."""
@@ -223,7 +223,7 @@ def _markdown(result: dict) -> str:
            "orientation_spacing_deg": lambda v: "-" if v is None else f"{v:.4g}",
            "samples": lambda s: "/".join(map(str, s))}
     parts = ["# Flat action count vs HSA outputs per decision\n",
-             "Written by `python -m paper_figs.action_counts`; every count is `hsa_full.design.design()`. "
+             "Written by `python -m paper_figs.action_counts`; every count is `hsa_full.core.design.design()`. "
              "`samples`: position samples per axis of each level; `levels`: position plus orientation levels.\n",
              "## Parameters and their sources\n"]
     parts += [f"- **{d['title']}**: {d['source']}." for d in result["domains"]]

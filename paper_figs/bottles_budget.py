@@ -33,7 +33,7 @@ from analysis.curves import finished_realizations
 from analysis.results import markdown_table, read_json, write_json, write_text
 from hsa_full.agents.config import preset
 from hsa_full.bottles.config import BottlesConfig
-from hsa_full.levels import level_preset
+from hsa_full.core.levels import level_preset
 
 from . import exit_code
 from ._tabular import save

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import write_figure
-from hsa_full.bottles.objects import BODY_RADIUS, FAMILIES, HEIGHT, NPROF, ObjectSet, bottle_set
+from hsa_full.objects.sets import BODY_RADIUS, FAMILIES, HEIGHT, NPROF, ObjectSet, bottle_set
 
 from ._objects import objects_main
 

@@ -11,7 +11,7 @@ records given with ``--cross FILE.json``: a JSON list of ``{"trained": "no clutt
 "tested": "clutter" | "no clutter" | "novel family", "realization": int, "placed_mean": float,
 "grasped_mean": float, "return_mean": float, "episodes": int}``, one per realization and test.
 
-Every number comes from the runs' files, the cross-test file or :mod:`hsa_full.levels` and
+Every number comes from the runs' files, the cross-test file or :mod:`hsa_full.core.levels` and
 :mod:`hsa_full.agents.config`, except the paper's, kept in :data:`PAPER`.
 
 Run: ``python -m paper_figs.bottles_table RUNS [--out DIR] [--preset cpu] [--cross FILE.json]``.
@@ -64,7 +64,7 @@ def paper_protocol() -> dict:
 def action_counts() -> dict:
     """Q-values per decision of the ``bottles`` levels (the authors' code), of the non-redundant ``bottles404``
     factorisation, and the leaf actions of a flat DQN at the final precision (= bottles404's leaves)."""
-    from hsa_full.levels import level_preset
+    from hsa_full.core.levels import level_preset
     used, needed = level_preset("bottles"), level_preset("bottles404")
     return {"used_grasp": used.outputs_per_decision, "used_place": used.outputs_per_place_decision,
             "needed_grasp": needed.outputs_per_decision, "needed_place": needed.outputs_per_place_decision,

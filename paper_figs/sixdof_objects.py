@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import write_figure
-from hsa_full.bottles.objects import FAMILIES
+from hsa_full.objects.sets import FAMILIES
 from hsa_full.sixdof.camera import CAMERAS, TABLE, depth_image, sense_scene
 from hsa_full.sixdof.config import TASKS, SixdofConfig
 from hsa_full.sixdof.objects import (MUG_FAMILIES, SixdofSet, block_set, bottle_set, coaster_set, mug_set,

@@ -164,7 +164,7 @@ def height_summary(recs: list[dict], lower: float = LOWER) -> dict | None:
     the highest level-1 hand height and the share of lone short pegs taken, with the shortest peg that height can
     reach (:func:`analysis.upright.shortest_graspable`); None when no record has the per-height counts."""
     from analysis.upright import shortest_graspable
-    from hsa_full.levels import level_preset
+    from hsa_full.core.levels import level_preset
     recs = [r for r in recs if "one_free_peg" in r and all("level1_z_mm" in g for g in r["foci"].values())]
     if not recs:
         return None

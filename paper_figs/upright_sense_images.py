@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 
 from analysis.results import write_figure
-from hsa_full.draw import levels_figure
+from hsa_full.upright.draw import levels_figure
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -1,7 +1,7 @@
 """Paper table "Varying standard HSA parameters z_xy and d_xy" (upright pegs on disks, L = 3):
 small / ideal / large level sizes, and the mean and std of the return over the last 1,000
 episodes of each realization, ours beside the paper's.  A row gives what each level list allows: the return of
-the scripted expert (:func:`hsa_full.expert.expert_returns`), which plans on the true scene at the lattice points
+the scripted expert (:func:`hsa_full.upright.expert.expert_returns`), which plans on the true scene at the lattice points
 HSA reaches.
 
 The paper's sigma (0.01 for "ideal", whose mean is 3.91) can only be a spread of per-session
@@ -21,8 +21,8 @@ from pathlib import Path
 
 from analysis.curves import failure_mixtures
 from analysis.results import markdown_table, write_json, write_text
-from hsa_full.expert import expert_returns
-from hsa_full.levels import level_preset
+from hsa_full.core.levels import level_preset
+from hsa_full.upright.expert import expert_returns
 
 from ._upright import PAPER_ZD, curve
 from ._upright import main as figure_main

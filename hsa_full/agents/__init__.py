@@ -1,4 +1,4 @@
-"""CNN agents for upright pegs on disks: standard HSA, lookahead HSA and Deictic Image Mapping.
+"""CNN agents of every domain: standard HSA, lookahead HSA and Deictic Image Mapping.
 
 Modules, in the order data flows (``config`` and ``replay`` need only numpy; the others import
 torch, so ``import hsa_full`` never does):

@@ -1,4 +1,4 @@
-"""Acting and learning of one realization's networks, over many scenes of a :class:`~hsa_full.world.Batch`.
+"""Acting and learning of one realization's networks, over many scenes of a :class:`~hsa_full.upright.world.Batch`.
 
 Networks are indexed ``[level][h]`` with ``h = 0`` grasp (hand empty, 1-channel input) and
 ``h = 1`` place (holding, 2 channels: sense image and hand-contents image); each has its own
@@ -25,7 +25,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import torch
 
-from ..levels import HSALevels
+from ..core.levels import HSALevels
 from .config import TrainConfig
 from .nets import adam, bottles_network, critic, l2_penalty, q_network
 from .replay import Replay

@@ -20,10 +20,10 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from ..levels import PRESETS as LEVEL_PRESET_NAMES
-from ..levels import VARIANTS, HSALevels, level_preset, presets_of
+from ..core.levels import PRESETS as LEVEL_PRESET_NAMES
+from ..core.levels import VARIANTS, HSALevels, level_preset, presets_of
 DOMAINS = ("upright", "bottles", "sixdof")
-"""``upright``: upright pegs on disks (:class:`hsa_full.world.Batch`); ``bottles``: bottles on coasters
+"""``upright``: upright pegs on disks (:class:`hsa_full.upright.world.Batch`); ``bottles``: bottles on coasters
 (:class:`hsa_full.bottles.world.BottlesBatch`); ``sixdof``: 6-DoF pick-place
 (:class:`hsa_full.sixdof.world.SixdofBatch`)."""
 PRECISIONS = ("float32", "bfloat16")
@@ -40,15 +40,15 @@ class TrainConfig:
     """``standard``: a Q-map CNN per level and e.e. status; ``lookahead``: a scalar critic scoring candidate images;
     ``deictic``: that critic over one level of candidates (Deictic Image Mapping)."""
     levels: str = "L123"
-    """HSA level preset, a name in the table ``hsa_full.levels.LEVEL_PRESETS``."""
+    """HSA level preset, a name in the table ``hsa_full.core.levels.LEVEL_PRESETS``."""
     grid: tuple[int, ...] = ()
     """Samples per axis, one per level, replacing the preset's (empty keeps them); e.g. 16 for deictic."""
     image_px: int = 64
     """Pixels per sense-image side (the paper: 64)."""
     world: str = "default"
-    """World rules: ``default`` (hsa_full.config.WorldConfig) or ``original`` (the authors' geometry quirks)."""
+    """World rules: ``default`` (hsa_full.upright.config.WorldConfig) or ``original`` (the authors' geometry quirks)."""
     world_settings: tuple[str, ...] = ()
-    """World fields changed by ``FIELD=VALUE`` strings (:meth:`hsa_full.config.WorldConfig.with_settings`)."""
+    """World fields changed by ``FIELD=VALUE`` strings (:meth:`hsa_full.upright.config.WorldConfig.with_settings`)."""
     n_episodes: int = 80_000
     """Episodes per realization (original ``nEpisodes``)."""
     greedy_from: int = 75_000
@@ -176,7 +176,7 @@ class TrainConfig:
         elif self.domain == "sixdof":
             from ..sixdof.config import SixdofConfig as W
         else:
-            from ..config import WorldConfig as W
+            from ..upright.config import WorldConfig as W
         base = W.original() if self.world == "original" else W()
         return base.with_settings(self.world_settings)
 
@@ -187,7 +187,7 @@ class TrainConfig:
         elif self.domain == "sixdof":
             from ..sixdof.world import SixdofBatch as B
         else:
-            from ..world import Batch as B
+            from ..upright.world import Batch as B
         return B(self.n_scenes, self.hsa_levels(), self.world_config())
 
     def to_dict(self) -> dict:

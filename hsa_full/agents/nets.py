@@ -5,7 +5,7 @@ docs/upright.md, Networks): five 7x7 convolutions with (32, 64, 32, 32, n) outpu
 followed by ReLU, conv-4 and conv-5 are linear (as in the original).  The first ``k`` of conv-1..4
 have stride 2 so that a ``P``-pixel image becomes an ``n x n`` map with ``n`` channels: the
 ``n^3`` action values of the level, rows x, columns y, channels z (the layout of
-:mod:`hsa_full.levels`).  ``P = 64``: ``n = 4`` (L123, L12 level 1) -> strides 2,2,2,2; ``n = 16``
+:mod:`hsa_full.core.levels`).  ``P = 64``: ``n = 4`` (L123, L12 level 1) -> strides 2,2,2,2; ``n = 16``
 (L12 level 2) -> 2,2,1,1; ``n = 64`` (L1, DQN) -> all 1.  Grasp networks see 1 channel (the
 sense image), place networks 2 (plus the hand-contents image).
 

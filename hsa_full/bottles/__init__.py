@@ -1,2 +1,2 @@
-"""Bottles on Coasters: procedural bottles, the 6-DoF hand pose, and the authors' grasp and place
-tests on object point clouds (antipodal contacts in the closing region of the parallel-jaw hand)."""
+"""Bottles on Coasters: scenes of procedural bottles, coasters and clutter, the batched MDP with the authors'
+grasp and place tests on object point clouds (the objects and the hand are :mod:`hsa_full.objects`)."""

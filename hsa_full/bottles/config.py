@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from ..config import apply_settings
-from .objects import FAMILIES
+from ..core.settings import apply_settings
+from ..objects.sets import FAMILIES
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,8 @@ class BottlesConfig:
     min_grasp_height: float = 0.04
     """A grasp whose hand centre is less than this far from the bottle's bottom, along its axis, is "too low"."""
     place_angle_deg: float = 3.0
-    """A placed bottle's axis must lie within this of world up (degrees); also the upright test of the snap."""
+    """A placed bottle's axis must lie within this of world up (degrees); also the upright test of
+    :func:`~hsa_full.bottles.world.centre_in_hand`."""
     place_margin: float = 0.02
     """The bottle origin must lie this far inside the coaster rim (m)."""
     place_height_tol: float = 0.02

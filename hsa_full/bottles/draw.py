@@ -20,8 +20,9 @@ import math
 
 import numpy as np
 
-from ..levels import HSALevels, level_preset
-from . import hand
+from ..core.levels import HSALevels, level_preset
+from ..core.rotations import rz
+from ..objects import hand
 from .config import BottlesConfig
 from .expert import Expert
 from .world import PLACE_ROTATIONS, BottlesBatch
@@ -247,7 +248,7 @@ def _draw_orientation(ax, w: BottlesBatch, stage: str, step: dict) -> None:
         ax.plot(*(np.outer((0.88 * r, r), u) + c[:2] * 100).T, color="white", lw=0.6, alpha=0.7, zorder=4)
     u = np.array([-math.sin(theta), math.cos(theta)])
     ax.plot(*(np.outer((-r, r), u) + c[:2] * 100).T, color="red", lw=1.6, zorder=6)
-    _draw_hand(ax, hand.rz(theta), c)
+    _draw_hand(ax, rz(theta), c)
     ax.plot([c[0] * 100], [c[1] * 100], marker="o", mfc="none", color="red", markersize=7, mew=1.4, zorder=6)
     ax.text(0.02, 0.01, f"white: the {angles.size} closing directions; red: chosen, hand", transform=ax.transAxes,
             fontsize=6, va="bottom", zorder=8,

@@ -8,8 +8,8 @@
 """
 from __future__ import annotations
 
-from ..env import BatchEnv
-from ..levels import HSALevels
+from ..core.env import BatchEnv
+from ..core.levels import HSALevels
 from .config import BottlesConfig
 from .world import BottlesBatch
 
@@ -26,7 +26,7 @@ class BottlesEnv(BatchEnv):
 
     ``Discrete(n)`` with ``n`` the most actions of any level and e.e. status (216 for both
     presets: the 6^3 cells of a position level).  The valid count depends on the decision:
-    a position level has ``samples^3`` cells (index ``(i n + j) n + k``, :mod:`hsa_full.levels`),
+    a position level has ``samples^3`` cells (index ``(i n + j) n + k``, :mod:`hsa_full.core.levels`),
     the orientation level has 60 grasp angles over 180 degrees about the vertical approach axis
     when the hand is empty and 3 place hand rotations (:data:`~hsa_full.bottles.world.PLACE_ROTATIONS`)
     when holding.  **An index is taken modulo the current count**, so every action of the space is
@@ -69,7 +69,7 @@ class BottlesEnv(BatchEnv):
     ## Arguments
 
     * ``levels``: an HSA preset name (``"bottles"``, the authors' 6 x 6 x 6 grids, default; or
-      ``"bottles404"``) or an :class:`~hsa_full.levels.HSALevels`.
+      ``"bottles404"``) or an :class:`~hsa_full.core.levels.HSALevels`.
     * ``world``: a :class:`~hsa_full.bottles.config.BottlesConfig` (default ``BottlesConfig()``,
       whose 1000-bottle object set takes some seconds to build; ``set_size=8`` is quick).
     * ``render_mode``: ``None`` or ``"rgb_array"`` (a top view of the scene cloud by height beside

@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from ..expert import descend
-from . import hand
+from ..core.expert import PlanningExpert, descend
+from ..core.rotations import rz
 from .world import PLACE_ROTATIONS, BottlesBatch
 
 
@@ -37,12 +37,11 @@ def nearest_angle(angles: np.ndarray, theta: float) -> int:
     return int(np.argmin(np.abs(d)))
 
 
-class Expert:
-    """Plans per scene and overt stage, then descends the levels (module doc)."""
+class Expert(PlanningExpert):
+    """Plans per scene and overt stage, then descends the levels (module doc); a plan is ``(target, orientation)``."""
 
     def __init__(self, world: BottlesBatch):
-        self.w = world
-        self.plans: dict[int, tuple[int, np.ndarray, int] | None] = {}
+        super().__init__(world)
 
     def _lattice(self, target) -> tuple[list[int], np.ndarray]:
         return descend(self.w.levels, target)
@@ -71,7 +70,7 @@ class Expert:
             for c, theta in cands:
                 _, cl = self._lattice(c)
                 ia = nearest_angle(w.angles, theta)
-                if w.grasp_check(b, hand.rz(float(w.angles[ia])), cl) == k and not w.too_low(b, k, cl):
+                if w.grasp_check(b, rz(float(w.angles[ia])), cl) == k and not w.too_low(b, k, cl):
                     return cl, ia
         return None
 
@@ -93,22 +92,9 @@ class Expert:
                     return cl, r
         return None
 
-    def actions(self) -> np.ndarray:
-        """One action per scene for the current decision (random-free; 0 where no plan exists)."""
-        w = self.w
-        out = np.zeros(w.n_scenes, np.int64)
-        for b in range(w.n_scenes):
-            if w.done[b]:
-                continue
-            lv = int(w.level[b])
-            if lv == 0:
-                self.plans[b] = self._place_plan(b) if w.holding[b] else self._grasp_plan(b)
-            plan = self.plans.get(b)
-            if plan is None:
-                continue
-            target, orient = plan
-            if lv < w.levels.L:
-                out[b] = w.levels.index_of(lv, target - w.focus[b])
-            else:
-                out[b] = orient
-        return out
+    def plan(self, b: int):
+        return self._place_plan(b) if self.w.holding[b] else self._grasp_plan(b)
+
+    def action(self, plan, b: int, level: int) -> int:
+        target, orient = plan
+        return self.w.levels.index_of(level, target - self.w.focus[b]) if level < self.w.levels.L else orient

@@ -1,4 +1,4 @@
-"""Scenes of bottles on coasters as pose arrays, their seeded generation, clouds and height maps.
+"""Scenes of bottles on coasters as pose arrays, their seeded generation and height maps of their clouds.
 
 A batch of ``B`` scenes holds ``N = n_bottles + n_coasters + n_clutter`` object **slots** per scene
 (bottles first, then coasters, then clutter blocks):
@@ -39,11 +39,11 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from ..core.rotations import ry, rz
+from ..objects.footprints import box_corners, footprint, footprint_rect, overlap
+from ..objects.sets import (BLOCK, BOTTLE, COASTER, FAMILIES, SPACING, ObjectSet, block_set, bottle_set, coaster_set,
+                            merge)
 from .config import BottlesConfig
-from .objects import BOTTLE, BLOCK, COASTER, FAMILIES, ObjectSet, block_set, bottle_set, coaster_set, merge
-
-SPACING = 0.002
-"""Surface sample spacing of every object cloud (m), as the authors' 2 mm voxel grid."""
 
 
 @lru_cache(maxsize=4)
@@ -73,45 +73,6 @@ def pools(cfg: BottlesConfig, objects: ObjectSet) -> tuple[np.ndarray, np.ndarra
     return bottles, coasters, blocks
 
 
-def rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def ry(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _corners(bbox: np.ndarray) -> np.ndarray:
-    return np.array([[bbox[0, i], bbox[1, j], bbox[2, k]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-
-
-def footprint(bbox: np.ndarray, rot: np.ndarray, yaw: float) -> tuple[np.ndarray, float]:
-    """The xy rectangle of a rotated bounding box: ``(lo_x, hi_x, lo_y, hi_y)`` in the frame turned by ``yaw``."""
-    c = _corners(bbox) @ rot.T
-    local = c[:, :2] @ rz(yaw)[:2, :2]          # rotate by -yaw
-    return np.array([local[:, 0].min(), local[:, 0].max(), local[:, 1].min(), local[:, 1].max()]), yaw
-
-
-def footprint_rect(xy, rect, yaw) -> np.ndarray:
-    """World corners (4, 2) of a footprint rectangle of an object at ``xy``."""
-    loc = np.array([[rect[0], rect[2]], [rect[1], rect[2]], [rect[1], rect[3]], [rect[0], rect[3]]])
-    return loc @ rz(yaw)[:2, :2].T + xy
-
-
-def overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Open overlap of two convex polygons (4, 2) by separating axes (touching is no overlap)."""
-    for poly in (a, b):
-        for i in range(4):
-            e = poly[(i + 1) % 4] - poly[i]
-            n = np.array([-e[1], e[0]])
-            pa, pb = a @ n, b @ n
-            if pa.max() <= pb.min() + 1e-12 or pb.max() <= pa.min() + 1e-12:
-                return False
-    return True
-
-
 def sample_scene(rng: np.random.Generator, cfg: BottlesConfig, objects: ObjectSet, pool, out: dict, b: int) -> None:
     """Fill slot arrays ``out[...][b]`` with one new scene drawn from ``rng`` (module doc)."""
     bottles, coasters, blocks = pool
@@ -133,7 +94,7 @@ def sample_scene(rng: np.random.Generator, cfg: BottlesConfig, objects: ObjectSe
                 yaw = rng.uniform(0.0, 2 * math.pi)
                 rot = rz(yaw)
             bbox = objects.bbox[k]
-            z = cfg.table_z + cfg.spawn_gap - (_corners(bbox) @ rot.T)[:, 2].min()
+            z = cfg.table_z + cfg.spawn_gap - (box_corners(bbox) @ rot.T)[:, 2].min()
             rect, _ = footprint(bbox, rot, yaw)
             tries = cfg.clutter_tries if role == 2 else cfg.placement_tries
             ok = False
@@ -170,30 +131,8 @@ def new_scenes(rng: np.random.Generator, n: int, cfg: BottlesConfig) -> dict:
     return out
 
 
-# ------------------------------------------------------------------------------------ clouds
 @njit(cache=True)
-def build_cloud(points, normals, start, obj, present, rot, pos, out_p, out_n, out_start) -> int:
-    """World cloud of one scene: each present slot's points and normals, in slot order.
-
-    Slot ``k`` owns ``out_p[out_start[k]:out_start[k + 1]]`` (empty when absent); returns the count.
-    """
-    m = 0
-    for k in range(obj.shape[0]):
-        out_start[k] = m
-        if present[k]:
-            o = obj[k]
-            R = rot[k]
-            for i in range(start[o], start[o + 1]):
-                for a in range(3):
-                    out_p[m, a] = pos[k, a] + R[a, 0] * points[i, 0] + R[a, 1] * points[i, 1] + R[a, 2] * points[i, 2]
-                    out_n[m, a] = R[a, 0] * normals[i, 0] + R[a, 1] * normals[i, 1] + R[a, 2] * normals[i, 2]
-                m += 1
-    out_start[obj.shape[0]] = m
-    return m
-
-
-@njit(cache=True)
-def heightmap(cloud, count, cx, cy, cz, yaw, W, D, table_z, out) -> None:
+def cloud_heightmap(cloud, count, cx, cy, cz, yaw, W, D, table_z, out) -> None:
     """Top-down height map of a cloud in a crop ``W x W x D`` at ``(cx, cy, cz)`` turned by ``yaw`` about z.
 
     The authors' rule with this project's pixel pitch: points in the crop frame with ``|x|, |y| <= W/2``
@@ -233,9 +172,9 @@ def heightmap(cloud, count, cx, cy, cz, yaw, W, D, table_z, out) -> None:
 
 
 @njit(cache=True)
-def heightmaps(clouds, counts, scene_of, centres, yaws, sizes, table_z, out) -> None:
-    """:func:`heightmap` for many crops: crop ``k`` of scene ``scene_of[k]`` into ``out[k]``."""
+def cloud_heightmaps(clouds, counts, scene_of, centres, yaws, sizes, table_z, out) -> None:
+    """:func:`cloud_heightmap` for many crops: crop ``k`` of scene ``scene_of[k]`` into ``out[k]``."""
     for k in range(scene_of.shape[0]):
         b = scene_of[k]
-        heightmap(clouds[b], counts[b], centres[k, 0], centres[k, 1], centres[k, 2], yaws[k], sizes[k, 0],
+        cloud_heightmap(clouds[b], counts[b], centres[k, 0], centres[k, 1], centres[k, 2], yaws[k], sizes[k, 0],
                   sizes[k, 2], table_z, out[k])

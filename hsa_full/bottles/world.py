@@ -1,6 +1,6 @@
 """Bottles on coasters, many scenes at once: the batched sense-move-effect MDP with HSA constraints.
 
-:class:`BottlesBatch` has the interface of :class:`hsa_full.world.Batch` (the agents and the
+:class:`BottlesBatch` has the interface of :class:`hsa_full.upright.world.Batch` (the agents and the
 trainer drive either), over the slot arrays of :mod:`hsa_full.bottles.scene` plus:
 
 =============== ===================== ===============================================================
@@ -28,8 +28,8 @@ grasp stage takes angle ``k`` about the vertical approach axis, a place stage ha
 * **Grasp** succeeds iff the hand collides with no cloud point and not with the table, exactly one
   bottle has points in the closing region, and its points pass the antipodal test.  The hand image
   is the cloud's height map in the hand crop at the grasp pose; the bottle is recentred in the hand
-  (the authors' snap) and leaves the scene.  Reward -1 if it stood on a coaster (freed), else 0 if
-  the hand centre is less than ``min_grasp_height`` from its bottom along its axis (still held),
+  (the authors' snap, :func:`centre_in_hand`) and leaves the scene.  Reward -1 if it stood on a coaster
+  (freed), else 0 if the hand centre is less than ``min_grasp_height`` from its bottom along its axis (still held),
   else +1.  A failed grasp gives 0 and changes nothing.
 * **Place** releases the bottle at hand pose ``(R_k, focus)``.  It succeeds iff the bottle is
   upright within ``place_angle_deg``, its origin lies ``place_margin`` inside an unoccupied
@@ -50,11 +50,13 @@ import math
 
 import numpy as np
 
-from ..levels import HSALevels, level_preset
-from ..world import BatchBase
-from . import hand
+from ..core.batch import BatchBase
+from ..core.levels import HSALevels, level_preset
+from ..core.rotations import rz
+from ..objects import hand
+from ..objects.clouds import build_cloud
 from .config import BottlesConfig
-from .scene import build_cloud, empty_scenes, heightmaps, object_sets, pools, sample_scene
+from .scene import cloud_heightmaps, empty_scenes, object_sets, pools, sample_scene
 
 PLACE_ROTATIONS = np.array([
     [[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]],     # Ry(-90 deg): approach +x, hand x = world +z
@@ -214,7 +216,7 @@ class BottlesBatch(BatchBase):
         sizes = np.ascontiguousarray(np.broadcast_to(np.asarray(sizes, np.float64).reshape(-1, 3), (K, 3)))
         yaws = np.zeros(K) if yaws is None else np.ascontiguousarray(np.broadcast_to(yaws, (K,)), np.float64)
         dst = np.empty((K, P, P), np.float32) if (out is None or not out.flags.c_contiguous) else out
-        heightmaps(self.cloud, self.cloud_count, scene_of, centres, yaws, sizes, self.world.image_table_z, dst)
+        cloud_heightmaps(self.cloud, self.cloud_count, scene_of, centres, yaws, sizes, self.world.image_table_z, dst)
         if out is not None and dst is not out:
             out[...] = dst
             return out
@@ -252,7 +254,7 @@ class BottlesBatch(BatchBase):
     def grasp(self, b: int, theta: float, c) -> float:
         """Move-effect of a grasp stage in scene ``b`` at hand yaw ``theta`` and centre ``c``; returns the reward."""
         s = self.scenes
-        R, c = hand.rz(theta), np.array(c, np.float64)
+        R, c = rz(theta), np.array(c, np.float64)
         k, why = self._grasp_test(b, R, c)
         n = self.tally["grasp"]
         n["attempts"] += 1
@@ -263,7 +265,7 @@ class BottlesBatch(BatchBase):
         self.render([b], c[None], self.levels.hand_crop, out=self.images[b, 1][None], yaws=np.array([theta]))
         Ro, po = s["rot"][b, k], s["pos"][b, k]
         low = self.too_low(b, k, c)
-        self.grip_rot[b], self.grip_pos[b] = snap(R.T @ Ro, R.T @ (po - c), Ro[2, 2] > self._cos_place)
+        self.grip_rot[b], self.grip_pos[b] = centre_in_hand(R.T @ Ro, R.T @ (po - c), Ro[2, 2] > self._cos_place)
         self.held[b] = k
         s["present"][b, k] = False
         reward = 0.0 if low else 1.0
@@ -303,7 +305,7 @@ class BottlesBatch(BatchBase):
                     why = "height_failed"
                     continue
                 if cfg.settle:
-                    R = hand.rz(math.atan2(R[1, 0], R[0, 0]))
+                    R = rz(math.atan2(R[1, 0], R[0, 0]))
                     p = np.array([p[0], p[1], top - o.bbox[s["obj"][b, k], 2, 0]])
                 return j, R, p, "placed"
         return -1, R, p, why
@@ -332,7 +334,7 @@ class BottlesBatch(BatchBase):
         return 1.0
 
 
-def snap(rot_h: np.ndarray, pos_h: np.ndarray, upright: bool) -> tuple[np.ndarray, np.ndarray]:
+def centre_in_hand(rot_h: np.ndarray, pos_h: np.ndarray, upright: bool) -> tuple[np.ndarray, np.ndarray]:
     """The authors' bottle movement as the fingers close, in the hand frame: ``(rotation, origin)``.
 
     An upright bottle slides along the closing direction to the hand's centre plane (hand y = 0).
@@ -340,7 +342,7 @@ def snap(rot_h: np.ndarray, pos_h: np.ndarray, upright: bool) -> tuple[np.ndarra
     hand's z axis until its axis lies in the hand's x-z plane, pointing to +x if it did before.
 
     >>> import numpy as np
-    >>> R, p = snap(np.eye(3), np.array([0.0, 0.01, 0.02]), True)
+    >>> R, p = centre_in_hand(np.eye(3), np.array([0.0, 0.01, 0.02]), True)
     >>> p.tolist()
     [0.0, 0.0, 0.02]
     """
@@ -355,5 +357,5 @@ def snap(rot_h: np.ndarray, pos_h: np.ndarray, upright: bool) -> tuple[np.ndarra
         p[1] = 0.0
     target = 0.0 if a[0] >= 0 else math.pi
     phi = target - math.atan2(a[1], a[0])
-    T = hand.rz(phi)
+    T = rz(phi)
     return T @ R, T @ p

@@ -26,7 +26,7 @@ sample that won its pixel (the table's: +z) and its slot (-1 for the table); bot
 together through the bottles voxel grid's rule (2 mm; centroids, mean normals), per slot so that
 an object's cell never mixes with the table's.
 
-**Images** (:func:`crop_image`, :func:`crop_images`): :func:`hsa_full.sense.sense_many`, which
+**Images** (:func:`crop_image`, :func:`crop_images`): :func:`hsa_full.core.sense.sense_many`, which
 already takes any 6-DoF pose ``T`` (4 x 4, sensor to world):
 ``Proj(Crop(Trans(T, C), z))``, 3 channels viewing the crop from its +z, +x and +y sides, 60 x 60,
 then the authors' 3 x 3 grey dilation per channel (``grow``).  The point nearest the viewer wins, so
@@ -53,8 +53,8 @@ from typing import NamedTuple, Sequence
 import numpy as np
 from numba import njit
 
-from ..bottles.objects import BLOCK, ObjectSet
-from ..sense import check_size, sense_many
+from ..core.sense import check_size, sense_many
+from ..objects.sets import BLOCK, ObjectSet
 
 SURFEL = 0.0024
 """Radius of a sample's disc in the z-buffer (m): 1.2 times the 2 mm spacing (the samples' covering radius,
@@ -101,10 +101,10 @@ class Camera:
         if not np.all(np.isfinite(f)) or np.linalg.norm(f) < 1e-9 or np.linalg.norm(np.cross(f, self.up)) < 1e-9:
             raise ValueError("camera: target must differ from eye and the view must not be parallel to up")
 
-    def pose(self) -> np.ndarray:
+    def transform(self) -> np.ndarray:
         """Camera to world (4 x 4): columns x right, y down, z forward, and the eye.
 
-        >>> np.round(Camera().pose()[:3, 2], 4).tolist()         # looks down at 45 degrees toward +y
+        >>> np.round(Camera().transform()[:3, 2], 4).tolist()         # looks down at 45 degrees toward +y
         [0.0, 0.7071, -0.7071]
         """
         z = np.subtract(self.target, self.eye).astype(np.float64)
@@ -243,7 +243,7 @@ def depth_image(objects: ObjectSet, scenes: dict, b: int, camera: Camera = CAMER
     nrm = np.empty((camera.height, camera.width, 3))
     zbuffer(objects.points, objects.normals, objects.start, clip_boxes(objects), np.ascontiguousarray(scenes["obj"][b]),
             np.ascontiguousarray(scenes["present"][b]), np.ascontiguousarray(scenes["rot"][b]),
-            np.ascontiguousarray(scenes["pos"][b]), camera.pose(), camera.fx, camera.fy, camera.cx, camera.cy,
+            np.ascontiguousarray(scenes["pos"][b]), camera.transform(), camera.fx, camera.fy, camera.cx, camera.cy,
             radius, table_z, table_half, depth, slot, nrm)
     return depth, slot, nrm
 
@@ -256,7 +256,7 @@ def back_project(depth: np.ndarray, camera: Camera = CAMERAS[0]) -> tuple[np.nda
     >>> bool(np.allclose(p[:, 2], 0.0))
     True
     """
-    T = camera.pose()
+    T = camera.transform()
     j, i = np.nonzero(np.isfinite(depth))
     d = depth[j, i]
     q = np.stack([(i + 0.5 - camera.cx) / camera.fx * d, (j + 0.5 - camera.cy) / camera.fy * d, d], axis=1)
@@ -364,7 +364,7 @@ def sense_scene(objects: ObjectSet, scenes: dict, b: int, cameras: Sequence[Came
     """The voxelised cloud that ``cameras`` see of scene ``b`` (module doc); ``leaf = 0`` skips the voxel grid.
 
     One numba pass: :func:`zbuffer` per camera, the back-projection of :func:`back_project`, then the rule of
-    :func:`hsa_full.bottles.objects.voxel_grid` per slot (``tests/full/test_sixdof_sensing.py`` checks both
+    :func:`hsa_full.objects.sets.voxel_grid` per slot (``tests/full/test_sixdof_sensing.py`` checks both
     against those functions); points come ordered by slot (-1 first), then cell.
     """
     if not (math.isfinite(leaf) and leaf >= 0):
@@ -375,7 +375,7 @@ def sense_scene(objects: ObjectSet, scenes: dict, b: int, cameras: Sequence[Came
         raise ValueError(f"radius: must be a positive number (m), got {radius!r}")
     if not cameras:
         raise ValueError("cameras: give at least one Camera")
-    poses = np.stack([c.pose() for c in cameras])
+    poses = np.stack([c.transform() for c in cameras])
     intr = np.array([[c.fx, c.fy, c.cx, c.cy] for c in cameras], np.float64)
     sizes = np.array([[c.height, c.width] for c in cameras], np.int64)
     p, n, s = _sense(objects.points, objects.normals, objects.start, clip_boxes(objects),
@@ -427,7 +427,7 @@ def dilate(images: np.ndarray) -> None:
 
 @njit(cache=True)
 def _near(points, poses, sizes):
-    """Per crop ``k``, the points within its circumscribed sphere (all that :func:`hsa_full.sense.sense_many` could
+    """Per crop ``k``, the points within its circumscribed sphere (all that :func:`hsa_full.core.sense.sense_many` could
     keep), concatenated in order, and the crops' ``starts``: a cheap count and a fill pass per crop."""
     K, M = poses.shape[0], points.shape[0]
     r2 = np.empty(K)
@@ -457,8 +457,8 @@ def crop_image(points: np.ndarray, T: np.ndarray, size=0.09, shape: tuple[int, i
                grow: bool = True) -> np.ndarray:
     """The sense image ``(n_ch, 60, 60)`` of a cloud for the crop of sides ``size`` at the 6-DoF pose ``T``.
 
-    :func:`hsa_full.sense.sense` (its module doc gives the channels and the pixel values; computed by
-    :func:`hsa_full.sense.sense_many` on the points near the crop, the same image), then, with
+    :func:`hsa_full.core.sense.sense` (its module doc gives the channels and the pixel values; computed by
+    :func:`hsa_full.core.sense.sense_many` on the points near the crop, the same image), then, with
     ``grow``, the authors' 3 x 3 grey dilation of each channel (:func:`dilate`), which fills the gaps of a
     sensed cloud (about 3 mm between points at 0.7 m) in 1.5 mm pixels.
 

@@ -170,7 +170,7 @@ class SixdofConfig:
         """
         from dataclasses import fields, replace
 
-        from ..config import apply_settings
+        from ..core.settings import apply_settings
         tasks = [a for a in assignments if a.partition("=")[0].strip() == "task"]
         base = self
         if tasks:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..env import BatchEnv
-from ..levels import HSALevels
+from ..core.env import BatchEnv
+from ..core.levels import HSALevels
 from .config import SixdofConfig
 from .success import Tolerances
 from .world import SixdofBatch
@@ -28,7 +28,7 @@ class SixdofEnv(BatchEnv):
     ## Action Space
 
     ``Discrete(216)``: the most actions of any level.  A position level has ``6^3 = 216`` cells (index
-    ``(i n + j) n + k``, :mod:`hsa_full.levels`); the orientation levels have 120, 60 and 120 angles (3 degrees
+    ``(i n + j) n + k``, :mod:`hsa_full.core.levels`); the orientation levels have 120, 60 and 120 angles (3 degrees
     apart over 360, 180 and 360 degrees).  **An index is taken modulo the current count**, so every action of
     the space is legal; ``info["n_actions"]`` gives the count valid now and ``info["action_mask"]`` marks the
     indices ``< n_actions``.
@@ -66,7 +66,7 @@ class SixdofEnv(BatchEnv):
 
     ## Arguments
 
-    * ``levels``: an HSA preset name (default ``"sixdof"``) or an :class:`~hsa_full.levels.HSALevels`.
+    * ``levels``: an HSA preset name (default ``"sixdof"``) or an :class:`~hsa_full.core.levels.HSALevels`.
     * ``world``: a :class:`~hsa_full.sixdof.config.SixdofConfig` (task, counts, object set; default
       ``SixdofConfig()``, blocks from a set of 1000; ``set_size=20`` is quick).
     * ``tol``: the success tests' :class:`~hsa_full.sixdof.success.Tolerances` (default: sparse rewards).

@@ -2,7 +2,7 @@
 
 At the first decision of a grasp stage it plans a grasp and the place that follows, both at **lattice
 poses** (what HSA can reach: the nearest cell at each position level, then the nearest angle at each
-orientation level, :func:`snap`), each checked by the world's own tests
+orientation level, :func:`descend_pose`), each checked by the world's own tests
 (:func:`~hsa_full.sixdof.success.grasp_test`, :func:`~hsa_full.sixdof.success.place_test`):
 
 * **grasp** candidates per graspable object, in slot order: top-down hands over the object's centre of
@@ -33,10 +33,10 @@ import math
 
 import numpy as np
 
-from ..bottles.hand import ry, rz
-from ..bottles.objects import BLOCK, BOTTLE, COASTER
-from ..expert import descend
-from ..levels import HSALevels
+from ..core.expert import PlanningExpert, descend
+from ..core.levels import HSALevels
+from ..core.rotations import ry, rz
+from ..objects.sets import BLOCK, COASTER
 from .objects import MUG
 from .success import Grip, geometry, grasp_test, place_test
 from .world import SixdofBatch
@@ -57,14 +57,14 @@ def nearest_angle(angles: np.ndarray, theta: float, full_turn: bool) -> int:
     return int(np.argmin(np.abs(d)))
 
 
-def snap(levels: HSALevels, R: np.ndarray, c: np.ndarray) -> tuple[list[int], np.ndarray, np.ndarray]:
+def descend_pose(levels: HSALevels, R: np.ndarray, c: np.ndarray) -> tuple[list[int], np.ndarray, np.ndarray]:
     """The lattice pose nearest the hand pose ``(R, c)``: the action of each level and the pose reached.
 
-    Positions: the nearest cell level by level (:func:`hsa_full.expert.descend`).  Orientations, level by level:
+    Positions: the nearest cell level by level (:func:`hsa_full.core.expert.descend`).  Orientations, level by level:
     the angle nearest the residual rotation's angle about that level's axis (approach: hand z; binormal: hand y).
 
-    >>> from hsa_full.levels import level_preset
-    >>> acts, R2, c2 = snap(level_preset("sixdof"), rz(0.3), np.array([0.01, 0.02, 0.05]))
+    >>> from hsa_full.core.levels import level_preset
+    >>> acts, R2, c2 = descend_pose(level_preset("sixdof"), rz(0.3), np.array([0.01, 0.02, 0.05]))
     >>> len(acts), bool(np.abs(R2 - rz(0.3)).max() < 0.06), bool(np.abs(c2 - [0.01, 0.02, 0.05]).max() < 0.002)
     (6, True, True)
     """
@@ -118,15 +118,15 @@ def _upright(Ro: np.ndarray, prefer: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * K + (1 - cth) * K @ K
 
 
-class Expert:
-    """Plans per scene and stage on the true scene state, then descends the levels (module doc)."""
+class Expert(PlanningExpert):
+    """Plans per scene and stage on the true scene state, then descends the levels (module doc); a plan is the
+    action of every level."""
 
     def __init__(self, world: SixdofBatch, yaws: int = 12, max_grasps: int = 6):
         if not isinstance(world, SixdofBatch):
             raise ValueError(f"world must be a SixdofBatch, got {type(world).__name__}")
-        self.w = world
+        super().__init__(world)
         self.yaws, self.max_grasps = int(yaws), int(max_grasps)
-        self.plans: dict[int, list[int] | None] = {}
 
     # ------------------------------------------------------------------ grasps
     def grasp_candidates(self, b: int, k: int):
@@ -198,7 +198,7 @@ class Expert:
                 continue
             tried = 0
             for R, c in self.grasp_candidates(b, k):
-                acts, R2, c2 = snap(w.levels, R, c)
+                acts, R2, c2 = descend_pose(w.levels, R, c)
                 out = grasp_test(objs, g, R2, c2, w.tol)
                 if out.grip is None or out.slot != k:
                     continue
@@ -255,26 +255,15 @@ class Expert:
         for R, c in self.place_candidates(b, grip, R_g, c_g):
             if R[2, 2] < -0.05:                              # the approach would point up: out of reach
                 continue
-            acts, R2, c2 = snap(w.levels, R, c)
+            acts, R2, c2 = descend_pose(w.levels, R, c)
             if all(place_test(w.objects, g, grip, R2, c2, w.tol).good):
                 return acts
         return None
 
     # ------------------------------------------------------------------ actions
-    def actions(self) -> np.ndarray:
-        """One action per scene for the current decision (random-free; 0 where no plan exists)."""
+    def plan(self, b: int):
         w = self.w
-        out = np.zeros(w.n_scenes, np.int64)
-        for b in range(w.n_scenes):
-            if w.done[b]:
-                continue
-            lv = int(w.level[b])
-            if lv == 0:
-                if w.holding[b]:
-                    self.plans[b] = self._place_plan(b, w.grip(b), w.last_rot[b], w.last_pos[b])
-                else:
-                    self.plans[b] = self._grasp_plan(b)
-            plan = self.plans.get(b)
-            if plan is not None:
-                out[b] = plan[lv]
-        return out
+        return self._place_plan(b, w.grip(b), w.last_rot[b], w.last_pos[b]) if w.holding[b] else self._grasp_plan(b)
+
+    def action(self, plan, b: int, level: int) -> int:
+        return plan[level]

@@ -1,19 +1,19 @@
 """Object sets of 6-DoF pick-place: blocks, procedural mugs, bottles and coasters.
 
-Bottles, coasters and blocks are those of :mod:`hsa_full.bottles.objects` (same generators, same
+Bottles, coasters and blocks are those of :mod:`hsa_full.objects.sets` (same generators, same
 2 mm ring or grid samples, same voxel grid), here in the ranges of the 6-DoF tasks: blocks with
 sides 2-7 cm (:data:`BLOCK_SIDE`), coasters with radius 3-4.5 cm and height 7-13 mm.  Mugs are new:
 an **open body of revolution** about the object z axis (an outer wall, a flat rim, an inner wall and
 an inner bottom, :data:`MUG_FAMILIES` give the outer profile) plus a **handle**, a tube swept along
 a half-ellipse in the ``y = 0`` plane on the ``+x`` side, its two ends sunk into the wall.
 
-A :class:`SixdofSet` is the bottles :class:`~hsa_full.bottles.objects.ObjectSet` with one more
+A :class:`SixdofSet` is the bottles :class:`~hsa_full.objects.sets.ObjectSet` with one more
 per-object row, ``shape`` (:data:`N_SHAPE` floats): for a mug ``[t, b, rt, x_0..x_{NH-1},
 z_0..z_{NH-1}]`` (wall and bottom thickness, handle tube radius, handle centre line as a polyline
 in the object's x-z plane); zeros for the other kinds.  Every object frame has z along the axis
 and, like a bottle, a mug has its origin on the axis at mid-height (``bbox`` z is ``[-H/2, H/2]``,
 opening toward +z).  ``dims`` of a mug is ``(R, R, H)``, ``R`` the widest outer body radius;
-``prof_r`` its outer solid radius ``r_o(z)`` at :data:`~hsa_full.bottles.objects.NPROF` heights.
+``prof_r`` its outer solid radius ``r_o(z)`` at :data:`~hsa_full.objects.sets.NPROF` heights.
 
 Mug surface samples are the union's boundary: the body's rings (outside and inside of the wall,
 the rim, the outer and inner bottom) less those inside the handle, and the handle's rings less
@@ -39,8 +39,8 @@ from typing import Sequence
 import numpy as np
 from numba import njit
 
-from ..bottles import objects as bo
-from ..bottles.objects import BLOCK, BOTTLE, COASTER, NPROF, ObjectSet, voxel_grid
+from ..objects import sets as bo
+from ..objects.sets import BLOCK, BOTTLE, COASTER, NPROF, ObjectSet, voxel_grid
 
 MUG = 3
 """Object kind of a mug (after the bottles kinds ``BOTTLE, COASTER, BLOCK = 0, 1, 2``)."""
@@ -69,7 +69,7 @@ _TAG_MUG = 104
 
 @dataclass(frozen=True)
 class SixdofSet(ObjectSet):
-    """An :class:`~hsa_full.bottles.objects.ObjectSet` with each object's ``shape`` row (module doc)."""
+    """An :class:`~hsa_full.objects.sets.ObjectSet` with each object's ``shape`` row (module doc)."""
     shape: np.ndarray    # float64 (K, N_SHAPE)
 
     def subset(self, idx) -> "SixdofSet":
@@ -116,7 +116,7 @@ def merge(*sets: ObjectSet) -> SixdofSet:
 
 # ------------------------------------------------------------------------------- the other kinds
 def block_set(n: int = 1000, seed: int = 0, side: Sequence[float] = BLOCK_SIDE, spacing: float = 0.002) -> SixdofSet:
-    """``n`` boxes with each full side uniform in ``side`` (m): :func:`hsa_full.bottles.objects.block_set`.
+    """``n`` boxes with each full side uniform in ``side`` (m): :func:`hsa_full.objects.sets.block_set`.
 
     >>> b = block_set(50, seed=0)
     >>> bool((b.dims >= 0.02).all() and (b.dims <= 0.07).all())
@@ -141,7 +141,7 @@ def boxes(sizes, spacing: float = 0.002) -> SixdofSet:
 
 def bottle_set(n: int = 1000, seed: int = 0, families: Sequence[str] = BOTTLE_FAMILIES,
                spacing: float = 0.002) -> SixdofSet:
-    """``n`` procedural bottles (heights 10-20 cm): :func:`hsa_full.bottles.objects.bottle_set`.
+    """``n`` procedural bottles (heights 10-20 cm): :func:`hsa_full.objects.sets.bottle_set`.
 
     >>> bottle_set(2, seed=0, families=("flask",)).family.tolist()
     [1, 1]
@@ -151,7 +151,7 @@ def bottle_set(n: int = 1000, seed: int = 0, families: Sequence[str] = BOTTLE_FA
 
 def coaster_set(n: int = 1000, seed: int = 0, radius: Sequence[float] = COASTER_RADIUS,
                 height: Sequence[float] = COASTER_HEIGHT, spacing: float = 0.002) -> SixdofSet:
-    """``n`` coasters in the 6-DoF ranges: :func:`hsa_full.bottles.objects.coaster_set`.
+    """``n`` coasters in the 6-DoF ranges: :func:`hsa_full.objects.sets.coaster_set`.
 
     >>> c = coaster_set(20, seed=0)
     >>> bool((c.dims[:, 0] >= 0.03).all() and (c.dims[:, 2] <= 0.013).all())
@@ -366,7 +366,7 @@ def mug_inside(dims, prof_r, shape, x, y, z, parts) -> bool:
 def inside(kind, dims, bbox, prof_r, shape, x, y, z) -> bool:
     """Closed inside test of an object-frame point for every kind (one object's rows).
 
-    Mugs: :func:`mug_inside` (body or handle); the others: :func:`hsa_full.bottles.objects.inside`.
+    Mugs: :func:`mug_inside` (body or handle); the others: :func:`hsa_full.objects.sets.inside`.
     """
     if kind == MUG:
         return mug_inside(dims, prof_r, shape, x, y, z, 3)

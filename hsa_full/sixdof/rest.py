@@ -42,7 +42,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial import ConvexHull
 
-from ..bottles.objects import BLOCK, BOTTLE, COASTER
+from ..objects.sets import BLOCK, BOTTLE, COASTER
 from .objects import MUG, SixdofSet, object_cloud
 
 CONTACT = 1e-7

@@ -37,16 +37,14 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..bottles.objects import BOTTLE, COASTER
-from ..bottles.scene import build_cloud, footprint_rect, overlap, rz
+from ..core.rotations import rz
+from ..objects.clouds import build_cloud
+from ..objects.footprints import footprint_rect, overlap
+from ..objects.sets import BOTTLE, COASTER, SPACING
 from .config import SixdofConfig
 from .objects import (BOTTLE_FAMILIES, MUG, MUG_FAMILIES, SixdofSet, block_set, bottle_set, coaster_set, merge, mug_set,
                       object_cloud)
 from .rest import rest_poses
-
-SPACING = 0.002
-"""Surface sample spacing of every object cloud (m), as the authors' 2 mm voxel grid."""
-
 
 class TaskObjects:
     """The object set of a task, the pools scenes draw from, and each object's resting poses (computed once)."""

@@ -1,6 +1,6 @@
 """Success tests of 6-DoF pick-place at arbitrary hand poses: grasps, places, sparse and shaped rewards.
 
-A hand pose is ``(R, c)`` as in :mod:`hsa_full.bottles.hand` (columns of ``R``: hand x, the finger
+A hand pose is ``(R, c)`` as in :mod:`hsa_full.objects.hand` (columns of ``R``: hand x, the finger
 thickness; hand y, the closing direction; hand z = -approach; ``c`` the hand centre); the hand is
 its three boxes.  Every test runs on the scene's **complete** object samples and normals (the stored
 2 mm clouds of each object, moved to its pose), as the authors' did, never on the sensed cloud.
@@ -8,11 +8,11 @@ its three boxes.  Every test runs on the scene's **complete** object samples and
 **Grasp** (:func:`grasp_test`) at ``(R, c)``:
 
 1. *hand free*: no sample of any present object (every kind, coasters included) strictly inside a
-   hand box, and no box corner below the table (:func:`hsa_full.bottles.hand.hand_collides`);
+   hand box, and no box corner below the table (:func:`hsa_full.objects.hand.hand_collides`);
 2. *target*: with ``target="one"`` (the default) exactly one graspable object (block, mug or bottle;
    coasters are not graspable) has a sample in the closing region; with ``target="nearest"`` (the
    authors' 6-DoF rule) the graspable object whose origin is nearest ``c``;
-3. *antipodal* on the target's samples (:func:`hsa_full.bottles.hand.antipodal`) with a friction cone
+3. *antipodal* on the target's samples (:func:`hsa_full.objects.hand.antipodal`) with a friction cone
    of 10 degrees for blocks and 15 for mugs and bottles.
 
 The grasp holds the target iff its reward is positive; the object then follows the hand rigidly:
@@ -54,7 +54,7 @@ A 4 cm block on the table, grasped from above across its y faces, is held; with 
 degrees off the faces (10-degree cone) it is not:
 
 >>> import numpy as np
->>> from hsa_full.bottles.hand import rz
+>>> from hsa_full.core.rotations import rz
 >>> from hsa_full.sixdof.objects import boxes
 >>> objs = boxes([[0.04, 0.04, 0.04]])
 >>> g = geometry(objs, [0], [np.eye(3)], [[0.0, 0.0, 0.02]])
@@ -74,9 +74,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..bottles.hand import antipodal, count_in_closing, hand_collides
-from ..bottles.objects import BLOCK, BOTTLE, COASTER
-from ..bottles.scene import build_cloud
+from ..objects.clouds import build_cloud
+from ..objects.hand import antipodal, count_in_closing, hand_collides
+from ..objects.sets import BLOCK, BOTTLE, COASTER
 from .objects import MUG, KIND_NAMES, SixdofSet, inside, object_cloud
 
 GRASPABLE = (BLOCK, MUG, BOTTLE)
@@ -353,7 +353,7 @@ def lowest(points, normals, depth) -> float:
 def hand_free(geom: Geometry, R: np.ndarray, c: np.ndarray, skip: int = -1) -> bool:
     """No sample of a present object (but slot ``skip``) strictly inside a hand box, no box corner below the table.
 
-    >>> from hsa_full.bottles.hand import rz
+    >>> from hsa_full.core.rotations import rz
     >>> from hsa_full.sixdof.objects import boxes
     >>> g = geometry(boxes([[0.04, 0.04, 0.04]]), [0], [np.eye(3)], [[0.0, 0.0, 0.02]])
     >>> hand_free(g, rz(0.0), np.array([0.0, 0.0, 0.04])), hand_free(g, rz(0.0), np.array([0.0, 0.0, 0.01]))
@@ -451,7 +451,7 @@ def grasp_target(objects: SixdofSet, geom: Geometry, R: np.ndarray, c: np.ndarra
     """The slot a grasp at ``(R, c)`` acts on, or -1: ``"one"``: the only graspable object with a sample in the
     closing region; ``"nearest"``: the graspable object whose origin is nearest ``c``.
 
-    >>> from hsa_full.bottles.hand import rz
+    >>> from hsa_full.core.rotations import rz
     >>> from hsa_full.sixdof.objects import boxes
     >>> objs = boxes([[0.02, 0.02, 0.04]] * 2)                     # two blocks, 3 cm apart, both in the hand
     >>> g = geometry(objs, [0, 1], [np.eye(3)] * 2, [[0.0, -0.012, 0.02], [0.0, 0.018, 0.02]])

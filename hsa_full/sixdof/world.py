@@ -1,6 +1,6 @@
 """6-DoF pick-place, many scenes at once: the batched sense-move-effect MDP with 6 HSA levels.
 
-:class:`SixdofBatch` has the interface of :class:`hsa_full.world.Batch` and
+:class:`SixdofBatch` has the interface of :class:`hsa_full.upright.world.Batch` and
 :class:`hsa_full.bottles.world.BottlesBatch` (the agents and the trainer drive any of them), over the slot
 arrays of :mod:`hsa_full.sixdof.scene` plus (``B`` scenes, ``P = 60``):
 
@@ -56,26 +56,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bottles.hand import ry, rz
-from ..levels import HSALevels, level_preset
-from ..world import BatchBase
+from ..core.batch import BatchBase
+from ..core.levels import HSALevels, level_preset
+from ..core.rotations import ry, rz, transform
 from .camera import crop_images, sense_scene
 from .config import SixdofConfig
 from .scene import empty_scenes, sample_scene, task_objects
 from .success import Grip, Tolerances, grasp_test, held_pose, place_test, scene_geometry
 
 _TURN = {"approach": rz, "binormal": ry}
-
-
-def pose(R, c) -> np.ndarray:
-    """The 4 x 4 rigid transform of rotation ``R`` and translation ``c``.
-
-    >>> pose(np.eye(3), [1.0, 2.0, 3.0])[:3, 3].tolist()
-    [1.0, 2.0, 3.0]
-    """
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, c
-    return T
 
 
 GRASP_TALLY = ("attempts", "held", "no_target", "approach_failed", "antipodal_failed", "collision_failed")
@@ -87,7 +76,7 @@ PLACE_TALLY = ("attempts", "placed", "orientation_failed", "position_failed", "c
 class SixdofBatch(BatchBase):
     """``B`` scenes of 6-DoF pick-place under HSA constraints, stepped together (module doc).
 
-    ``levels``: a preset name (default ``"sixdof"``) or :class:`~hsa_full.levels.HSALevels` (standard HSA; every
+    ``levels``: a preset name (default ``"sixdof"``) or :class:`~hsa_full.core.levels.HSALevels` (standard HSA; every
     orientation level chooses angles in both stages); ``world``: a :class:`~hsa_full.sixdof.config.SixdofConfig`
     (task, objects, ``tmax``, ``rewards``); ``tol``: the success tests' :class:`~hsa_full.sixdof.success.Tolerances`
     (default: the defaults with the config's ``rewards``).  Whether a failed grasp leaves the episode running
@@ -287,7 +276,7 @@ class SixdofBatch(BatchBase):
         """Render each scene's current sense image into ``images[:, 0:3]``."""
         P = self.levels.image_px
         for b in range(self.n_scenes):
-            T = pose(self.hand_rot[b], self.focus[b])
+            T = transform(self.hand_rot[b], self.focus[b])
             self.images[b, :3] = crop_images(self.clouds[b].points, T[None], self.crops[self.level[b]], (P, P))[0]
 
     def step(self, actions) -> np.ndarray:
@@ -336,7 +325,7 @@ class SixdofBatch(BatchBase):
         cl = self.clouds[b]
         pts = cl.points[cl.slot == k]
         P = self.levels.image_px
-        self.images[b, 3:] = crop_images(pts, pose(R, c)[None], self.levels.hand_crop, (P, P))[0]
+        self.images[b, 3:] = crop_images(pts, transform(R, c)[None], self.levels.hand_crop, (P, P))[0]
         self.grip_rot[b], self.grip_pos[b] = out.grip.rot, out.grip.pos
         self.held[b] = k
         self.grasped[b] += 1

@@ -8,7 +8,7 @@ from hsa_full.agents import agent as agent_mod
 from hsa_full.agents.agent import GRASP, PLACE, Timers
 from hsa_full.agents.config import preset
 from hsa_full.agents.train import Trainer
-from hsa_full.world import Batch
+from hsa_full.upright.world import Batch
 
 torch.set_num_threads(1)
 

@@ -47,11 +47,11 @@ def test_zd_table_prints_the_papers_numbers_beside_ours(runs, tmp_path, capsys):
     assert saved["paper"]["ideal"] == [3.91, 0.01]
     assert "mu return, ours" in capsys.readouterr().out
     # what each list allows: small's holes cost the expert whole stages, large's coarser last level does not
-    from hsa_full.expert import expert_returns
+    from hsa_full.upright.expert import expert_returns
     e = saved["expert"]
     assert e["scenes"] == 500 and e["large"] == pytest.approx(expert_returns("large", 500).mean())
     assert e["small"] < 3.5 < e["ideal"] and e["large"] > 3.9
-    from hsa_full.expert import random_first_grasp    # and how sparse its first positives are at epsilon = 1
+    from hsa_full.upright.expert import random_first_grasp# and how sparse its first positives are at epsilon = 1
     p, se = random_first_grasp("large", 2000)
     assert 0 <= p < 0.05 and se == pytest.approx((p * (1 - p) / 2000) ** 0.5)
     assert f"| scripted expert on the true scene (500 scenes) | {e['small']:.2f} | {e['ideal']:.2f} | {e['large']:.2f} |" in md
@@ -234,7 +234,7 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
 def test_shortest_graspable_peg_is_the_lowest_reachable_hand_less_the_closing_region():
     import itertools
     from analysis.upright import shortest_graspable
-    from hsa_full.levels import level_preset
+    from hsa_full.core.levels import level_preset
     for name in ("large", "ideal", "L123"):
         lv = level_preset(name)
         finer = [np.unique(lv.offsets(k)[:, 2]) for k in range(1, lv.L)]

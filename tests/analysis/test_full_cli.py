@@ -23,7 +23,7 @@ def test_render_fields_lists_the_world_config_it_would_draw(preset, world, tmp_p
     import dataclasses
 
     from hsa_full.bottles.config import BottlesConfig
-    from hsa_full.config import WorldConfig
+    from hsa_full.upright.config import WorldConfig
     cls = {"WorldConfig": WorldConfig, "BottlesConfig": BottlesConfig}[world]
     first = dataclasses.fields(cls)[0].name
     monkeypatch.chdir(tmp_path)
@@ -65,7 +65,7 @@ def test_levels_command(capsys):
 
 def test_hsa_full_imports_stay_light():
     # gymnasium loads with the package: importing it registers the envs (hsa_full.GYM_IDS)
-    code = ("import sys, hsa_full, hsa_full.world, hsa_full.levels; "
+    code = ("import sys, hsa_full, hsa_full.upright.world, hsa_full.core.levels; "
             "print(sorted(m for m in ('torch', 'matplotlib') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

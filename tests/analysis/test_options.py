@@ -9,8 +9,8 @@ from analysis.cli import TABULAR_OPTIONS, build_parser, main
 from analysis.options import field_docs, fields_table, given
 from hsa_full.agents.config import TrainConfig, preset
 from hsa_full.bottles.config import BottlesConfig
-from hsa_full.config import WorldConfig
-from hsa_full.levels import HSALevels
+from hsa_full.core.levels import HSALevels
+from hsa_full.upright.config import WorldConfig
 from hsa_theory.learners import TabularConfig
 
 

@@ -8,7 +8,7 @@ from hsa_full.bottles import draw
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.draw import PLACE_NAMES, hand_outline, levels_figure
 from hsa_full.bottles.world import BottlesBatch
-from hsa_full.levels import level_preset
+from hsa_full.core.levels import level_preset
 
 SMALL = BottlesConfig(set_size=8)
 

@@ -11,10 +11,10 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from hsa_full.bottles import hand
-from hsa_full.bottles.hand import (CLOSING, CONTACT_WIDTH, FINGER_L, FINGER_R, GRASP_CONE, HAND_BOXES,
-                                   MAX_ANTIPODAL_DIST, PALM, antipodal, count_in_closing, hand_collides, rx, ry,
-                                   rz, to_hand)
+from hsa_full.core.rotations import rx, ry, rz
+from hsa_full.objects import hand
+from hsa_full.objects.hand import (CLOSING, CONTACT_WIDTH, FINGER_L, FINGER_R, GRASP_CONE, HAND_BOXES,
+                                   MAX_ANTIPODAL_DIST, PALM, antipodal, count_in_closing, hand_collides, to_hand)
 
 TINY = 1e-9
 RULE = (GRASP_CONE, CONTACT_WIDTH, MAX_ANTIPODAL_DIST)

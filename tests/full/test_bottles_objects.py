@@ -1,4 +1,4 @@
-"""Procedural bottles, coasters and blocks (hsa_full.bottles.objects): ranges, clouds, normals, inside test."""
+"""Procedural bottles, coasters and blocks (hsa_full.objects.sets): ranges, clouds, normals, inside test."""
 
 import numpy as np
 import pytest
@@ -6,9 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from hsa_full.bottles import objects as O
-from hsa_full.bottles.objects import (BLOCK, BOTTLE, COASTER, FAMILIES, NPROF, ObjectSet, block_set, bottle_set,
-                                      coaster_set, inside, inside_points, merge, neck_fraction)
+from hsa_full.objects import sets as O
+from hsa_full.objects.sets import (BLOCK, BOTTLE, COASTER, FAMILIES, NPROF, ObjectSet, block_set, bottle_set,
+                                   coaster_set, inside, inside_points, merge, neck_fraction)
 
 FIELDS = ("kind", "family", "points", "normals", "start", "bbox", "com", "dims", "prof_r")
 

@@ -6,11 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from hsa_full.bottles import hand
+from hsa_full.core.rotations import ry, rz
+
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.expert import Expert, nearest_angle
-from hsa_full.bottles.scene import _corners, footprint, footprint_rect, heightmap, new_scenes, overlap
-from hsa_full.bottles.world import PLACE_ROTATIONS, BottlesBatch, snap
+from hsa_full.bottles.scene import cloud_heightmap, new_scenes
+from hsa_full.bottles.world import PLACE_ROTATIONS, BottlesBatch, centre_in_hand
+from hsa_full.objects import hand
+from hsa_full.objects.footprints import box_corners, footprint, footprint_rect, overlap
 
 CFG = BottlesConfig(set_size=4)
 BOTTLE, COASTER, COASTER2 = 0, 4, 5          # round bottle (Rb 1.72 cm, H 14.4 cm); coasters r 5.9, 6.0 cm
@@ -19,9 +22,9 @@ FAR = (-0.15, -0.15)
 
 def lying(psi: float, xy=(0.0, 0.0), w=None, k=BOTTLE):
     """Rotation and position of bottle ``k`` lying with its axis (neck) along yaw ``psi``, resting on the table."""
-    R = hand.rz(psi) @ hand.ry(math.pi / 2)
+    R = rz(psi) @ ry(math.pi / 2)
     bb = (w.objects.bbox[k] if w is not None else None)
-    z = -(_corners(bb) @ R.T)[:, 2].min()
+    z = -(box_corners(bb) @ R.T)[:, 2].min()
     return R, np.array([xy[0], xy[1], z])
 
 
@@ -106,16 +109,16 @@ def test_heightmap_pixels_table_value_dilation_and_yaw():
     P, W, D = 8, 0.08, 0.1
     cloud = np.array([[0.0125, -0.0275, 0.02], [0.5, 0.0, 0.0], [0.0, 0.0, 0.2]])
     out = np.zeros((P, P), np.float32)
-    heightmap(cloud, 3, 0.0, 0.0, 0.0, 0.0, W, D, -0.05, out)
+    cloud_heightmap(cloud, 3, 0.0, 0.0, 0.0, 0.0, W, D, -0.05, out)
     # the table at the crop's bottom face reads 0; the point at x = 1.25 cm, y = -2.75 cm lands in pixel (5, 1)
     i, j = int((0.0125 + 0.04) / 0.01), int((-0.0275 + 0.04) / 0.01)
     assert (i, j) == (5, 1)
     assert out[i, j] == pytest.approx(0.7)                 # (z + D/2) / D
     assert out[i - 1:i + 2, j - 1:j + 2].min() == pytest.approx(0.7)   # 3 x 3 maximum filter
     assert out[0, 7] == 0.0 and out.max() == pytest.approx(0.7)       # far points are cropped away
-    heightmap(cloud, 3, 0.0, 0.0, 0.0, 0.0, W, D, 0.0, out)
+    cloud_heightmap(cloud, 3, 0.0, 0.0, 0.0, 0.0, W, D, 0.0, out)
     assert out[0, 7] == pytest.approx(0.5)                 # the table drawn at the crop centre's height
-    heightmap(cloud[:1], 1, 0.0, 0.0, 0.0, math.pi / 2, W, D, -0.05, out)
+    cloud_heightmap(cloud[:1], 1, 0.0, 0.0, 0.0, math.pi / 2, W, D, -0.05, out)
     # turned by 90 degrees: the crop's x axis is world y, its y axis world -x
     assert out[int((-0.0275 + 0.04) / 0.01), int((-0.0125 + 0.04) / 0.01)] == pytest.approx(0.7)
 
@@ -141,7 +144,7 @@ def test_lying_bottle_grasp_within_the_friction_cone(psi):
     n0 = int(w.cloud_count[0])
     for err, ok in ((math.radians(12), True), (math.radians(-12), True), (math.radians(18), False),
                     (math.radians(-18), False), (math.pi / 2, False)):
-        assert (w.grasp_check(0, hand.rz(psi + err), c) == 0) == ok, err
+        assert (w.grasp_check(0, rz(psi + err), c) == 0) == ok, err
     assert w.grasp(0, psi, c) == 1.0
     assert w.held[0] == 0 and w.grasped[0] == 1 and not w.scenes["present"][0, 0]
     assert w.cloud_count[0] == n0 - int(np.diff(w.objects.start)[BOTTLE])
@@ -169,7 +172,7 @@ def test_exactly_one_bottle_in_the_closing_region():
     # two lying bottles side by side along their axes: a hand across both holds neither
     w = world_with([lying_slot(0.0, (0.0, 0.0)), lying_slot(0.0, (0.0, 0.0366), k=3), coaster(COASTER, (0.1, 0.1)),
                     coaster(COASTER2, (-0.1, 0.1))])
-    R = hand.rz(math.pi / 2)
+    R = rz(math.pi / 2)
     c = np.array([0.0, 0.0183, 0.04])
     assert hand.count_in_closing(w._points(0, 0)[0], R, c) > 0 and hand.count_in_closing(w._points(0, 1)[0], R, c) > 0
     assert w.grasp_check(0, R, c) == -1
@@ -269,9 +272,9 @@ def test_snap_closed_forms():
     z = np.array([0.0, 0.0, 1.0])
     Rh = np.column_stack([z, np.cross(a, z), a])             # the bottle's z axis is a (right-handed)
     assert np.linalg.det(Rh) == pytest.approx(1.0)
-    R, p = snap(Rh, np.array([0.004, 0.01, 0.0]), False)
+    R, p = centre_in_hand(Rh, np.array([0.004, 0.01, 0.0]), False)
     assert R[:, 2] == pytest.approx([1.0, 0.0, 0.0]) and abs(p[1]) < 1e-12
-    R, p = snap(Rh @ np.diag([-1.0, 1.0, -1.0]), np.zeros(3), False)   # axis pointing to -x stays on -x
+    R, p = centre_in_hand(Rh @ np.diag([-1.0, 1.0, -1.0]), np.zeros(3), False)   # axis pointing to -x stays on -x
     assert R[:, 2] == pytest.approx([-1.0, 0.0, 0.0])
 
 
@@ -294,7 +297,7 @@ def test_nearest_angle_wraps_half_turns():
 
 
 def test_level_presets_count_the_papers_actions():
-    from hsa_full.levels import describe, format_levels, level_preset
+    from hsa_full.core.levels import describe, format_levels, level_preset
     lv, nr = level_preset("bottles"), level_preset("bottles404")
     assert (lv.outputs_per_decision, lv.outputs_per_place_decision, lv.n_levels, lv.image_px) == (708, 651, 4, 48)
     assert (nr.outputs_per_decision, nr.leaf_actions) == (404, 96 ** 3 * 60) == (404, 53_084_160)

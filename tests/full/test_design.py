@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hsa_full.design import design, paper_examples, position_levels, settings_with_evaluations
+from hsa_full.core.design import design, paper_examples, position_levels, settings_with_evaluations
 
 
 def test_upright_pegs_192_versus_262144():
@@ -46,7 +46,7 @@ def test_bad_parameters(kw, msg):
 
 
 def test_the_sixdof_example_counts_what_the_preset_evaluates():
-    from hsa_full.levels import level_preset
+    from hsa_full.core.levels import level_preset
     r = next(x for x in paper_examples() if x["name"].startswith("6-DoF"))
     lv = level_preset("sixdof")
     assert r["hsa_actions_per_decision"] == lv.outputs_per_decision == 948

@@ -10,15 +10,15 @@ from gymnasium.utils.env_checker import check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hsa_full.config import WorldConfig
-from hsa_full.env import UprightPegsEnv
-from hsa_full.expert import expert_actions
-from hsa_full.levels import level_preset
-from hsa_full.scene import DISK, PEG, PRM, ROLE, X, Y, Z, new_scenes
-from hsa_full.world import Batch
+from hsa_full.core.levels import level_preset
+from hsa_full.upright.config import WorldConfig
+from hsa_full.upright.env import UprightPegsEnv
+from hsa_full.upright.expert import expert_actions
+from hsa_full.upright.scene import DISK, PEG, PRM, ROLE, X, Y, Z, new_scenes
+from hsa_full.upright.world import Batch
 
-SCENE_HASH = ("import hashlib, numpy as np; from hsa_full.scene import new_scenes; "
-              "from hsa_full.config import WorldConfig; "
+SCENE_HASH = ("import hashlib, numpy as np; from hsa_full.upright.scene import new_scenes; "
+              "from hsa_full.upright.config import WorldConfig; "
               "print(hashlib.sha256(new_scenes(np.random.default_rng(2024), 50, WorldConfig()).tobytes()).hexdigest())")
 
 

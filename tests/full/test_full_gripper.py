@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from hsa_full.config import WorldConfig
-from hsa_full.gripper import collides, move_effect, pegs_in_hand
-from hsa_full.scene import LINK, PRESENT, X, Y, Z, object_row, scene
-from hsa_full.sense import heightmaps
+from hsa_full.upright.config import WorldConfig
+from hsa_full.upright.gripper import collides, move_effect, pegs_in_hand
+from hsa_full.upright.heightmap import analytic_heightmaps
+from hsa_full.upright.scene import LINK, PRESENT, X, Y, Z, object_row, scene
 
 HAND = np.array([0.09, 0.09, 0.2375])
 TINY = 1e-9
@@ -32,7 +32,7 @@ def test_grasp_an_unplaced_peg_recentres_and_removes_it():
     before = objs.copy()
     c = (0.0, 0.0, 0.06 - 0.02)
     want = np.empty((1, 16, 16), np.float32)
-    heightmaps(before[None], np.zeros(1, np.int64), np.array([c]), HAND[None], 0.0, False, want)
+    analytic_heightmaps(before[None], np.zeros(1, np.int64), np.array([c]), HAND[None], 0.0, False, want)
     r, held, grip, img = act(objs, c)
     assert (r, held) == (1, 0) and objs[0, PRESENT] == 0
     assert grip.tolist() == pytest.approx([0.003, 0.0, -0.04])       # x offset kept, y recentred, z offset kept

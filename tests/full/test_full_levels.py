@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hsa_full.design import PositionLevel, position_levels
-from hsa_full.levels import PRESETS, HSALevels, OrientationLevel, level_preset
+from hsa_full.core.design import PositionLevel, position_levels
+from hsa_full.core.levels import PRESETS, HSALevels, OrientationLevel, level_preset
 
 
 def test_the_originals_grids():
@@ -110,7 +110,7 @@ def test_leaf_position_sums_offsets():
 
 
 def test_sixdof_preset_has_six_levels_one_per_euler_angle():
-    from hsa_full.levels import ORIENTATION_AXES, OrientationLevel, describe, format_levels, presets_of
+    from hsa_full.core.levels import ORIENTATION_AXES, OrientationLevel, describe, format_levels, presets_of
     lv = level_preset("sixdof")
     assert presets_of("sixdof") == ("sixdof",) and lv.n_levels == 6 and lv.L == 3 and lv.image_px == 60
     assert [o.axis for o in lv.orientations] == ["approach", "binormal", "approach"]

@@ -6,10 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hsa_full.camera import DepthCamera, capture
-from hsa_full.config import WorldConfig
-from hsa_full.scene import new_scenes, object_row, scene, scene_cloud
-from hsa_full.sense import crop, heightmaps, pose, proj, sense, sense_many, trans, untrans
+from hsa_full.core.rotations import rz, transform
+from hsa_full.core.sense import crop, proj, sense, sense_many, trans, untrans
+from hsa_full.upright.camera import DepthCamera, capture
+from hsa_full.upright.config import WorldConfig
+from hsa_full.upright.heightmap import analytic_heightmaps
+from hsa_full.upright.scene import new_scenes, object_row, scene, scene_cloud
 
 finite = st.floats(-1.0, 1.0)
 
@@ -92,9 +94,9 @@ def test_a_cylinders_image_has_its_footprint_and_value(c):
     W, D, n = 0.16, 0.12, 32
     objs = scene([object_row("cylinder", "peg", x, y, [r, h])])
     pts, _, _ = scene_cloud(objs, 0.0015, table_half=0)
-    img = sense(pts, pose(0, 0, cz), (W, W, D), (n, n))[0]
+    img = sense(pts, transform(np.eye(3), (0, 0, cz)), (W, W, D), (n, n))[0]
     hm = np.empty((1, n, n), np.float32)
-    heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), -1.0, False, hm)
+    analytic_heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), -1.0, False, hm)
     px = W / n
     u = _centres(n, W)
     rho = np.hypot(u[:, None] - x, u[None, :] - y)
@@ -117,9 +119,9 @@ def test_cloud_image_and_analytic_heightmap_agree_where_they_should(seed, crop_)
     px = W / n
     cx, cy = (0.0, 0.0) if W > 0.3 else tuple(objs[0, 3:5])
     pts, _, _ = scene_cloud(objs, min(0.002, px / 2.5), table_half=0.25)
-    img = sense(pts, pose(cx, cy, cz), (W, W, D), (n, n))[0]
+    img = sense(pts, transform(np.eye(3), (cx, cy, cz)), (W, W, D), (n, n))[0]
     hm = np.empty((1, n, n), np.float32)
-    heightmaps(objs[None], np.zeros(1, np.int64), np.array([[cx, cy, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
+    analytic_heightmaps(objs[None], np.zeros(1, np.int64), np.array([[cx, cy, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
     ux, uy = cx + _centres(n, W), cy + _centres(n, W)
     margin = px * math.sqrt(2) + 1e-4
     on_table = np.ones((n, n), bool)
@@ -142,9 +144,9 @@ def test_solid_heightmap_saturates_where_the_cloud_sees_through():
     objs = scene([object_row("cylinder", "peg", 0.0, 0.0, [0.03, 0.10])])
     W, D, cz = 0.09, 0.1, 0.0
     pts, _, _ = scene_cloud(objs, 0.001, table_half=0.05)
-    img = sense(pts, pose(0, 0, cz), (W, W, D), (16, 16))[0]
+    img = sense(pts, transform(np.eye(3), (0, 0, cz)), (W, W, D), (16, 16))[0]
     hm = np.empty((1, 16, 16), np.float32)
-    heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
+    analytic_heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
     assert hm[0, 8, 8] == 1.0 and img[8, 8] == pytest.approx(0.5)     # table (z = 0) under the peg in the cloud
 
 
@@ -152,8 +154,8 @@ def test_square_footprint_fills_the_bounding_square():
     objs = scene([object_row("cylinder", "disk", 0.0, 0.0, [0.04, 0.02])])
     out = np.empty((2, 32, 32), np.float32)
     args = (objs[None], np.zeros(2, np.int64), np.zeros((2, 3)), np.tile([0.1, 0.1, 0.1], (2, 1)), 0.0)
-    heightmaps(*args, False, out[:1])
-    heightmaps(*args, True, out[1:])
+    analytic_heightmaps(*args, False, out[:1])
+    analytic_heightmaps(*args, True, out[1:])
     disc, square = out[0] > 0.5, out[1] > 0.5
     u = _centres(32, 0.1)
     assert np.array_equal(square, (np.abs(u)[:, None] <= 0.04) & (np.abs(u)[None, :] <= 0.04))
@@ -167,7 +169,7 @@ def test_batched_crops_of_many_scenes_match_single_calls():
     starts = np.cumsum([0] + [len(c) for c in clouds]).astype(np.int64)
     pts = np.concatenate(clouds)
     scene_of = np.array([2, 0, 1, 2], np.int64)
-    poses = np.stack([pose(0.01 * k, -0.02 * k, 0.05, 0.3 * k) for k in range(4)])
+    poses = np.stack([transform(rz(0.3 * k), (0.01 * k, -0.02 * k, 0.05)) for k in range(4)])
     sz = np.tile([0.2, 0.15, 0.1], (4, 1))
     out = np.empty((4, 2, 20, 24), np.float32)
     sense_many(pts, starts, scene_of, poses, sz, out)
@@ -197,9 +199,9 @@ def test_camera_cloud_image_matches_heightmap_on_top_faces():
     objs = new_scenes(np.random.default_rng(11), 1, WorldConfig())[0]
     pts, _ = capture(objs, DepthCamera(pixels=512))
     n, W, D, cz = 64, 0.36, 0.1375, 0.06875
-    img = sense(pts, pose(0, 0, cz), (W, W, D), (n, n))[0]
+    img = sense(pts, transform(np.eye(3), (0, 0, cz)), (W, W, D), (n, n))[0]
     hm = np.empty((1, n, n), np.float32)
-    heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
+    analytic_heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
     u = _centres(n, W)
     for o in objs:
         inner = np.hypot(u[:, None] - o[3], u[None, :] - o[4]) < o[7] - 2 * W / n

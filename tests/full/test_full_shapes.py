@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hsa_full import shapes
+from hsa_full.upright import shapes
 
 EPS = 1e-7
 
@@ -121,10 +121,12 @@ def test_bad_shape_parameters(kind, prm, msg):
 
 def test_bottles_coasters_and_blocks_pass_through_the_same_sensor_camera_and_checks():
     """Other shapes need no change to the height map, the cloud sensor, the camera or the gripper."""
-    from hsa_full.camera import DepthCamera, capture
-    from hsa_full.gripper import collides, pegs_in_hand, place_target
-    from hsa_full.scene import object_row, scene, scene_cloud
-    from hsa_full.sense import heightmaps, pose, sense
+    from hsa_full.core.rotations import transform
+    from hsa_full.core.sense import sense
+    from hsa_full.upright.camera import DepthCamera, capture
+    from hsa_full.upright.gripper import collides, pegs_in_hand, place_target
+    from hsa_full.upright.heightmap import analytic_heightmaps
+    from hsa_full.upright.scene import object_row, scene, scene_cloud
 
     bottle = [0.03, 0.15, 0.012, 0.08, 0.12]            # Rb, H, neck, shoulder from 8 to 12 cm
     objs = scene([object_row("revolution", "peg", 0.0, 0.0, bottle),
@@ -132,7 +134,7 @@ def test_bottles_coasters_and_blocks_pass_through_the_same_sensor_camera_and_che
                   object_row("box", "clutter", -0.1, 0.08, [0.02, 0.01, 0.03], yaw=0.5)])
     n, W, D, cz = 90, 0.09, 0.30, 0.10
     hm = np.empty((1, n, n), np.float32)
-    heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
+    analytic_heightmaps(objs[None], np.zeros(1, np.int64), np.array([[0, 0, cz]]), np.array([[W, W, D]]), 0.0, False, hm)
     u = -W / 2 + (np.arange(n) + 0.5) * W / n
     row = hm[0, :, n // 2]                               # a line through the bottle's axis
     heights = (row - 0.5) * D + cz
@@ -141,7 +143,7 @@ def test_bottles_coasters_and_blocks_pass_through_the_same_sensor_camera_and_che
     assert np.allclose(heights[expect >= 0], expect[expect >= 0], atol=1e-6)       # the shoulder profile
     assert heights[rho < 0.012].max() == pytest.approx(0.15, abs=1e-6)
     pts, _, _ = scene_cloud(objs, 0.001, table_half=0.06)
-    img = sense(pts, pose(0, 0, cz), (W, W, D), (n, n))[0]
+    img = sense(pts, transform(np.eye(3), (0, 0, cz)), (W, W, D), (n, n))[0]
     inner = rho < 0.011
     assert np.allclose(img[inner, n // 2], row[inner], atol=1e-6)                  # cloud sees the cap too
     cam, ids = capture(objs, DepthCamera(pixels=200))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull, cKDTree
 
-from hsa_full.bottles import objects as bo
+from hsa_full.objects import sets as bo
 from hsa_full.sixdof.objects import (BLOCK, BOTTLE, MUG, MUG_FAMILIES, N_SHAPE, NPROF, SixdofSet, block_set,
                                      bottle_set, coaster_set, extend, inside, inside_points, merge, mug_set,
                                      object_cloud, wall_thickness)

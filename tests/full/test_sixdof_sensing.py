@@ -6,9 +6,9 @@ import pytest
 from scipy.ndimage import binary_erosion, maximum_filter
 from scipy.spatial import cKDTree
 
+from hsa_full.objects.sets import voxel_grid
 from hsa_full.sixdof.camera import (CAMERAS, NO_RETURN, TABLE, Camera, Cloud, back_project, crop_image, crop_images,
                                     depth_image, sense_scene, without_table)
-from hsa_full.bottles.objects import voxel_grid
 from hsa_full.sixdof.config import SixdofConfig
 from hsa_full.sixdof.objects import boxes
 from hsa_full.sixdof.scene import new_scenes, scene_cloud, task_objects
@@ -28,7 +28,7 @@ def hand_scene(placements) -> dict:
 
 def exact_box_depth(cam: Camera, size, pos, yaw):
     """Depth (camera z) of each pixel's ray on a box (slab test), inf where it misses."""
-    T = cam.pose()
+    T = cam.transform()
     j, i = np.mgrid[0:cam.height, 0:cam.width]
     dc = np.stack([(i + 0.5 - cam.cx) / cam.fx, (j + 0.5 - cam.cy) / cam.fy, np.ones(i.shape)], axis=-1)
     R = rz(yaw)
@@ -50,7 +50,7 @@ def box():
 
 # ----------------------------------------------------------------------------- cameras
 def test_camera_poses_are_the_authors():
-    T0, T1 = (c.pose() for c in CAMERAS)
+    T0, T1 = (c.transform() for c in CAMERAS)
     for T in (T0, T1):
         R = T[:3, :3]
         assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
@@ -127,7 +127,7 @@ def test_single_box_two_view_cloud_lies_on_its_faces(box):
             for sg in (-1, 1):
                 n = rz(POSE[3])[:, a] * sg
                 ctr = np.array(POSE[:3]) + n * SIZE[a] / 2
-                if n @ (cam.pose()[:3, 3] - ctr) > 0:
+                if n @ (cam.transform()[:3, 3] - ctr) > 0:
                     facing.add((a, sg))
     assert faces == facing
     table = c.slot == TABLE

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from hsa_full.bottles.hand import rx, ry, rz
-from hsa_full.bottles.objects import BLOCK, BOTTLE, COASTER
+from hsa_full.core.rotations import rx, ry, rz
+from hsa_full.objects.sets import BLOCK, BOTTLE, COASTER
 from hsa_full.sixdof import success as su
 from hsa_full.sixdof.config import SixdofConfig
 from hsa_full.sixdof.objects import boxes, bottle_set, coaster_set, merge, mug_set, object_cloud

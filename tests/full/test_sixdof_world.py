@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from hsa_full.bottles.config import BottlesConfig
-from hsa_full.bottles.hand import ry, rz
+from hsa_full.core.rotations import ry, rz
 from hsa_full.sixdof.config import SixdofConfig
 from hsa_full.sixdof.env import SixdofEnv
-from hsa_full.sixdof.expert import Expert, snap
+from hsa_full.sixdof.expert import Expert, descend_pose
 from hsa_full.sixdof.success import Tolerances
 from hsa_full.sixdof.world import SixdofBatch
 
@@ -130,7 +130,7 @@ def test_images_shape_and_focus():
 def test_orientation_levels_turn_the_hand():
     w = SixdofBatch(1, world=_cfg())
     w.reset(np.random.default_rng(0))
-    acts, _, _ = snap(w.levels, np.eye(3), w.scenes["pos"][0, 0])      # the e.e. at the first object
+    acts, _, _ = descend_pose(w.levels, np.eye(3), w.scenes["pos"][0, 0])      # the e.e. at the first object
     for a in acts[:3]:
         w.step(np.array([a]))
     assert np.array_equal(w.hand_rot[0], np.eye(3)) and w.images[0, :3].max() > 0
@@ -190,7 +190,7 @@ def test_snap_reaches_the_world_pose():
     w = SixdofBatch(1, world=_cfg())
     w.reset(np.random.default_rng(3))
     R = rz(0.5) @ ry(0.7) @ rz(-1.0)
-    acts, R2, c2 = snap(w.levels, R, np.array([0.02, -0.03, 0.08]))
+    acts, R2, c2 = descend_pose(w.levels, R, np.array([0.02, -0.03, 0.08]))
     for a in acts:
         w.step(np.array([a]))
     assert np.allclose(w.last_rot[0], R2) and np.allclose(w.last_pos[0], c2)

@@ -1,4 +1,4 @@
-"""The sense action: images ``Proj(Crop(Trans(T_s, C), z))`` of a cloud, and the analytic shortcut.
+"""The sense action: images ``Proj(Crop(Trans(T_s, C), z))`` of a point cloud, for every domain.
 
 **Point-cloud sensor** (the paper's definition and footnote):
 
@@ -18,16 +18,9 @@
   viewer's side; unsigned distance to a plane through the origin would make points just above and
   just below the sensor centre indistinguishable, and the paper's images are height maps.
 
-**Analytic height map** (the original's shortcut for upright objects): the same top-down channel
-computed from the object table, each object a solid column ``[z, z + top(x, y)]`` sampled at
-pixel centres; a column reaching above the crop reads 1 (the solid fills the crop to its top face,
-the original's saturation), the table is a solid below ``image_table_z``.  Both agree on pixels
-covered by one top face or by bare table inside the crop (``tests/full/test_full_sense.py``).
-
 Array layouts (all C-contiguous): ``points (M, 3)`` float64, ``starts (S + 1,)`` int64 (scene
-``s`` owns ``points[starts[s]:starts[s + 1]]``), ``scene_of (K,)`` int64, ``poses (K, 4, 4)`` or
-``centres (K, 3)`` float64, ``sizes (K, 3)`` float64, output ``(K, n_ch, n_x, n_y)`` (cloud) or
-``(K, n_x, n_y)`` (height map) float32, row ``i`` = first pixel axis.
+``s`` owns ``points[starts[s]:starts[s + 1]]``), ``scene_of (K,)`` int64, ``poses (K, 4, 4)``
+float64 (sensor to world transforms), ``sizes (K, 3)`` float64, output ``(K, n_ch, n_x, n_y)`` float32, row ``i`` = first pixel axis.
 
 >>> import numpy as np
 >>> pts = np.array([[0.01, 0.0, 0.02], [0.01, 0.0, -0.01], [0.5, 0.0, 0.0]])
@@ -37,26 +30,8 @@ Array layouts (all C-contiguous): ``points (M, 3)`` float64, ``starts (S + 1,)``
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
-
-from . import shapes
-from .scene import KIND, PRESENT, PRM, X, Y, YAW, Z
-
-
-def pose(x: float = 0.0, y: float = 0.0, z: float = 0.0, yaw: float = 0.0) -> np.ndarray:
-    """4x4 pose: rotation ``yaw`` about z, then translation.
-
-    >>> pose(1, 2, 3)[:3, 3].tolist()
-    [1.0, 2.0, 3.0]
-    """
-    c, s = math.cos(yaw), math.sin(yaw)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    T[:3, 3] = x, y, z
-    return T
 
 
 @njit(cache=True)
@@ -186,52 +161,3 @@ def check_size(size, name: str) -> np.ndarray:
     if v.size != 3 or not np.all(np.isfinite(v)) or not np.all(v > 0):
         raise ValueError(f"{name} must be 3 positive sizes, got {np.asarray(size).tolist()}")
     return v
-
-
-# -------------------------------------------------------------------------- analytic height map
-@njit(cache=True)
-def heightmap(objs, cx, cy, cz, W, V, D, image_table_z, square, out) -> None:
-    """Top-down height map of one scene's object table into ``out (n_x, n_y)`` (see the module doc)."""
-    nx, ny = out.shape
-    px, py = W / nx, V / ny
-    x0, y0 = cx - 0.5 * W, cy - 0.5 * V
-    zhi = cz + 0.5 * D
-    out[:, :] = min(1.0, max(0.0, 0.5 + (image_table_z - cz) / D))
-    for o in range(objs.shape[0]):
-        if objs[o, PRESENT] <= 0.0:
-            continue
-        kind = int(objs[o, KIND])
-        prm = objs[o, PRM:PRM + shapes.N_PARAMS]
-        ox, oy, oz, yaw = objs[o, X], objs[o, Y], objs[o, Z], objs[o, YAW]
-        hx, hy, h = shapes.half_extents(kind, prm, yaw)
-        if oz > zhi:
-            continue
-        i0 = max(0, int(math.ceil((ox - hx - x0) / px - 0.5)))
-        i1 = min(nx - 1, int(math.floor((ox + hx - x0) / px - 0.5)))
-        j0 = max(0, int(math.ceil((oy - hy - y0) / py - 0.5)))
-        j1 = min(ny - 1, int(math.floor((oy + hy - y0) / py - 0.5)))
-        c, s = math.cos(yaw), math.sin(yaw)
-        for i in range(i0, i1 + 1):
-            dx = x0 + (i + 0.5) * px - ox
-            for j in range(j0, j1 + 1):
-                dy = y0 + (j + 0.5) * py - oy
-                if square:
-                    top = h
-                else:
-                    top = shapes.column_top(kind, prm, c * dx + s * dy, -s * dx + c * dy)
-                    if top < 0.0:
-                        continue
-                v = min(1.0, max(0.0, 0.5 + (min(oz + top, zhi) - cz) / D))
-                if v > out[i, j]:
-                    out[i, j] = v
-
-
-@njit(cache=True)
-def heightmaps(objs, scene_of, centres, sizes, image_table_z, square, out) -> None:
-    """Height maps of many crops, possibly of many scenes: crop ``k`` of scene ``scene_of[k]``.
-
-    ``objs (S, N, N_FIELDS)``, ``centres (K, 3)``, ``sizes (K, 3)``, ``out (K, n_x, n_y)`` float32.
-    """
-    for k in range(out.shape[0]):
-        heightmap(objs[scene_of[k]], centres[k, 0], centres[k, 1], centres[k, 2],
-                  sizes[k, 0], sizes[k, 1], sizes[k, 2], image_table_z, square, out[k])

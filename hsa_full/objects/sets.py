@@ -1,4 +1,4 @@
-"""Procedural object sets for "Bottles on Coasters": bottles, coasters and clutter blocks.
+"""Procedural object sets of bottles, coasters and clutter blocks ("Bottles on Coasters"; 6-DoF adds mugs).
 
 The authors scale about 70 3DNet bottle meshes to heights 10-20 cm and store, for each of 1000
 objects, a 2 mm voxel-grid surface cloud with normals and its bounding box.  We cannot ship those
@@ -40,6 +40,8 @@ FAMILIES = ("round", "flask")
 "flask" (waisted or tapered body, conical shoulder, short wide neck with a cap)."""
 NPROF = 64
 """Profile samples per object (``ObjectSet.prof_r``)."""
+SPACING = 0.002
+"""Surface sample spacing of every object cloud (m), as the authors' 2 mm voxel grid."""
 
 HEIGHT = (0.10, 0.20)
 """Bottle height range (m), as the authors' scale range on unit-height meshes."""

@@ -13,7 +13,7 @@ finger +y  -0.005 .. 0.005  0.0425 .. 0.0525    -0.0375 .. 0.0375
 closing    -0.005 .. 0.005  -0.0425 .. 0.0425   -0.0375 .. 0.0375
 ========== ================ =================== =================
 
-* **Collision**: a box's open interior meets an object's (exact, :func:`hsa_full.shapes.box_overlap`),
+* **Collision**: a box's open interior meets an object's (exact, :func:`hsa_full.upright.shapes.box_overlap`),
   or a fingertip goes below the table top (``c_z - 0.0375 < table_z``).  Touching is not a collision.
 * **Grasp** (hand empty) succeeds iff the hand collides with nothing and exactly one peg has its
   top-centre in the closed closing region.  The hand-contents image is taken at ``c`` before the peg
@@ -26,8 +26,8 @@ closing    -0.005 .. 0.005  -0.0425 .. 0.0425   -0.0375 .. 0.0375
   as in the original.  There is no collision check on place (as in the original and the paper).
 
 >>> import numpy as np
->>> from hsa_full.scene import object_row, scene
->>> from hsa_full.config import WorldConfig
+>>> from hsa_full.upright.scene import object_row, scene
+>>> from hsa_full.upright.config import WorldConfig
 >>> objs = scene([object_row("cylinder", "peg", 0.0, 0.0, [0.015, 0.06]),
 ...               object_row("cylinder", "disk", 0.1, 0.0, [0.04, 0.015])])
 >>> held, grip, img = np.array([-1]), np.zeros((1, 3)), np.zeros((8, 8), np.float32)
@@ -43,8 +43,8 @@ import numpy as np
 from numba import njit
 
 from . import shapes
+from .heightmap import analytic_heightmap
 from .scene import DISK, KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, YAW, Z
-from .sense import heightmap
 
 HAND_BOXES = np.array([
     [-0.005, 0.005, -0.0525, 0.0525, 0.0375, 0.0475],
@@ -123,7 +123,7 @@ def move_effect(objs, held, grip, b: int, cx: float, cy: float, cz: float, hand_
         k = pegs_in_hand(objs, cx, cy, cz)
         if k < 0:
             return 0
-        heightmap(objs, cx, cy, cz, hand_crop[0], hand_crop[1], hand_crop[2], phys.image_table_z,
+        analytic_heightmap(objs, cx, cy, cz, hand_crop[0], hand_crop[1], hand_crop[2], phys.image_table_z,
                   phys.square, hand_image)
         grip[b, 0], grip[b, 1], grip[b, 2] = objs[k, X] - cx, 0.0, objs[k, Z] - cz
         objs[k, PRESENT] = 0.0

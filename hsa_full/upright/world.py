@@ -1,14 +1,14 @@
 """Upright pegs on disks, many scenes at once: the batched sense-move-effect MDP with HSA constraints.
 
 :class:`Batch` holds ``B`` scenes as public, preallocated arrays and steps them with numba
-kernels; :class:`hsa_full.env.UprightPegsEnv` is a one-scene face over the same kernels.
+kernels; :class:`hsa_full.upright.env.UprightPegsEnv` is a one-scene face over the same kernels.
 
 State arrays (``B`` scenes, ``N = n_pegs + n_disks`` rows, ``P = image_px``):
 
 =============== ===================== ===============================================================
 array           dtype, shape          meaning
 =============== ===================== ===============================================================
-``objs``        float64 (B, N, 13)    object tables (:mod:`hsa_full.scene`)
+``objs``        float64 (B, N, 13)    object tables (:mod:`hsa_full.upright.scene`)
 ``held``        int64 (B,)            row of the peg in hand, -1 when empty (the e.e. status)
 ``grip``        float64 (B, 3)        held peg's base relative to the hand centre (its pose in the hand)
 ``t``           int64 (B,)            overt stages done, ``0 .. tmax``; ``t == tmax`` is terminal
@@ -40,11 +40,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..core.batch import BatchBase
+from ..core.levels import HSALevels, level_preset
+from ..core.sense import check_size
 from .config import WorldConfig
 from .gripper import move_effect
-from .levels import HSALevels, level_preset
+from .heightmap import analytic_heightmap, analytic_heightmaps
 from .scene import LINK, N_FIELDS, PEG, PRESENT, ROLE, sample_rows, sampler_args
-from .sense import check_size, heightmap, heightmaps
 
 
 @njit(cache=True)
@@ -76,7 +78,7 @@ def observe(objs, level, focus, crops, phys, images) -> None:
     """Render every scene's current sense image into ``images[:, 0]``."""
     for b in range(objs.shape[0]):
         c = crops[level[b]]
-        heightmap(objs[b], focus[b, 0], focus[b, 1], focus[b, 2], c[0], c[1], c[2], phys.image_table_z,
+        analytic_heightmap(objs[b], focus[b, 0], focus[b, 1], focus[b, 2], c[0], c[1], c[2], phys.image_table_z,
                   phys.square, images[b, 0])
 
 
@@ -92,75 +94,6 @@ def reset_rows(rng, objs, held, grip, t, level, focus, images, rows, centre, n_p
         level[b] = 0
         focus[b, 0], focus[b, 1], focus[b, 2] = centre[0], centre[1], centre[2]
         images[b, 1] = 0.0
-
-
-class BatchBase:
-    """What every domain's batch shares: e.e. status, episode end, actions per decision, reset rows."""
-
-    channels = ((0,), (0, 1))
-    """Image channels of the grasp (hand empty) and place (holding) networks' inputs."""
-
-    @property
-    def n_scenes(self) -> int:
-        return self.held.shape[0]
-
-    def action_mask(self) -> np.ndarray | None:
-        """``(B, n)`` bool: the actions each scene may take at the current decision, or None when every action
-        that :meth:`n_actions` counts is allowed (every domain but an option of 6-DoF pick-place)."""
-        return None
-
-    @property
-    def holding(self) -> np.ndarray:
-        """E.e. status per scene (bool)."""
-        return self.held >= 0
-
-    @property
-    def done(self) -> np.ndarray:
-        """Scenes whose episode is over (``t == tmax``)."""
-        return self.t >= self.world.tmax
-
-    def n_actions(self, level: int) -> tuple[int, int]:
-        """Actions of decision ``level`` for a grasp and for a place stage."""
-        return self.levels.n_actions(level, False), self.levels.n_actions(level, True)
-
-    def _hand_state(self, B: int) -> None:
-        """Per-scene e.e. state of a domain whose hand holds an object at a pose: nothing held, the
-        grip's rotation and offset in the hand frame, episode over (``t = tmax``), level 0 at ``T_s^1``."""
-        self.held = np.full(B, -1, np.int64)
-        self.grip_rot = np.tile(np.eye(3), (B, 1, 1))
-        self.grip_pos = np.zeros((B, 3))
-        self.t = np.full(B, self.world.tmax, np.int64)
-        self.level = np.zeros(B, np.int64)
-        self.centre = np.array(self.levels.centre, np.float64)
-        self.focus = np.tile(self.centre, (B, 1))
-
-    def _crops(self, scene_of, centres) -> tuple[np.ndarray, np.ndarray]:
-        """``render``'s scene indices ``(K,)`` int64 and crop centres ``(K, 3)`` float64, checked."""
-        scene_of = np.ascontiguousarray(scene_of, np.int64).ravel()
-        centres = np.ascontiguousarray(centres, np.float64).reshape(-1, 3)
-        K = centres.shape[0]
-        if scene_of.shape[0] != K:
-            raise ValueError(f"scene_of has {scene_of.shape[0]} entries for {K} crops")
-        if K and (scene_of.min() < 0 or scene_of.max() >= self.n_scenes):
-            raise ValueError(f"scene_of must lie in 0..{self.n_scenes - 1}")
-        return scene_of, centres
-
-    def _actions(self, actions) -> np.ndarray:
-        """One action index per scene, int64 (each decision takes it modulo its own count)."""
-        a = np.asarray(actions)
-        if a.shape != (self.n_scenes,) or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"actions must be {self.n_scenes} integers, got shape {a.shape} of {a.dtype}")
-        if a.size and a.min() < 0:
-            raise ValueError("action indices must be >= 0")
-        return a.astype(np.int64)
-
-    def _reset_rows(self, rng, rows) -> np.ndarray:
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
-        rows = np.arange(self.n_scenes, dtype=np.int64) if rows is None else np.asarray(rows, np.int64).ravel()
-        if rows.size and (rows.min() < 0 or rows.max() >= self.n_scenes):
-            raise ValueError(f"rows must lie in 0..{self.n_scenes - 1}, got {rows.tolist()}")
-        return rows
 
 
 class Batch(BatchBase):
@@ -258,5 +191,5 @@ class Batch(BatchBase):
             out = np.empty((K, P, P), np.float32)
         if out.shape[0] != K or out.dtype != np.float32 or not out.flags.c_contiguous:
             raise ValueError(f"out must be a C-contiguous float32 array of {K} images")
-        heightmaps(self.objs, scene_of, centres, sizes, self.phys.image_table_z, self.phys.square, out)
+        analytic_heightmaps(self.objs, scene_of, centres, sizes, self.phys.image_table_z, self.phys.square, out)
         return out

@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import shapes
+from ..core.levels import HSALevels, level_preset
 from .config import WorldConfig
 from .expert import expert_actions
-from .levels import HSALevels, level_preset
 from .scene import DISK, KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
 from .world import Batch
 

@@ -7,7 +7,7 @@ point that HSA can actually reach, and at each level chooses the cell nearest th
 an upper reference for learners, the pictures' selected cells, and an end-to-end test of the world.
 
 >>> import numpy as np
->>> from hsa_full.world import Batch
+>>> from hsa_full.upright.world import Batch
 >>> w = Batch(8, "L123"); w.reset(np.random.default_rng(1))
 >>> while not w.done.all():
 ...     _ = w.step(expert_actions(w))
@@ -19,28 +19,18 @@ from __future__ import annotations
 import numpy as np
 
 from . import shapes
+from ..core.expert import descend
+from ..core.levels import HSALevels
 from .gripper import FINGER_DEPTH, collides, pegs_in_hand, place_target
-from .levels import HSALevels
 from .scene import DISK, KIND, LINK, PEG, PRESENT, PRM, ROLE, X, Y, Z
 from .world import Batch
-
-
-def descend(levels: HSALevels, target, start_level: int = 0, focus=None) -> tuple[list[int], np.ndarray]:
-    """Greedy nearest-cell indices from ``start_level`` and the e.e. position they reach."""
-    f = np.array(levels.centre if focus is None else focus, np.float64)
-    idx = []
-    for lv in range(start_level, levels.L):
-        a = levels.index_of(lv, np.asarray(target) - f)
-        idx.append(a)
-        f = f + levels.offsets(lv)[a]
-    return idx, f
 
 
 def _height(objs, o) -> float:
     return float(shapes.height(int(objs[o, KIND]), objs[o, PRM:PRM + shapes.N_PARAMS]))
 
 
-def grasp_target(w: Batch, b: int) -> np.ndarray | None:
+def grasp_centre(w: Batch, b: int) -> np.ndarray | None:
     """A reachable hand centre that grasps an unplaced peg of scene ``b``, or ``None``."""
     objs, table = w.objs[b], w.phys.table_z
     for o in range(objs.shape[0]):
@@ -55,7 +45,7 @@ def grasp_target(w: Batch, b: int) -> np.ndarray | None:
     return None
 
 
-def place_target_pose(w: Batch, b: int) -> np.ndarray | None:
+def place_centre(w: Batch, b: int) -> np.ndarray | None:
     """A reachable hand centre that places the held peg of scene ``b`` on a free disk, or ``None``."""
     objs, k, g = w.objs[b], int(w.held[b]), w.grip[b]
     for d in range(objs.shape[0]):
@@ -71,7 +61,7 @@ def place_target_pose(w: Batch, b: int) -> np.ndarray | None:
 
 def target(w: Batch, b: int) -> np.ndarray:
     """The expert's e.e. target for scene ``b``'s current overt stage (the workspace centre if none works)."""
-    p = grasp_target(w, b) if w.held[b] < 0 else place_target_pose(w, b)
+    p = grasp_centre(w, b) if w.held[b] < 0 else place_centre(w, b)
     return np.array(w.levels.centre) if p is None else p
 
 

@@ -13,8 +13,10 @@ ValueError: peg_radius must be a range (lo, hi) with 0 < lo <= hi, got (0.02, 0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import NamedTuple
+
+from ..core.settings import apply_settings
 
 FOOTPRINTS = ("disc", "square")
 
@@ -107,51 +109,3 @@ class WorldConfig:
         z_img = self.table_z if self.table_image_z is None else self.table_image_z
         return Physics(float(self.table_z), float(z_img), self.footprint == "square",
                        float(self.place_below), float(self.place_above), bool(self.settle))
-
-
-def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple = (), hint: str = ""):
-    """A copy of the frozen dataclass ``cfg`` with ``FIELD=VALUE`` strings applied, each typed by the field:
-    the one ``--set`` parser of every config (world, bottles, training).
-
-    Booleans read ``true``/``false``/``1``/``0``, tuples ``a,b`` (of numbers, or of names where the
-    field holds names), ``none`` clears an optional number.  ``what`` names the settings in
-    errors; ``fixed`` fields cannot be set this way (they have their own options); ``hint`` ends the
-    list of fields in the error for an unknown one (e.g. ``or world.FIELD``).
-
-    >>> apply_settings(WorldConfig(), ["settle=false"]).settle
-    False
-    """
-    changes = {}
-    names = [f.name for f in fields(cfg) if f.name not in fixed]
-    for a in assignments:
-        name, eq, text = a.partition("=")
-        name = name.strip().replace("-", "_")
-        if not eq or name not in names:
-            raise ValueError(f"{what} must be FIELD=VALUE with FIELD one of {', '.join(names)}"
-                             f"{' ' + hint if hint else ''}; got {a!r}")
-        old = getattr(cfg, name)
-        kind = {bool: "true or false", int: "an integer", float: "a number", str: "a name",
-                tuple: "comma-separated values"}.get(type(old), "a number or none")
-        try:
-            if isinstance(old, bool):
-                if text.lower() not in ("true", "false", "1", "0"):
-                    raise ValueError
-                changes[name] = text.lower() in ("true", "1")
-            elif isinstance(old, int):
-                changes[name] = int(text)
-            elif isinstance(old, tuple):
-                words = old and all(isinstance(x, str) for x in old)
-                kind = "comma-separated names" if words else "comma-separated numbers"
-                changes[name] = tuple(x.strip() if words else float(x) for x in text.split(",") if x.strip())
-                if not words and len(old) == 2 and len(changes[name]) != 2:
-                    raise ValueError(f"{what} {name} is a range: two numbers lo,hi (e.g. "
-                                     f"{name}={old[0]:g},{old[1]:g}); got {text!r}")
-            elif isinstance(old, str):
-                changes[name] = text
-            else:   # float, or None for an optional number
-                changes[name] = None if text.lower() == "none" else float(text)
-        except ValueError as e:
-            if str(e).startswith(what):
-                raise
-            raise ValueError(f"{what} {name}: cannot read {text!r} as {kind}") from None
-    return replace(cfg, **changes)

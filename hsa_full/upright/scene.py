@@ -6,7 +6,7 @@ scenes is ``objs[B, N, N_FIELDS]``.  Columns:
 =========== ===== ======================================================================
 column      index meaning
 =========== ===== ======================================================================
-``KIND``    0     shape code (:mod:`hsa_full.shapes`)
+``KIND``    0     shape code (:mod:`hsa_full.upright.shapes`)
 ``ROLE``    1     ``PEG`` (graspable) 0, ``DISK`` (place target) 1, ``CLUTTER`` 2
 ``PRESENT`` 2     1 in the scene, 0 held by the hand or deleted by a failed place
 ``X Y Z``   3-5   world position of the object's base centre (m)
@@ -20,7 +20,7 @@ draws, for each object in row order, its height then its radius (uniform), then 
 ``placement_tries`` xy centres uniform in the workspace until its footprint circle overlaps no
 earlier object (``distance < r1 + r2``); the last draw is kept when all fail, as in the original.
 
->>> from hsa_full.config import WorldConfig
+>>> from hsa_full.upright.config import WorldConfig
 >>> import numpy as np
 >>> a = new_scenes(np.random.default_rng(7), 3, WorldConfig())
 >>> b = new_scenes(np.random.default_rng(7), 3, WorldConfig())

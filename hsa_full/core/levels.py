@@ -1,6 +1,6 @@
 """HSA constraints: the level list ``[(z_i, d_i)]``, grids, index <-> offset, and the named presets.
 
-A position level is :class:`hsa_full.design.PositionLevel` ``(z, d, samples)``: the crop size
+A position level is :class:`hsa_full.core.design.PositionLevel` ``(z, d, samples)``: the crop size
 ``z`` (m, x y z), the sampling region ``d`` (candidates lie within ``+-d/2`` of the current focus
 centre) and ``n = samples`` per axis.  Cell ``(i, j, k)`` of the ``n^3`` grid has the action
 index ``(i n + j) n + k`` (rows x, columns y, channels z: the layout of the original's CNN output
@@ -265,7 +265,7 @@ class HSALevels:
     @classmethod
     def from_rules(cls, workspace=(0.36, 0.36, 0.1375), precision=0.005625, samples=4,
                    largest_object: float = 0.0, **kw) -> "HSALevels":
-        """Levels by the paper's rules (:func:`hsa_full.design.position_levels`), centred on ``centre``.
+        """Levels by the paper's rules (:func:`hsa_full.core.design.position_levels`), centred on ``centre``.
 
         >>> [lv.d[0] for lv in HSALevels.from_rules(largest_object=0.09).levels]
         [0.36, 0.09, 0.0225]

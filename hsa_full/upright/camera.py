@@ -2,12 +2,12 @@
 
 It produces the cloud ``C`` of the move-effect system: a pinhole camera at ``(0, 0, height)``
 above the table looking straight down, ``pixels x pixels`` rays, each returning the first surface
-hit (the table plane or an object, via :func:`hsa_full.shapes.ray_hit`), optionally with Gaussian
+hit (the table plane or an object, via :func:`hsa_full.upright.shapes.ray_hit`), optionally with Gaussian
 noise along the ray.  Objects occlude the table and each other as a real sensor would; the
-complete-surface cloud of :func:`hsa_full.scene.scene_cloud` is the occlusion-free alternative.
+complete-surface cloud of :func:`hsa_full.upright.scene.scene_cloud` is the occlusion-free alternative.
 
 >>> import numpy as np
->>> from hsa_full.scene import object_row, scene
+>>> from hsa_full.upright.scene import object_row, scene
 >>> objs = scene([object_row("cylinder", "peg", 0.0, 0.0, [0.02, 0.05])])
 >>> pts, ids = capture(objs, DepthCamera(pixels=32))
 >>> pts.shape, round(float(pts[ids == 0, 2].max()), 6)

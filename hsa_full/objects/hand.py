@@ -1,9 +1,9 @@
-"""The parallel-jaw hand in any 6-DoF pose, and the authors' point-cloud grasp checks (bottles).
+"""The parallel-jaw hand in any 6-DoF pose, and the authors' point-cloud grasp checks (bottles, 6-DoF).
 
 A hand pose is a rotation ``R`` (3x3; columns = hand x "axis", the finger-thickness direction;
 hand y "binormal", the closing direction; hand z = -approach) and a centre ``c`` (3,).  A world
 point ``p`` has hand coordinates ``q = R^T (p - c)``.  A top-down grasp with yaw ``theta`` is
-``R = rz(theta)``: hand z is world +z, the hand approaches along world -z and the fingertips sit
+``R = rz(theta)`` (:mod:`hsa_full.core.rotations`): hand z is world +z, the hand approaches along world -z and the fingertips sit
 0.0375 below the centre.
 
 The hand is three boxes (centre, half-extents; hand frame, metres):
@@ -26,6 +26,7 @@ closing     (0, 0, 0)               (0.005, 0.0425, 0.0375)
 A 6 cm ring grasped from above passes; pushed 2 cm along hand x it does not:
 
 >>> import numpy as np
+>>> from hsa_full.core.rotations import rz
 >>> a = np.linspace(0.0, 2.0 * np.pi, 96, endpoint=False)
 >>> n = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
 >>> pts = 0.03 * n + [0.0, 0.0, 0.05]
@@ -65,24 +66,6 @@ CONTACT_WIDTH = 0.01
 """Width of the extreme-y contact bands (m)."""
 MAX_ANTIPODAL_DIST = 0.01
 """A left and a right contact must be closer than this in the hand (x, z) plane (m)."""
-
-
-def rz(theta: float) -> np.ndarray:
-    """Rotation by ``theta`` about z."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def ry(theta: float) -> np.ndarray:
-    """Rotation by ``theta`` about y."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rx(theta: float) -> np.ndarray:
-    """Rotation by ``theta`` about x."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 @njit(cache=True)
