@@ -27,7 +27,7 @@ import re
 import textwrap
 from functools import lru_cache
 
-_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")   # :class:`hsa_full.upright.config.WorldConfig` -> hsa_full.upright.config.WorldConfig
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")   # :class:`hsa_full.upright.config.WorldConfig` -> the path
 
 
 def plain(text: str) -> str:

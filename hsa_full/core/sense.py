@@ -20,7 +20,8 @@
 
 Array layouts (all C-contiguous): ``points (M, 3)`` float64, ``starts (S + 1,)`` int64 (scene
 ``s`` owns ``points[starts[s]:starts[s + 1]]``), ``scene_of (K,)`` int64, ``poses (K, 4, 4)``
-float64 (sensor to world transforms), ``sizes (K, 3)`` float64, output ``(K, n_ch, n_x, n_y)`` float32, row ``i`` = first pixel axis.
+float64 (sensor to world transforms, :func:`hsa_full.core.rotations.transform`), ``sizes (K, 3)``
+float64, output ``(K, n_ch, n_x, n_y)`` float32, row ``i`` = first pixel axis.
 
 >>> import numpy as np
 >>> pts = np.array([[0.01, 0.0, 0.02], [0.01, 0.0, -0.01], [0.5, 0.0, 0.0]])

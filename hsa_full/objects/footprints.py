@@ -10,7 +10,8 @@ the separating-axis test of two rectangles.
 >>> rect.tolist()
 [-0.01, 0.01, -0.02, 0.02]
 >>> a = footprint_rect(np.zeros(2), rect, yaw)
->>> overlap(a, footprint_rect(np.array([0.015, 0.0]), rect, yaw)), overlap(a, footprint_rect(np.array([0.02, 0.0]), rect, yaw))
+>>> near, touching = footprint_rect(np.array([0.015, 0.0]), rect, yaw), footprint_rect(np.array([0.02, 0.0]), rect, yaw)
+>>> overlap(a, near), overlap(a, touching)
 (True, False)
 """
 from __future__ import annotations

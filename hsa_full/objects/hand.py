@@ -3,8 +3,8 @@
 A hand pose is a rotation ``R`` (3x3; columns = hand x "axis", the finger-thickness direction;
 hand y "binormal", the closing direction; hand z = -approach) and a centre ``c`` (3,).  A world
 point ``p`` has hand coordinates ``q = R^T (p - c)``.  A top-down grasp with yaw ``theta`` is
-``R = rz(theta)`` (:mod:`hsa_full.core.rotations`): hand z is world +z, the hand approaches along world -z and the fingertips sit
-0.0375 below the centre.
+``R = rz(theta)`` (:mod:`hsa_full.core.rotations`): hand z is world +z, the hand approaches along
+world -z and the fingertips sit 0.0375 below the centre.
 
 The hand is three boxes (centre, half-extents; hand frame, metres):
 
