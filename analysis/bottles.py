@@ -37,6 +37,8 @@ import numpy as np
 
 from hsa_full.bottles.reach import RULES, Reach
 
+from .realizations import METRICS, across, read_json
+
 RANKS = ("p", "q")
 
 PAPER_UR5 = {
@@ -245,3 +247,63 @@ def check_counts(c: dict, n_bottles: int = 2) -> list[str]:
     if not (0.0 <= f <= 1.0 and math.isclose(f, c["unreachable_stages"] / c["stages"])):
         bad.append("stage failure fraction out of range")
     return bad
+
+
+TESTED = ("clutter", "no clutter", "novel family")
+
+
+TRAINED = ("no clutter", "clutter")
+
+
+_FIELDS = {"trained": str, "tested": str, "realization": int, "placed_mean": float, "grasped_mean": float,
+           "return_mean": float, "episodes": int}
+
+
+def realization_ids(realizations: list[int]) -> str:
+    """Realization folder names, e.g. ``r0000, r0001`` (a trial may run other seeds than the kept runs)."""
+    return ", ".join(f"r{k:04d}" for k in realizations)
+
+
+def read_cross(path: Path) -> list[dict]:
+    """The cross-test records of ``path``, checked; ``ValueError`` naming the file and record otherwise."""
+    recs = read_json(path)
+    if not isinstance(recs, list):
+        raise ValueError(f"{path}: expected a JSON list of cross-test records, got {type(recs).__name__}")
+    out, seen = [], set()
+    for i, r in enumerate(recs):
+        if not isinstance(r, dict) or not set(_FIELDS) <= set(r):
+            keys = sorted(r) if isinstance(r, dict) else type(r).__name__
+            raise ValueError(f"{path}: record {i} must have the keys {', '.join(_FIELDS)}; got {keys}")
+        for k, kind in _FIELDS.items():
+            ok = isinstance(r[k], kind) and not isinstance(r[k], bool) if kind is not float else \
+                isinstance(r[k], (int, float)) and not isinstance(r[k], bool)
+            if not ok:
+                raise ValueError(f"{path}: record {i}: {k} must be {kind.__name__}, got {r[k]!r}")
+        if r["trained"] not in TRAINED or r["tested"] not in TESTED:
+            raise ValueError(f"{path}: record {i}: trained must be one of {', '.join(TRAINED)} and tested one of "
+                             f"{', '.join(TESTED)}; got {r['trained']!r}, {r['tested']!r}")
+        if r["episodes"] < 1:
+            raise ValueError(f"{path}: record {i}: episodes must be >= 1, got {r['episodes']}")
+        key = (r["trained"], r["tested"], r["realization"])
+        if key in seen:
+            raise ValueError(f"{path}: record {i} repeats trained {key[0]!r}, tested {key[1]!r}, realization {key[2]}")
+        seen.add(key)
+        tally = r.get("tally")
+        if tally is not None and not (isinstance(tally, dict) and all(
+                isinstance(tally.get(h), dict) and all(isinstance(v, int) and v >= 0 for v in tally[h].values())
+                for h in ("grasp", "place"))):
+            raise ValueError(f"{path}: record {i}: tally must map grasp and place to counts >= 0, got {tally!r}")
+        out.append({**{k: float(r[k]) if _FIELDS[k] is float else r[k] for k in _FIELDS}, "tally": tally})
+    return out
+
+
+def cross_groups(recs: list[dict]) -> dict:
+    """Per (trained, tested): realizations, episodes and the mean +- std across realizations of each metric."""
+    groups: dict = {}
+    for r in sorted(recs, key=lambda r: r["realization"]):
+        groups.setdefault((r["trained"], r["tested"]), []).append(r)
+    return {k: {"trained": k[0], "tested": k[1], "realizations": [r["realization"] for r in v],
+                "episodes": [r["episodes"] for r in v],
+                **{m: {"per_realization": [r[f"{m}_mean"] for r in v], **across([r[f"{m}_mean"] for r in v])}
+                   for m in METRICS}}
+            for k, v in groups.items()}

@@ -107,7 +107,7 @@ def _cmd_reproduce(a) -> None:
 
 
 def _cmd_report(a) -> None:
-    from analysis.report import write_report
+    from analysis.report.render import write_report
     r = write_report(a.out, claims=a.claims, data=a.data)
     _emit(r, a.json, lambda r: f"wrote {', '.join(r['files'])} into {r['out']}/ in {r['seconds']} s: {r['claims']} claims, "
                                + ", ".join(f"{n} {s}" for s, n in r["counts"].items()))
@@ -464,7 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print the manifest as JSON")
     r.set_defaults(func=_cmd_reproduce)
 
-    from analysis.report import CLAIMS, DATA
+    from analysis.report.context import CLAIMS, DATA
     rp = sub.add_parser("report", help="every claim of the paper beside ours: REPORT.md, report.html, report.json")
     rp.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
     rp.add_argument("--claims", type=Path, default=CLAIMS, help="claims file (default paper_figs/claims.toml)")

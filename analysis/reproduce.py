@@ -118,9 +118,8 @@ def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:
     >>> PROTOCOLS["quick"].realizations, [c.episodes for c in PROTOCOLS["quick"].configs]
     (8, [200000, 200000, 1000, 1000])
     """
-    from paper_figs import tabular_faulty, tabular_variants
-
     from .runner import run_tasks
+    from .tabular_figures import faulty, variants
     from .tabular import PROTOCOLS, tabular_tasks
     if preset not in PROTOCOLS:
         raise ValueError(f"unknown preset {preset!r}; choose {', '.join(PROTOCOLS)}")
@@ -130,7 +129,7 @@ def reproduce_tabular(out_dir: Path, preset: str, jobs: int) -> dict:
     t0 = time.perf_counter()
     report = run_tasks(tabular_tasks(list(p.configs), range(p.realizations)), runs, jobs=jobs, resume=True,
                        seed=p.seed)
-    figures = {"faulty": tabular_faulty.make(runs, out_dir), "variants": tabular_variants.make(runs, out_dir)}
+    figures = {"faulty": faulty(runs, out_dir), "variants": variants(runs, out_dir)}
     files = [f for fig in figures.values() for f in fig["files"]] + ["tabular/"]
     return {"preset": preset, "realizations": p.realizations, "configs": [c.to_dict() for c in p.configs],
             "seed": p.seed, "runs": report, "figures": figures, "files": files,

@@ -59,7 +59,7 @@ def place_difficulty(task: str = "blocks", batches: int = 4, scenes: int = 50, s
 
 def main(argv: list[str] | None = None) -> int:
     from analysis.results import write_json
-    from paper_figs import exit_code
+    from analysis.scripts import exit_code
     p = argparse.ArgumentParser(prog="python -m analysis.sixdof_difficulty", description=__doc__.split("\n\n")[0])
     p.add_argument("--task", default="blocks", help="blocks, mugs or bottles (default blocks)")
     p.add_argument("--batches", type=int, default=4, help="batches of scenes per k (default 4)")

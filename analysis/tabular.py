@@ -14,12 +14,16 @@ HSA and Deictic Image Mapping for 1,000.  ``quick`` keeps the variants and short
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hsa_theory.grid import Grid
 from hsa_theory.learners import TabularConfig, TabularLearner
+from hsa_theory.solve import overt_values
 
+from .curves import pooled
 from .results import write_parquet
 from .runner import Context, Task
 
@@ -118,3 +122,10 @@ PROTOCOLS = {
     "paper": Protocol(_PAPER, realizations=30),
     "quick": Protocol(tuple(replace(c, episodes=min(c.episodes, 200_000)) for c in _PAPER), realizations=8),
 }
+
+
+def optimum(runs: Path, variant: str) -> int:
+    """The exact optimum of pegs placed per episode on the runs' grid: ``V*`` at the start (empty hand,
+    nothing placed, t = 0) from the theory core's exact solver."""
+    cfg = pooled(runs, variant)[0][1]["config"]
+    return int(overt_values(Grid(cfg["m"], cfg["n"]))[0, 0, 0])

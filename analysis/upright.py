@@ -45,6 +45,7 @@ from typing import Callable
 
 import numpy as np
 
+from .curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
 from .results import prepare_results_dir, read_json, versions, write_bytes, write_json, write_parquet
 
 TASK_FN = "analysis.upright:realization"
@@ -540,3 +541,37 @@ def collect(out, todo) -> list[dict]:
         if s is not None:
             rows.append({"folder": str(t.folder(Path(out))), **s})
     return rows
+
+
+PAPER_HOURS = {"L123": 1.29, "L1": 2.55, "lookahead": 3.67}
+"""Wall time per realization in the paper (GTX 1080 + Core i7): standard L = 3, L = 1 (DQN), lookahead."""
+
+
+PAPER_ZD = {"small": (2.69, 1.32), "ideal": (3.91, 0.01), "large": (2.83, 1.75)}
+"""The paper's z-d table: mean and std of the return over the last 1,000 episodes of 10 sessions."""
+
+
+def curve(runs: Path, variant: str, segment: int, last: int = 1000) -> tuple:
+    """Segment curve of ``variant`` and its numbers: final return (per-realization means, and pooled per
+    episode), wall hours per realization."""
+    wide = load_episodes(runs, variant, column="return")
+    seg = segment_stats(episode_stats(wide), segment)
+    last = min(last, len(wide))
+    tail = wide.iloc[-last:].to_numpy(np.float64)
+    done = finished_realizations(runs, variant)
+    hours = [read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run that realization again")["wall_s"]
+             / 3600 for d in done]
+    greedy_from = read_json(done[0] / "task.json", ("config",),
+                            recover=f"delete {done[0]} to run that realization again")["config"]["greedy_from"]
+    row = {"variant": variant, "realizations": wide.shape[1], "episodes": len(wide),
+           "final": final_performance(wide, last), "pooled_std": float(tail.std(ddof=1)),
+           "greedy_from": int(greedy_from), "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}
+    return seg, row
+
+
+PAPER_SESSIONS = 10
+"""Sessions behind each of the paper's mu and sigma (its caption)."""
+
+
+LOWEST_RETURN = 0.0
+"""No upright-pegs return is negative: a -1 (grasping a placed peg) undoes an earlier +1 place."""

@@ -11,36 +11,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
-from analysis.curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
-from analysis.results import read_json, write_json, write_text
-
-from . import exit_code
-from ._tabular import draw, save
-
-PAPER_HOURS = {"L123": 1.29, "L1": 2.55, "lookahead": 3.67}
-"""Wall time per realization in the paper (GTX 1080 + Core i7): standard L = 3, L = 1 (DQN), lookahead."""
-PAPER_ZD = {"small": (2.69, 1.32), "ideal": (3.91, 0.01), "large": (2.83, 1.75)}
-"""The paper's z-d table: mean and std of the return over the last 1,000 episodes of 10 sessions."""
-
-
-def curve(runs: Path, variant: str, segment: int, last: int = 1000) -> tuple:
-    """Segment curve of ``variant`` and its numbers: final return (per-realization means, and pooled per
-    episode), wall hours per realization."""
-    wide = load_episodes(runs, variant, column="return")
-    seg = segment_stats(episode_stats(wide), segment)
-    last = min(last, len(wide))
-    tail = wide.iloc[-last:].to_numpy(np.float64)
-    done = finished_realizations(runs, variant)
-    hours = [read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run that realization again")["wall_s"]
-             / 3600 for d in done]
-    greedy_from = read_json(done[0] / "task.json", ("config",),
-                            recover=f"delete {done[0]} to run that realization again")["config"]["greedy_from"]
-    row = {"variant": variant, "realizations": wide.shape[1], "episodes": len(wide),
-           "final": final_performance(wide, last), "pooled_std": float(tail.std(ddof=1)),
-           "greedy_from": int(greedy_from), "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}
-    return seg, row
+from analysis.figures import draw, save
+from analysis.results import write_json, write_text
+from analysis.scripts import exit_code
+from analysis.upright import curve
+from paper_figs import OUT
 
 
 def describe(row: dict, paper_hours: float | None = None) -> str:
@@ -87,11 +62,11 @@ def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     """``RUNS [--out DIR] [--preset cpu] [--segment 1000]``; bad input -> one line, exit 2."""
     p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
     p.add_argument("runs", type=Path, help="results folder of hsa train upright")
-    p.add_argument("--out", type=Path, default=None, help="where to write the figure (default: RUNS)")
+    p.add_argument("--out", type=Path, default=OUT, help="where to write the figure (default: paper_figs/out/)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
     a = p.parse_args(argv)
-    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment))
+    return exit_code(p.prog, lambda: make(a.runs, a.out, a.preset, a.segment))
 
 
 def publish(out: Path, stem: str, md: list[str], result: dict) -> dict:
@@ -103,24 +78,6 @@ def publish(out: Path, stem: str, md: list[str], result: dict) -> dict:
     return result
 
 
-def run_config(folder: Path) -> dict:
-    """The protocol (``task.json``'s ``config``) of one realization folder."""
-    return read_json(folder / "task.json", ("config",), recover=f"delete {folder} to run that realization again")["config"]
-
-
-def first_returns(runs: Path, variant: str, episodes: int, shorter: bool = False) -> tuple:
-    """``(wide, config)``: the return per episode and finished realization over the first ``episodes`` episodes
-    (``shorter``: or all there are; else fewer is a ValueError), and the protocol of the first realization."""
-    done = finished_realizations(runs, variant)
-    if not done:
-        raise FileNotFoundError(f"{Path(runs) / variant} holds no finished realization")
-    wide = load_episodes(runs, variant, column="return")
-    episodes = min(episodes, len(wide)) if shorter else episodes
-    if len(wide) < episodes:
-        raise ValueError(f"{Path(runs) / variant} has {len(wide):,} episodes, fewer than --episodes {episodes:,}")
-    return wide.iloc[:episodes], run_config(done[0])
-
-
 def horizon_args(p: argparse.ArgumentParser, window: int) -> None:
     """The options of the scripts that compare short runs over their first episodes: --episodes, --preset, --window."""
     p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")
@@ -128,23 +85,3 @@ def horizon_args(p: argparse.ArgumentParser, window: int) -> None:
     p.add_argument("--window", type=int, default=window, help=f"episodes per window and segment (default {window})")
 
 
-NOT_A_CHANGE = ("n_episodes", "greedy_from", "checkpoint_every")
-"""Fields in which a short candidate run may differ from the kept runs without that being its candidate cause."""
-
-
-def change(cfg: dict, base: dict) -> dict:
-    """The protocol fields in which ``cfg`` differs from ``base`` (``{field: (base value, value)}``), the horizon
-    aside.  Both are first brought to today's form (:func:`analysis.upright.normalise_config`), so that a field added
-    since the kept runs were made counts at its default there.
-
-    >>> change({"steps_per_round": 158, "checkpoint_every": 5, "lr": 1e-4}, {"steps_per_round": 79})
-    {'steps_per_round': (79, 158)}
-    """
-    from analysis.upright import normalise_config
-    cfg, base = (normalise_config({"train": c})["train"] for c in (cfg, base))
-    return {k: (base.get(k), v) for k, v in cfg.items() if k not in NOT_A_CHANGE and base.get(k) != v}
-
-
-def change_label(diff: dict) -> str:
-    """``lr 0.0001 -> 0.0003, ...`` for a :func:`change`, or ``no change``."""
-    return ", ".join(f"{k} {a} -> {b}" for k, (a, b) in diff.items()) or "no change"

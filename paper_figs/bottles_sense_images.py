@@ -5,7 +5,7 @@ blue sampling region d and the red chosen cell, or at level 4 the chosen grasp a
 then the hand-contents image of the grasp); row 2: the place stage that follows (level 4 chooses
 one of the 3 place hand rotations).  The default seed's scene has one lying and one upright bottle.
 
-    .venv/bin/python paper_figs/bottles_sense_images.py   # writes paper_figs/bottles_sense_images.png
+    .venv/bin/python paper_figs/bottles_sense_images.py   # writes paper_figs/out/bottles_sense_images.png
 
 Options: ``--out DIR`` (default paper_figs/), ``--seed S``, ``--levels PRESET`` (bottles, bottles404),
 ``--stage grasp|place`` (the first row's stage), ``--set-size N`` (bottles in the object set, default 1000).
@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> dict:
     from hsa_full.bottles.draw import levels_figure
 
     ap = argparse.ArgumentParser(prog="paper_figs/bottles_sense_images.py", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=Path(__file__).parent, help="folder of the figure (default: paper_figs/)")
+    ap.add_argument("--out", type=Path, default=Path(__file__).parent / "out", help="folder of the figure (default: paper_figs/out/)")
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"scene seed (default {DEFAULT_SEED})")
     ap.add_argument("--levels", default="bottles", help="HSA preset: bottles (default) or bottles404")
     ap.add_argument("--stage", default="grasp", choices=("grasp", "place"), help="stage of the first row")

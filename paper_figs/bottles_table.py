@@ -22,10 +22,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from analysis.bottles import cross_groups, read_cross, realization_ids
+from analysis.realizations import METRICS, TIMERS, across, configurations, finished, status
 from analysis.results import markdown_table, write_json, write_text
 from analysis.upright import threads_text
 
-from .bottles_curves import METRICS, TIMERS, across, cli, configurations, finished, read_json, status
+from .bottles_curves import cli
 
 PAPER = {
     "hours_per_realization": {"value": 8.12, "section": "Application Domains, Table simulationTimes: bottles on "
@@ -43,16 +45,6 @@ PAPER = {
 }
 """The paper's numbers, each with the section it comes from."""
 
-TESTED = ("clutter", "no clutter", "novel family")
-TRAINED = ("no clutter", "clutter")
-_FIELDS = {"trained": str, "tested": str, "realization": int, "placed_mean": float, "grasped_mean": float,
-           "return_mean": float, "episodes": int}
-
-
-def realization_ids(realizations: list[int]) -> str:
-    """Realization folder names, e.g. ``r0000, r0001`` (a trial may run other seeds than the kept runs)."""
-    return ", ".join(f"r{k:04d}" for k in realizations)
-
 
 def paper_protocol() -> dict:
     """Episodes and greedy start of the authors' protocol (``hsa_full.agents.config`` preset ``paper``)."""
@@ -69,39 +61,6 @@ def action_counts() -> dict:
     return {"used_grasp": used.outputs_per_decision, "used_place": used.outputs_per_place_decision,
             "needed_grasp": needed.outputs_per_decision, "needed_place": needed.outputs_per_place_decision,
             "dqn": needed.leaf_actions, "leaves_used": used.leaf_actions}
-
-
-def read_cross(path: Path) -> list[dict]:
-    """The cross-test records of ``path``, checked; ``ValueError`` naming the file and record otherwise."""
-    recs = read_json(path)
-    if not isinstance(recs, list):
-        raise ValueError(f"{path}: expected a JSON list of cross-test records, got {type(recs).__name__}")
-    out, seen = [], set()
-    for i, r in enumerate(recs):
-        if not isinstance(r, dict) or not set(_FIELDS) <= set(r):
-            keys = sorted(r) if isinstance(r, dict) else type(r).__name__
-            raise ValueError(f"{path}: record {i} must have the keys {', '.join(_FIELDS)}; got {keys}")
-        for k, kind in _FIELDS.items():
-            ok = isinstance(r[k], kind) and not isinstance(r[k], bool) if kind is not float else \
-                isinstance(r[k], (int, float)) and not isinstance(r[k], bool)
-            if not ok:
-                raise ValueError(f"{path}: record {i}: {k} must be {kind.__name__}, got {r[k]!r}")
-        if r["trained"] not in TRAINED or r["tested"] not in TESTED:
-            raise ValueError(f"{path}: record {i}: trained must be one of {', '.join(TRAINED)} and tested one of "
-                             f"{', '.join(TESTED)}; got {r['trained']!r}, {r['tested']!r}")
-        if r["episodes"] < 1:
-            raise ValueError(f"{path}: record {i}: episodes must be >= 1, got {r['episodes']}")
-        key = (r["trained"], r["tested"], r["realization"])
-        if key in seen:
-            raise ValueError(f"{path}: record {i} repeats trained {key[0]!r}, tested {key[1]!r}, realization {key[2]}")
-        seen.add(key)
-        tally = r.get("tally")
-        if tally is not None and not (isinstance(tally, dict) and all(
-                isinstance(tally.get(h), dict) and all(isinstance(v, int) and v >= 0 for v in tally[h].values())
-                for h in ("grasp", "place"))):
-            raise ValueError(f"{path}: record {i}: tally must map grasp and place to counts >= 0, got {tally!r}")
-        out.append({**{k: float(r[k]) if _FIELDS[k] is float else r[k] for k in _FIELDS}, "tally": tally})
-    return out
 
 
 def tally_rows(recs: list[dict]) -> list[dict]:
@@ -135,18 +94,6 @@ def tally_rows(recs: list[dict]) -> list[dict]:
             row[f"{tried.split('_')[0]} places: attempts, placed"] = f"{n2:,}, {g['place'][won] / n2:.0%}" if n2 else "-"
         rows.append(row)
     return rows
-
-
-def cross_groups(recs: list[dict]) -> dict:
-    """Per (trained, tested): realizations, episodes and the mean +- std across realizations of each metric."""
-    groups: dict = {}
-    for r in sorted(recs, key=lambda r: r["realization"]):
-        groups.setdefault((r["trained"], r["tested"]), []).append(r)
-    return {k: {"trained": k[0], "tested": k[1], "realizations": [r["realization"] for r in v],
-                "episodes": [r["episodes"] for r in v],
-                **{m: {"per_realization": [r[f"{m}_mean"] for r in v], **across([r[f"{m}_mean"] for r in v])}
-                   for m in METRICS}}
-            for k, v in groups.items()}
 
 
 def summarize(cfg: dict) -> dict:

@@ -21,8 +21,7 @@ from analysis.results import write_figure
 from hsa_full.bottles.objects import FAMILIES
 from hsa_full.sixdof.camera import CAMERAS, TABLE, depth_image, sense_scene
 from hsa_full.sixdof.config import TASKS, SixdofConfig
-from hsa_full.sixdof.objects import (MUG_FAMILIES, SixdofSet, block_set, bottle_set, coaster_set, mug_set,
-                                     object_cloud)
+from hsa_full.sixdof.objects import MUG_FAMILIES, SixdofSet, block_set, bottle_set, coaster_set, mug_set, object_cloud
 from hsa_full.sixdof.scene import new_scenes, task_objects
 
 from ._objects import objects_main

@@ -11,34 +11,14 @@ Writes ``tabular_faulty.png`` and ``.pdf`` and prints the final numbers it plots
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from analysis.curves import episode_stats, load_episodes, segment_stats
-
-from ._tabular import ceiling, draw, finish, optimum, summary
-from ._tabular import main as figure_main
-
-CURVES = (("standard-reduced-sarsa", "standard HSA", "tab:blue"), ("standard-faulty-sarsa", "faulty sensor", "tab:red"))
-
-
-def make(runs: Path, out: Path) -> dict:
-    """Draw the figure from the realizations in ``runs`` into ``out``; returns (and prints) its numbers."""
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    rows = []
-    for variant, label, color in CURVES:
-        seg = segment_stats(episode_stats(load_episodes(runs, variant)), 1000)
-        draw(ax, seg, label, color)
-        rows.append(summary(runs, variant, seg))
-    best = optimum(runs, CURVES[0][0])
-    ceiling(ax, best)
-    ax.set(xlabel="episode", ylabel="pegs placed", ylim=(0, best + 0.5), xlim=(0, seg["episode"].iloc[-1]))
-    ax.legend(loc="lower right", fontsize=8)
-    return finish(fig, out, "tabular_faulty", rows, best)
+from analysis.figures import main as figure_main
+from analysis.tabular_figures import faulty
+from paper_figs import OUT
 
 
 def main(argv: list[str] | None = None) -> int:
-    return figure_main(make, "paper_figs.tabular_faulty", __doc__, argv)
+    return figure_main(faulty, "paper_figs.tabular_faulty", __doc__, argv, OUT)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._upright import PAPER_HOURS, curves_figure
+from analysis.upright import PAPER_HOURS
+
+from ._upright import curves_figure
 from ._upright import main as figure_main
 
 

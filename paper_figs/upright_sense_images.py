@@ -3,7 +3,7 @@
 The paper's panels show one grasp; ours show a grasp stage and a place stage of the ideal (L123)
 level list, with the blue sampling region d and the red selected cell, chosen by the scripted expert.
 
-    .venv/bin/python paper_figs/upright_sense_images.py      # writes paper_figs/upright_sense_images.png
+    .venv/bin/python paper_figs/upright_sense_images.py      # writes paper_figs/out/upright_sense_images.png
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="L123")
     ap.add_argument("--seed", type=int, default=8)
-    ap.add_argument("--out", default=str(Path(__file__).with_name("upright_sense_images.png")))
+    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "upright_sense_images.png"))
     a = ap.parse_args(argv)
     fig, info = levels_figure(a.preset, seed=a.seed)
     info["path"] = str(write_figure(fig, Path(a.out)))

@@ -21,19 +21,15 @@ from pathlib import Path
 
 from analysis.curves import failure_mixtures
 from analysis.results import markdown_table, write_json, write_text
+from analysis.upright import LOWEST_RETURN, PAPER_SESSIONS, PAPER_ZD, curve
 from hsa_full.expert import expert_returns
 from hsa_full.levels import level_preset
 
-from ._upright import PAPER_ZD, curve
 from ._upright import main as figure_main
 
 COLUMNS = ("small", "ideal", "large")
-PAPER_SESSIONS = 10
-"""Sessions behind each of the paper's mu and sigma (its caption)."""
 EXPERT_SCENES = 500
 """Scenes on which the scripted expert plays each level list (the same scenes for all three)."""
-LOWEST_RETURN = 0.0
-"""No upright-pegs return is negative: a -1 (grasping a placed peg) undoes an earlier +1 place."""
 
 
 def mixture_note(ours_large: float) -> tuple[str, list[dict]]:

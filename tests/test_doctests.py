@@ -32,7 +32,7 @@ def test_docstring_examples(name):
 def test_the_walk_finds_the_modules_with_examples():
     # the packages' examples that earlier hand-kept lists ran, and the counts added since
     for name in ("hsa_theory.learners", "hsa_theory.closed_forms", "hsa_full.agents.train", "hsa_full.bottles.env",
-                 "analysis.report", "analysis.count_sweep"):
+                 "analysis.report.claims", "analysis.report.judging", "analysis.count_sweep"):
         assert name in MODULES
     examples = sum(len(t.examples) for n in MODULES for t in doctest.DocTestFinder().find(importlib.import_module(n)))
     assert examples > 250

@@ -273,7 +273,7 @@ def test_height_summary_compares_the_modes_lone_short_pegs(tmp_path):
 
 def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
     import pandas as pd
-    from paper_figs.upright_large_sessions import second_grasp_misses
+    from investigations.upright_large_sessions import second_grasp_misses
     rows = {"return": [2.0, 2.0, 4.0], **{f"reward_t{t}": [1.0, 1.0, 1.0] if t < 2 else [0.0, 0.0, 1.0] for t in range(4)},
             **{f"holding_t{t}": [0, 1, 0, 0][t:t + 1] * 2 + [t % 2] for t in range(4)}}
     pd.DataFrame(rows).to_parquet(tmp_path / "episodes.parquet")
@@ -299,7 +299,7 @@ def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_p
 def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tmp_path, capsys):
     import pandas as pd
     from paper_figs import upright_large_protocol as lp
-    from paper_figs.upright_large_sessions import second_grasp_misses
+    from investigations.upright_large_sessions import second_grasp_misses
     short = dict(n_episodes=12, greedy_from=8, train_every=8, steps_per_round=3)
     trials = tmp_path / "trials"
     for levels in ("ideal", "large"):

@@ -1,4 +1,4 @@
-"""paper_figs.action_counts: design()'s counts at the paper's operating points equal the paper's
+"""paper_figs.extra.action_counts: design()'s counts at the paper's operating points equal the paper's
 published numbers, HSA grows by one level per n-fold finer precision while the flat count grows as
 p^-3, and the script writes its three files (or refuses a bad --out in one line)."""
 import json
@@ -81,5 +81,5 @@ def test_out_that_is_a_file_is_refused_in_one_line(tmp_path, capsys):
     for bad in (f, f / "below"):
         assert ac.main(["--out", str(bad)]) == 2
         err = capsys.readouterr().err.strip()
-        assert err.startswith("python -m paper_figs.action_counts: error:") and "\n" not in err
+        assert err.startswith("python -m paper_figs.extra.action_counts: error:") and "\n" not in err
     assert f.read_text() == "x"

@@ -1,4 +1,4 @@
-"""paper_figs.bottles_budget puts the bottles runs on one wall clock and prices the paper's protocol, from records only."""
+"""investigations.bottles_budget puts the bottles runs on one wall clock and prices the paper's protocol, from records only."""
 import json
 import math
 

@@ -1,4 +1,4 @@
-"""paper_figs.bottles_trials compares trial runs of the bottles preset with the kept runs, from saved records only."""
+"""investigations.bottles_trials compares trial runs of the bottles preset with the kept runs, from saved records only."""
 import numpy as np
 import pandas as pd
 import pytest

@@ -6,17 +6,16 @@ sense images (standard: world.observe; lookahead: candidate crops), ``world`` = 
 move-effect, ``replay`` = storing experiences, ``train`` = training rounds, ``ckpt`` = checkpoints and
 results files.
 
-Run: ``python -m paper_figs.upright_runs RUNS [--out DIR]``; writes ``upright_runs.md``.
+Run: ``python -m paper_figs.extra.upright_runs RUNS [--out DIR]``; writes ``upright_runs.md``.
 """
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+from analysis.figures import main as figure_main
 from analysis.results import markdown_table, read_json, write_text
 from analysis.runner import FINISHED
-
-from ._tabular import main as figure_main
 
 
 def rows(runs: Path) -> list[dict]:
@@ -49,7 +48,7 @@ def make(runs: Path, out: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return figure_main(make, "paper_figs.upright_runs", __doc__, argv)
+    return figure_main(make, "paper_figs.extra.upright_runs", __doc__, argv, OUT)
 
 
 if __name__ == "__main__":

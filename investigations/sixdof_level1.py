@@ -5,7 +5,7 @@ level 1 choose only cells holding sensed points (the earlier system's level 1 sc
 cloud): per task found in RUNS, grasped and placed per episode of both configurations, mean +- std across
 finished realizations in ``--segment``-episode blocks, and the greedy-phase means printed.
 
-Run: ``python -m paper_figs.sixdof_level1 RUNS [--out DIR] [--preset cpu] [--segment 1000]``.  Reads the folders of
+Run: ``python -m investigations.sixdof_level1 RUNS [--out DIR] [--preset cpu] [--segment 1000]``.  Reads the folders of
 ``hsa train sixdof --task T [--set world.level1_on_points=false]`` (the cpu preset's world, and that with the dense
 level 1); writes
 ``sixdof_level1.png`` and ``.pdf``.
@@ -15,9 +15,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._tabular import save
-from .bottles_curves import _panel, cli, greedy_lines, status
-from .sixdof_curves import TASKS, WORLD, configurations
+from analysis.figures import save
+from analysis.realizations import status
+from analysis.sixdof import TASKS, WORLD, configurations
+from investigations import OUT
+from paper_figs.bottles_curves import _panel, cli, greedy_lines
 
 DENSE = tuple(w for w in WORLD if w != "level1_on_points=true")
 """The cpu preset's world with level 1 dense over the workspace (216 cells)."""
@@ -53,7 +55,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
 
 
 def main(argv: list[str] | None = None) -> int:
-    return cli(make, "paper_figs.sixdof_level1", __doc__, argv)
+    return cli(make, "investigations.sixdof_level1", __doc__, argv, out=OUT)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -7,7 +7,7 @@ are (per episode the mean and sample std across finished realizations, then both
 system's shaped rewards (the cpu preset's, ``rewards=shaped``) any partial credit holds it, as in that
 system; ``placed`` counts places that met every condition.  The greedy-phase means are printed.
 
-Run: ``python -m paper_figs.sixdof_curves RUNS [--out DIR] [--preset cpu] [--segment 1000] [--world FIELD=VALUE ...]``
+Run: ``python -m paper_figs.extra.sixdof_curves RUNS [--out DIR] [--preset cpu] [--segment 1000] [--world FIELD=VALUE ...]``
 where RUNS holds the folders of ``hsa train sixdof --task <task> --preset PRESET --set world.FIELD=VALUE ...``
 (e.g. ``standard-sixdof-rewardsshaped-level1_on_pointstrue-taskmugs-cpu``), found by their configs: a folder's world must be the
 task's default world with the ``--world`` settings (default the cpu preset's: ``rewards=shaped``,
@@ -19,56 +19,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import exit_code
-from .bottles_curves import _panel, configuration, greedy_lines, read_json, status
-from ._tabular import save
-
-TASKS = ("blocks", "mugs", "bottles")
-WORLD = ("rewards=shaped", "level1_on_points=true")
-"""The world settings (besides the task) of the runs read by default: the cpu preset's (a test checks they agree)."""
-
-
-def variants(runs: Path, preset: str = "cpu", world=WORLD) -> dict[str, str]:
-    """The results folder of each task in ``runs``: a folder ``...-PRESET`` of ``hsa train sixdof`` whose first
-    realization's world is the task's default with the ``world`` settings applied (``ValueError`` when two
-    folders qualify, or a setting does not parse)."""
-    from hsa_full.agents.config import TrainConfig
-    from hsa_full.sixdof.config import TASKS as WORLD_TASKS
-    from hsa_full.sixdof.config import SixdofConfig
-    world = tuple(world)
-    wanted = {t: SixdofConfig(task=t).with_settings([f"task={t}", *world]) for t in WORLD_TASKS}
-    found: dict[str, str] = {}
-    for d in sorted(p for p in Path(runs).iterdir() if p.is_dir() and p.name.endswith(f"-{preset}")) \
-            if Path(runs).is_dir() else []:
-        first = next((r / "task.json" for r in sorted(d.iterdir()) if (r / "task.json").exists()), None)
-        if first is None:
-            continue
-        config = read_json(first)["config"]
-        if config.get("domain") != "sixdof":
-            continue
-        try:
-            trained = TrainConfig.from_dict(config).world_config()
-        except (TypeError, ValueError, KeyError) as e:
-            raise ValueError(f"{first}: config is not a 6-DoF run's ({e})") from None
-        if trained != wanted[trained.task]:
-            continue
-        if trained.task in found:
-            raise ValueError(f"{runs}: two {preset} folders train {trained.task} in the same world: "
-                             f"{found[trained.task]} and {d.name}; give a folder holding one")
-        found[trained.task] = d.name
-    return found
-
-
-def configurations(runs: Path, preset: str = "cpu", world=WORLD) -> list[dict]:
-    """Every task's realizations in ``runs`` (:func:`paper_figs.bottles_curves.configuration`)."""
-    found, out = variants(runs, preset, world), []
-    for task in TASKS:
-        if task in found:
-            out.append(configuration(runs, task, found[task]))
-        else:
-            out.append({"configuration": task, "variant": None, "runs": [], "episodes": {},
-                        "missing": f"no {preset} run with {', '.join(world) or 'the default world'} in {runs}"})
-    return out
+from analysis.figures import save
+from analysis.realizations import status
+from analysis.scripts import exit_code
+from analysis.sixdof import TASKS, WORLD, add_world_option, configurations
+from paper_figs import OUT
+from paper_figs.bottles_curves import _panel, greedy_lines
 
 
 def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, world=WORLD) -> dict:
@@ -106,20 +62,14 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, world=
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.sixdof_curves", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m paper_figs.extra.sixdof_curves", description=__doc__.split("\n\n")[0])
     p.add_argument("runs", type=Path, help="results folder of hsa train sixdof")
-    p.add_argument("--out", type=Path, default=None, help="where to write the files (default: RUNS)")
+    p.add_argument("--out", type=Path, default=OUT, help="where to write the files (default: paper_figs/out/)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
     add_world_option(p)
     a = p.parse_args(argv)
-    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs, a.preset, a.segment, a.world or WORLD))
-
-
-def add_world_option(p: argparse.ArgumentParser) -> None:
-    """``--world FIELD=VALUE`` (repeatable): the world settings besides the task of the runs to read."""
-    p.add_argument("--world", action="append", default=[], metavar="FIELD=VALUE",
-                   help="a world setting the runs trained with besides the task (repeatable; default the cpu preset's: " + ", ".join(WORLD) + ")")
+    return exit_code(p.prog, lambda: make(a.runs, a.out, a.preset, a.segment, a.world or WORLD))
 
 
 if __name__ == "__main__":

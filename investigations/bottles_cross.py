@@ -6,7 +6,7 @@ learned, the same seeded scenes for every realization) in the world they were tr
 clutter (3 blocks), and on the held-out bottle family (``flask``). The paper's numbers: trained
 without clutter and tested in clutter 1.24 bottles placed per episode, trained in clutter 1.55.
 
-Run: ``python -m paper_figs.bottles_cross RUNS [--out DIR] [--preset cpu] [--scenes 500]
+Run: ``python -m investigations.bottles_cross RUNS [--out DIR] [--preset cpu] [--scenes 500]
 [--checkpoints]``. Writes ``bottles_cross.json``, the records that ``python -m paper_figs.bottles_table
 RUNS --cross DIR/bottles_cross.json`` tabulates beside the paper. ``--checkpoints`` also tests the
 unfinished realizations at their last checkpoint (a run's progress on the same scenes, mid-run); every
@@ -20,10 +20,9 @@ import json
 import sys
 from pathlib import Path
 
+from analysis.realizations import configurations
 from analysis.results import write_json
-
-from . import exit_code
-from .bottles_curves import configurations
+from analysis.scripts import exit_code
 
 TESTS = {"no clutter": [], "clutter": ["n_clutter=3"], "novel family": ["families=flask"]}
 """World settings added to (or replacing the clutter of) the trained world, per test."""
@@ -69,7 +68,7 @@ def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345,
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.bottles_cross", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m investigations.bottles_cross", description=__doc__.split("\n\n")[0])
     p.add_argument("runs", type=Path, help="results folder of hsa train bottles")
     p.add_argument("--out", type=Path, default=None, help="where to write bottles_cross.json (default: RUNS)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")

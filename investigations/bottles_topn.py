@@ -7,7 +7,7 @@ the top ``n`` poses of :meth:`hsa_full.agents.agent.Agent.top_n` are tried in or
 reachable one is executed (:func:`analysis.bottles.topn_study`).  Every number is computed from the
 run's weights, except the paper's, kept in :data:`analysis.bottles.PAPER_UR5` with their sections.
 
-Run: ``python -m paper_figs.bottles_topn RUN_FOLDER --out DIR [--episodes 30] [--ns 1,10,50,200] [--seed 0]``.
+Run: ``python -m investigations.bottles_topn RUN_FOLDER --out DIR [--episodes 30] [--ns 1,10,50,200] [--seed 0]``.
 Writes ``bottles_topn.md``, ``bottles_topn.json`` and ``bottles_topn.png`` (bottles placed per episode
 and the fraction of stages with no reachable pose, against n, for both rankings).
 """
@@ -20,8 +20,7 @@ from pathlib import Path
 
 from analysis.bottles import PAPER_UR5, topn_study
 from analysis.results import markdown_table, write_figure, write_json, write_text
-
-from . import exit_code
+from analysis.scripts import exit_code
 
 FILES = ("bottles_topn.md", "bottles_topn.json", "bottles_topn.png")
 RANK_LABELS = {"p": "ranked by p_L (the paper)", "q": "ranked by raw Q_l (the authors' code)"}
@@ -123,7 +122,7 @@ def _ints(text: str) -> tuple[int, ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.bottles_topn", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m investigations.bottles_topn", description=__doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a bottles realization folder (task.json, weights.npz or checkpoint.npz)")
     p.add_argument("--out", type=Path, required=True, help="where to write the files")
     p.add_argument("--episodes", type=int, default=30,

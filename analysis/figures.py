@@ -1,20 +1,12 @@
-"""What both tabular figures share: the runs they read, the exact ceiling, drawing a curve with its band."""
+"""What the figure scripts share: a curve drawn with its band, saving a figure as png and pdf, the tabular
+figures' exact ceiling and printed numbers, and the ``RUNS [--out DIR]`` command line."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from analysis.curves import final_performance, load_episodes, pooled
-from hsa_theory.grid import Grid
-from hsa_theory.solve import overt_values
-
-from . import exit_code
-
-
-def optimum(runs: Path, variant: str) -> int:
-    """The exact optimum of pegs placed per episode on the runs' grid: ``V*`` at the start (empty hand,
-    nothing placed, t = 0) from the theory core's exact solver."""
-    cfg = pooled(runs, variant)[0][1]["config"]
-    return int(overt_values(Grid(cfg["m"], cfg["n"]))[0, 0, 0])
+from .curves import final_performance, load_episodes
+from .results import write_figure
+from .scripts import exit_code
 
 
 def draw(ax, seg, label: str, color: str) -> None:
@@ -51,7 +43,6 @@ def report(title: str, rows: list[dict]) -> str:
 
 def save(fig, out: Path, stem: str) -> list[str]:
     """``stem.png`` and ``stem.pdf`` in ``out``, atomically."""
-    from analysis.results import write_figure
     files = []
     for ext in ("png", "pdf"):
         write_figure(fig, Path(out) / f"{stem}.{ext}")
@@ -68,11 +59,21 @@ def finish(fig, out: Path, stem: str, rows: list[dict], best: int) -> dict:
     return {"optimum": best, "curves": rows, "files": files}
 
 
-def main(make, module: str, doc: str, argv: list[str] | None) -> int:
-    """The command line of a tabular figure script: ``RUNS [--out DIR]``; bad input -> one line, exit 2."""
+def main(make, module: str, doc: str, argv: list[str] | None, out: Path) -> int:
+    """The command line of a figure script drawn from one results folder: ``RUNS [--out DIR]`` (default ``out``);
+    bad input -> one line, exit 2."""
     import argparse
     p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
     p.add_argument("runs", type=Path, help="results folder holding the realizations")
-    p.add_argument("--out", type=Path, default=None, help="where to write the figure (default: RUNS)")
+    p.add_argument("--out", type=Path, default=out, help=f"where to write the figure (default: {_shown(out)})")
     a = p.parse_args(argv)
-    return exit_code(p.prog, lambda: make(a.runs, a.out or a.runs))
+    return exit_code(p.prog, lambda: make(a.runs, a.out))
+
+
+def _shown(out: Path) -> str:
+    """A default output folder as the help shows it: relative to the repository (``paper_figs/out``)."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        return str(Path(out).resolve().relative_to(root))
+    except ValueError:
+        return str(out)

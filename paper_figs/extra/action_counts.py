@@ -13,7 +13,7 @@ one level's ``n^3`` each time ``p`` shrinks ``n``-fold, and linearly in ``1 / th
 Parameters are the paper's where it gives them; see :data:`DOMAINS` for each one's source, and for
 what the paper does not say (6-DoF pick-place: no workspace, precision or samples per axis).
 
-Run: ``python -m paper_figs.action_counts [--out DIR]`` (default: paper_figs/).  Writes
+Run: ``python -m paper_figs.extra.action_counts [--out DIR]`` (default: paper_figs/).  Writes
 ``action_counts.png``, ``action_counts.md`` and ``action_counts.json``; prints the operating points.
 
 >>> [r["hsa"] for r in operating_points() if r["domain"] == "upright"]
@@ -32,6 +32,7 @@ import numpy as np
 
 from analysis.results import check_folder_path, markdown_table, write_figure, write_json, write_text
 from hsa_full.design import design
+from paper_figs import OUT
 
 SPAN = 10.0
 """The sweeps run from ``SPAN`` times coarser to ``SPAN`` times finer than the paper's value."""
@@ -223,7 +224,7 @@ def _markdown(result: dict) -> str:
            "orientation_spacing_deg": lambda v: "-" if v is None else f"{v:.4g}",
            "samples": lambda s: "/".join(map(str, s))}
     parts = ["# Flat action count vs HSA outputs per decision\n",
-             "Written by `python -m paper_figs.action_counts`; every count is `hsa_full.design.design()`. "
+             "Written by `python -m paper_figs.extra.action_counts`; every count is `hsa_full.design.design()`. "
              "`samples`: position samples per axis of each level; `levels`: position plus orientation levels.\n",
              "## Parameters and their sources\n"]
     parts += [f"- **{d['title']}**: {d['source']}." for d in result["domains"]]
@@ -239,8 +240,8 @@ def _markdown(result: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.action_counts", description=__doc__.split("\n\n")[0])
-    p.add_argument("--out", type=Path, default=Path(__file__).parent, help="folder of the files (default: paper_figs/)")
+    p = argparse.ArgumentParser(prog="python -m paper_figs.extra.action_counts", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", type=Path, default=OUT, help="folder of the files (default: paper_figs/out/)")
     a = p.parse_args(argv)
     try:
         result = make(a.out)
