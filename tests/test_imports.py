@@ -1,9 +1,19 @@
-"""The first-party packages import one way: no cycle, and the layers never reach up.
+"""The first-party packages import one way: no cycle at import time, and no layer ever reaches up.
 
-The graph is read from the source with :mod:`ast` (module-level ``import`` and ``from`` statements,
-those inside ``if``/``try`` blocks at module level included; imports inside functions and classes,
-kept lazy on purpose for optional dependencies, are not edges).  Layering, bottom to top:
-``hsa_theory`` -> ``hsa_full`` -> ``analysis`` / ``paper_figs``.
+The graph is read from the source with :mod:`ast`.  Two readings:
+
+* :func:`import_graph` with ``lazy=False``: the imports that run when a module is imported (module level, and
+  inside module-level ``if``/``try``/``with`` blocks); the cycle test reads this one;
+* with ``lazy=True`` (the layering tests): every ``import`` and ``from`` anywhere in the module, inside functions
+  and classes too (an import kept lazy for start-up time is still an edge), except those under
+  ``if TYPE_CHECKING:`` (they never run).
+
+Layers, bottom to top (:func:`layer`), expressed by package prefixes:
+``hsa_theory`` -> ``hsa_full.core`` -> ``hsa_full.objects`` -> the domains ``hsa_full.upright``,
+``hsa_full.bottles``, ``hsa_full.sixdof`` -> ``hsa_full.agents`` -> ``analysis`` -> ``paper_figs`` ->
+``investigations``.  A module may import its own layer or a lower one; a domain may import no other domain.
+Any module of ``hsa_full`` outside ``core``, ``objects``, ``agents``, ``bottles`` and ``sixdof`` counts as the
+upright domain (the upright-pegs files lived at the top of ``hsa_full`` before they had a package of their own).
 """
 from __future__ import annotations
 
@@ -13,45 +23,71 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("hsa_theory", "hsa_full", "analysis", "paper_figs")
-FORBIDDEN = {"hsa_theory": ("hsa_full", "analysis", "paper_figs"), "hsa_full": ("analysis", "paper_figs")}
+PACKAGES = ("hsa_theory", "hsa_full", "analysis", "paper_figs", "investigations")
+"""Every top-level first-party package (:func:`test_every_package_is_covered` keeps this list whole)."""
+NOT_PACKAGES = ("tests", "benchmarks", "docs")
+"""Top-level folders that are not installed packages (tests and benchmarks may import anything)."""
+
+LAYERS = (("hsa_theory", 0, None), ("hsa_full.core", 1, None), ("hsa_full.objects", 2, None),
+          ("hsa_full.agents", 4, None), ("hsa_full.bottles", 3, "bottles"), ("hsa_full.sixdof", 3, "sixdof"),
+          ("hsa_full.upright", 3, "upright"), ("hsa_full", 3, "upright"), ("analysis", 5, None),
+          ("paper_figs", 6, None), ("investigations", 7, None))
+"""``(package prefix, rank, domain)``, the first matching prefix wins: the layer order of the module doc."""
 
 
-def _modules() -> dict[str, Path]:
+def layer(module: str) -> tuple[int, str | None]:
+    """``(rank, domain)`` of a first-party module by its package prefix."""
+    for prefix, rank, domain in LAYERS:
+        if module == prefix or module.startswith(prefix + "."):
+            return rank, domain
+    raise KeyError(f"{module} is in no layer")
+
+
+def upward(low: str, high: str) -> bool:
+    """Whether an import of ``high`` by ``low`` reaches up (a higher layer, or another domain)."""
+    (r1, d1), (r2, d2) = layer(low), layer(high)
+    return r2 > r1 or (r1 == r2 and d1 != d2)
+
+
+def _modules(root: Path = ROOT) -> dict[str, Path]:
     """Dotted name -> source file of every first-party module (a package is its ``__init__``)."""
     out = {}
     for pkg in PACKAGES:
-        for path in sorted((ROOT / pkg).rglob("*.py")):
-            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        for path in sorted((root / pkg).rglob("*.py")):
+            parts = list(path.relative_to(root).with_suffix("").parts)
             if parts[-1] == "__init__":
                 parts.pop()
             out[".".join(parts)] = path
     return out
 
 
-def _top_level_imports(tree: ast.Module):
-    """Import statements run when the module is imported: top level and inside module-level blocks."""
+def _type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def _imports(tree: ast.Module, lazy: bool):
+    """The import statements of a module: those run at import time (module level and inside module-level blocks),
+    and with ``lazy`` also those inside functions and classes; never those under ``if TYPE_CHECKING``."""
     todo = list(tree.body)
     while todo:
         node = todo.pop(0)
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             yield node
         elif isinstance(node, ast.If):
-            test = node.test
-            if (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-                    isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"):
-                todo.extend(node.orelse)  # type-only imports never run
-            else:
-                todo.extend(node.body + node.orelse)
+            todo.extend(node.orelse if _type_checking(node.test) else node.body + node.orelse)
         elif isinstance(node, ast.Try):
             todo.extend(node.body + node.orelse + node.finalbody + [s for h in node.handlers for s in h.body])
         elif isinstance(node, (ast.With, ast.For, ast.While)):
+            todo.extend(node.body + getattr(node, "orelse", []))
+        elif lazy and isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
             todo.extend(node.body)
 
 
-def import_graph() -> dict[str, set[str]]:
-    """Module -> first-party modules its import executes (the most specific one named)."""
-    mods = _modules()
+def import_graph(lazy: bool = False, root: Path = ROOT) -> dict[str, set[str]]:
+    """Module -> first-party modules it imports (the most specific one named): at import time, or with ``lazy``
+    anywhere in its source."""
+    mods = _modules(root)
     graph: dict[str, set[str]] = {name: set() for name in mods}
 
     def target(name: str) -> str | None:
@@ -62,7 +98,7 @@ def import_graph() -> dict[str, set[str]]:
     for name, path in mods.items():
         is_pkg = path.name == "__init__.py"
         tree = ast.parse(path.read_text(), str(path))
-        for node in _top_level_imports(tree):
+        for node in _imports(tree, lazy):
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             else:
@@ -78,6 +114,11 @@ def import_graph() -> dict[str, set[str]]:
                 if t is not None and t != name:
                     graph[name].add(t)
     return graph
+
+
+def upward_imports(graph: dict[str, set[str]]) -> list[str]:
+    """Every ``module -> target`` edge of ``graph`` that reaches up (:func:`upward`)."""
+    return sorted(f"{m} -> {t}" for m, ts in graph.items() for t in ts if upward(m, t))
 
 
 def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -107,11 +148,64 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
+def test_layer_rule():
+    assert layer("hsa_full.core.world") == (1, None) and layer("hsa_full.objects.hand") == (2, None)
+    assert layer("hsa_full.bottles.hand") == (3, "bottles") and layer("hsa_full.upright.world") == (3, "upright")
+    assert layer("hsa_full.world") == (3, "upright")   # an upright-pegs file before it moves into hsa_full.upright
+    assert layer("analysis.report.sources.upright") == (5, None) and layer("investigations.bottles_cross") == (7, None)
+    assert upward("hsa_full.sixdof.world", "hsa_full.bottles.hand")        # a domain never imports another
+    assert not upward("hsa_full.sixdof.world", "hsa_full.objects.hand")
+    assert upward("hsa_full.core.env", "hsa_full.world") and upward("hsa_full.core.env", "hsa_full.upright.world")
+    assert not upward("hsa_full.bottles.world", "hsa_full.core.world")
+    assert upward("hsa_full.agents.train", "analysis.results") and not upward("hsa_full.agents.train", "hsa_full.sixdof")
+    assert upward("analysis.report.sources.upright", "paper_figs.upright_zd_table")
+    assert upward("paper_figs.bottles_table", "investigations.bottles_cross")
+    assert not upward("investigations.bottles_budget", "paper_figs.bottles_curves")
+    assert not upward("paper_figs.extra.sixdof_curves", "paper_figs.bottles_curves")
+
+
 def test_graph_is_read():
     g = import_graph()
     assert "hsa_theory.grid" in g["hsa_theory.solve"]
     assert {"hsa_theory.solve", "hsa_theory.decisions"} <= g["hsa_theory.verify"]
     assert "hsa_theory._numba_cache" in g["hsa_theory"]
+
+
+def test_lazy_reading_finds_imports_inside_functions():
+    # analysis.reproduce draws the tabular figures with an import inside reproduce_tabular
+    assert "analysis.tabular_figures" not in import_graph()["analysis.reproduce"]
+    assert "analysis.tabular_figures" in import_graph(lazy=True)["analysis.reproduce"]
+
+
+def test_lazy_reading_of_a_module(tmp_path):
+    """Function-level, class-level and nested imports are edges; ``if TYPE_CHECKING`` ones are not."""
+    pkg = tmp_path / "analysis"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text(
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    from investigations import typed\n"
+        "def f():\n    from paper_figs.fig import x\n    return x\n"
+        "class C:\n    def g(self):\n        try:\n            import investigations.study\n        except ImportError:\n"
+        "            pass\n")
+    for name, body in (("paper_figs", {"fig": ""}), ("investigations", {"study": "", "typed": ""})):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "__init__.py").write_text("")
+        for mod, text in body.items():
+            (tmp_path / name / f"{mod}.py").write_text(text)
+    for name in ("hsa_theory", "hsa_full"):
+        (tmp_path / name).mkdir()
+    assert import_graph(root=tmp_path)["analysis.a"] == set()
+    g = import_graph(lazy=True, root=tmp_path)
+    assert g["analysis.a"] == {"paper_figs.fig", "investigations.study"}
+    assert upward_imports(g) == ["analysis.a -> investigations.study", "analysis.a -> paper_figs.fig"]
+
+
+def test_every_package_is_covered():
+    found = {p.parent.name for p in ROOT.glob("*/__init__.py")} - set(NOT_PACKAGES)
+    assert found == set(PACKAGES), f"top-level packages not in PACKAGES: {sorted(found - set(PACKAGES))}"
+    for m in _modules():
+        layer(m)   # every module has a layer
 
 
 def test_no_import_cycle():
@@ -124,11 +218,13 @@ def test_find_cycle_reports_modules():
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 
 
-@pytest.mark.parametrize("low", sorted(FORBIDDEN))
+@pytest.mark.parametrize("low", [p for p, _, _ in LAYERS])
 def test_layering(low):
-    bad = sorted(f"{m} -> {t}" for m, ts in import_graph().items() if m.split(".")[0] == low
-                 for t in ts if t.split(".")[0] in FORBIDDEN[low])
-    assert not bad, f"{low} imports a higher layer: " + ", ".join(bad)
+    """No module of the layer ``low`` imports a higher layer or another domain, not even inside a function."""
+    graph = import_graph(lazy=True)
+    own = {m: ts for m, ts in graph.items() if next(p for p, _, _ in LAYERS if m == p or m.startswith(p + ".")) == low}
+    bad = upward_imports(own)
+    assert not bad, f"{low} imports upward: " + ", ".join(bad)
 
 
 def test_hsa_theory_imports_at_top():

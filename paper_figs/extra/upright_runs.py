@@ -16,6 +16,7 @@ from pathlib import Path
 from analysis.figures import main as figure_main
 from analysis.results import markdown_table, read_json, write_text
 from analysis.runner import FINISHED
+from paper_figs import OUT
 
 
 def rows(runs: Path) -> list[dict]:
