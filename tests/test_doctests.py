@@ -9,7 +9,7 @@ import pkgutil
 
 import pytest
 
-PACKAGES = ("hsa_theory", "hsa_full", "analysis", "paper_figs")
+PACKAGES = ("hsa_theory", "hsa_full", "analysis", "paper_figs", "investigations")
 
 
 def _modules() -> list[str]:

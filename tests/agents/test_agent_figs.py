@@ -77,7 +77,7 @@ def test_missing_curves_are_named_not_drawn(runs, tmp_path, capsys):
 
 
 def test_runs_table_lists_every_run_with_its_time(runs, tmp_path):
-    from paper_figs import upright_runs
+    from paper_figs.extra import upright_runs
     table = upright_runs.make(runs, tmp_path)
     assert table.count("| yes |") == 12 and "standard-L1-tiny | r0001" in table
     assert (tmp_path / "upright_runs.md").exists()
@@ -94,7 +94,7 @@ def test_the_papers_large_sigma_fits_three_failed_sessions_of_ten():
 
 def test_equal_steps_table_compares_like_protocols(runs, tmp_path, capsys):
     import pandas as pd
-    from paper_figs import upright_equal_steps as es
+    from investigations import upright_equal_steps as es
     r = es.make(runs, runs, tmp_path, episodes=8, preset="tiny", window=4)
     conf = r["configurations"]
     assert set(conf) == {"L1", "L3", "L3-10"} and conf["L3"]["window_means"] == conf["L3-10"]["window_means"]
@@ -109,11 +109,12 @@ def test_equal_steps_table_compares_like_protocols(runs, tmp_path, capsys):
     for f in ("upright_equal_steps.png", "upright_equal_steps.md", "upright_equal_steps.json"):
         assert (tmp_path / f).stat().st_size > 200
     assert "L = 3, 2 minibatches / round" in (tmp_path / "upright_equal_steps.md").read_text()
-    assert es.windows(10_000) == [(0, 1000), (5000, 6000), (9000, 10000)]
+    from analysis.studies.upright_equal_steps import windows
+    assert windows(10_000) == [(0, 1000), (5000, 6000), (9000, 10000)]
 
 
 def test_equal_steps_refuses_unequal_budgets(runs, tmp_path, capsys):
-    from paper_figs import upright_equal_steps as es
+    from investigations import upright_equal_steps as es
     steps = tmp_path / "steps"
     run_tasks(tasks(preset("tiny", levels="L123", n_episodes=8, greedy_from=4, train_every=8, steps_per_round=1),
                     "tiny", range(1)), steps, progress=False)
@@ -127,7 +128,7 @@ def test_equal_steps_refuses_unequal_budgets(runs, tmp_path, capsys):
 
 def test_lookahead_causes_measures_each_candidate_against_its_reference(runs, tmp_path, capsys):
     import pandas as pd
-    from paper_figs import upright_lookahead_causes as lc
+    from investigations import upright_lookahead_causes as lc
     short = dict(variant="lookahead", n_episodes=8, greedy_from=4, train_every=8)
     cands = tmp_path / "cands"
     run_tasks(tasks(preset("tiny", steps_per_round=3, **short), "tiny", range(1)), cands / "steps3", progress=False)
@@ -161,7 +162,7 @@ def test_lookahead_causes_measures_each_candidate_against_its_reference(runs, tm
 
 def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys):
     import pandas as pd
-    from paper_figs import upright_large_sessions as ls
+    from investigations import upright_large_sessions as ls
     more = tmp_path / "more"  # realization 2 in another precision: a second folder, as float32 runs beside bf16
     run_tasks(tasks(preset("tiny", levels="large", precision="bfloat16", n_episodes=8, greedy_from=4, train_every=8),
                     "tiny", [2], threads=2), more, progress=False)
@@ -190,10 +191,11 @@ def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys
 
 def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsys):
     from analysis.upright import evaluate
-    from paper_figs import upright_large_stages as st
+    from analysis.studies import upright_large_stages as stages
+    from investigations import upright_large_stages as st
     rec = tmp_path / "stages.json"
     assert st.main(["evaluate", str(runs), "--preset", "tiny", "--scenes", "8", "--out", str(rec)]) == 0
-    recs = st.read_eval(rec)
+    recs = stages.read_eval(rec)
     assert [r["realization"] for r in recs] == [0, 1]
     e = evaluate(runs / "standard-large-tiny" / "r0001", scenes=8, seed=1)
     assert recs[1]["stages"] == e["stages"] and recs[1]["greedy_return_mean"] == e["greedy_return_mean"]
@@ -204,7 +206,7 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
     assert sum(float(k.split()[1]) * v for k, v in s.items() if k != "episodes") == pytest.approx(e["greedy_return_mean"])
     # the unrewarded grasps split by pegs already placed add up to evaluate's "grasp 0", and grasp_foci, playing
     # the same scenes, counts the same grasps in its reward-0 groups
-    assert sum(st.misses_by_peg(recs[1]).values()) == pytest.approx(s["grasp 0"])
+    assert sum(stages.misses_by_peg(recs[1]).values()) == pytest.approx(s["grasp 0"])
     for placed, share in recs[1]["misses_by_placed"].items():
         assert recs[1]["foci"][f"{placed} placed, reward 0"]["grasps"] == round(share * e["scenes"])
     assert all(len(g["median_m"]) == 3 for g in recs[1]["foci"].values())
@@ -218,7 +220,7 @@ def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsy
     assert took == pytest.approx(round(took)) and took >= one.get("1 placed, reward 1", 0)
     # evaluating one realization again replaces its record, the other stays
     assert st.main(["evaluate", str(runs / "standard-large-tiny" / "r0000"), "--scenes", "16", "--out", str(rec)]) == 0
-    assert [(r["realization"], r["scenes"]) for r in st.read_eval(rec)] == [(0, 16), (1, 8)]
+    assert [(r["realization"], r["scenes"]) for r in stages.read_eval(rec)] == [(0, 16), (1, 8)]
     r = st.make(rec, tmp_path, lower=10.0)
     assert set(r["modes"]) == {"lower"} and r["modes"]["lower"]["realizations"] == [0, 1]
     assert (tmp_path / "upright_large_stages.png").stat().st_size > 200
@@ -247,7 +249,8 @@ def test_shortest_graspable_peg_is_the_lowest_reachable_hand_less_the_closing_re
 
 
 def test_height_summary_compares_the_modes_lone_short_pegs(tmp_path):
-    from paper_figs import upright_large_stages as st
+    from analysis.studies import upright_large_stages as stages
+    from investigations import upright_large_stages as st
     bins = [30, 35, 40, 45, 50, 60, 70, 80, 100]
 
     def rec(k, final, top_grasps, took):
@@ -256,7 +259,7 @@ def test_height_summary_compares_the_modes_lone_short_pegs(tmp_path):
                 "foci": {"0 placed, reward 1": {"grasps": 10, "median_m": [0.03] * 3,
                                                 "level1_z_mm": {"86": 10 - top_grasps, "120": top_grasps}}},
                 "one_free_peg": {"bins_mm": bins, "grasps": [4, 0] + [5] * 6, "took": [took, float("nan")] + [1.0] * 6}}
-    h = st.height_summary([rec(0, 3.9, 0, 1.0), rec(1, 3.4, 8, 0.25), rec(2, 3.3, 10, 0.0)])
+    h = stages.height_summary([rec(0, 3.9, 0, 1.0), rec(1, 3.4, 8, 0.25), rec(2, 3.3, 10, 0.0)])
     assert h["highest_level1_mm"] == 120 and h["short_below_mm"] == 40 and h["shortest_graspable_mm"][120] == 40.6
     assert [(r["top_share"], r["short_took"], r["short_grasps"]) for r in h["rows"]] == [(0.0, 1.0, 4), (0.8, 0.25, 4), (1.0, 0.0, 4)]
     assert "in 90% of the lower mode's grasps (realizations 1, 2) against 0% of the upper mode's" in h["text"]
@@ -268,12 +271,12 @@ def test_height_summary_compares_the_modes_lone_short_pegs(tmp_path):
     assert "| 1 | 0.80 | 0.25 (4) | - | 1.00 (5) |" in md and "120 mm: 40.6 mm" in md
     old = rec(0, 3.9, 0, 1.0)
     del old["one_free_peg"]
-    assert st.height_summary([old]) is None
+    assert stages.height_summary([old]) is None
 
 
 def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
     import pandas as pd
-    from investigations.upright_large_sessions import second_grasp_misses
+    from analysis.studies.upright_large_sessions import second_grasp_misses
     rows = {"return": [2.0, 2.0, 4.0], **{f"reward_t{t}": [1.0, 1.0, 1.0] if t < 2 else [0.0, 0.0, 1.0] for t in range(4)},
             **{f"holding_t{t}": [0, 1, 0, 0][t:t + 1] * 2 + [t % 2] for t in range(4)}}
     pd.DataFrame(rows).to_parquet(tmp_path / "episodes.parquet")
@@ -288,7 +291,7 @@ def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
 
 def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_path):
     from pathlib import Path
-    from paper_figs import upright_large_sessions as ls
+    from investigations import upright_large_sessions as ls
     kept = Path(__file__).resolve().parents[2] / "paper_figs" / "data" / "upright"
     r = ls.make([kept], tmp_path)
     assert r["realizations"] == 3 and r["failed"] == [] and r["mixture"]["failed"] == 3  # paper: 3 failures in 10
@@ -298,8 +301,9 @@ def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_p
 
 def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tmp_path, capsys):
     import pandas as pd
-    from paper_figs import upright_large_protocol as lp
-    from investigations.upright_large_sessions import second_grasp_misses
+    from analysis.studies import upright_large_protocol as protocol
+    from investigations import upright_large_protocol as lp
+    from analysis.studies.upright_large_sessions import second_grasp_misses
     short = dict(n_episodes=12, greedy_from=8, train_every=8, steps_per_round=3)
     trials = tmp_path / "trials"
     for levels in ("ideal", "large"):
@@ -327,9 +331,9 @@ def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tm
     one = tmp_path / "one"
     for levels in ("ideal", "large"):
         run_tasks(tasks(preset("tiny", levels=levels, **short), "tiny", range(1)), one / "steps3", progress=False)
-    (t1,) = lp.compare(one, [runs], preset="tiny", window=4, threshold=-1.0)[1]["trials"]
-    assert not t1["spread_known"] and t1["singles_out"] == lp.singles_out(t1["levels"]["ideal"], t1["levels"]["large"])
-    assert "only stalls are counted" in lp.compare(one, [runs], preset="tiny", window=4, threshold=-1.0)[1]["verdict"]
+    (t1,) = protocol.compare(one, [runs], preset="tiny", window=4, threshold=-1.0)[1]["trials"]
+    assert not t1["spread_known"] and t1["singles_out"] == protocol.singles_out(t1["levels"]["ideal"], t1["levels"]["large"])
+    assert "only stalls are counted" in protocol.compare(one, [runs], preset="tiny", window=4, threshold=-1.0)[1]["verdict"]
     assert "steps3 (steps_per_round 2 -> 3)" in r["verdict"]
     for f in ("upright_large_protocol.png", "upright_large_protocol.md", "upright_large_protocol.json"):
         assert (tmp_path / f).stat().st_size > 200

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from paper_figs import action_counts as ac
+from paper_figs.extra import action_counts as ac
 
 # The paper's numbers, typed from its text (sections named), not from the script.
 PAPER = {

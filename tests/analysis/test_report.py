@@ -1,7 +1,7 @@
 """hsa report: every claim has a row, reproduced rows come from records, the report regenerates
 byte for byte, and no number in the "ours" column is typed by hand.
 
-The exact tools at the paper's m = 16, n = 3 take seconds; here :class:`analysis.report.Context`
+The exact tools at the paper's m = 16, n = 3 take seconds; here :class:`analysis.report.context.Context`
 runs them at m = 4, n = 1 instead (``fast``), which changes those rows' numbers, not the logic.
 """
 import importlib
@@ -14,7 +14,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import report as R
+from analysis.report.claims import load_claims
+from analysis.report.context import CLAIMS, DATA, ROOT, SOURCES, Context, Missing
+from analysis.report.judging import STATUSES, build, compare, judge
+from analysis.report.render import FILES
+from analysis.report.sources.upright import PROTOCOL_FOLDER, STAGES_FILE
 
 RECORD_PREFIXES = ("tabular_", "upright_", "bottles_", "sixdof_hours", "sixdof_success")
 """Sources that read run records (every other source calls an exact tool, or says it cannot)."""
@@ -29,31 +33,31 @@ def _small(fn):
 @pytest.fixture(scope="module")
 def fast():
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(R.Context, "counts", _small(R.Context.counts))
-        mp.setattr(R.Context, "verify", _small(R.Context.verify))
+        mp.setattr(Context, "counts", _small(Context.counts))
+        mp.setattr(Context, "verify", _small(Context.verify))
         yield mp
 
 
 @pytest.fixture(scope="module")
 def rep(fast):
-    return R.build()
+    return build()
 
 
 def _record_source(row_id: str) -> bool:
-    c = {c["id"]: c for c in R.load_claims()}[row_id]
+    c = {c["id"]: c for c in load_claims()}[row_id]
     return c["source"].startswith(RECORD_PREFIXES)
 
 
 def test_every_claim_in_the_file_has_one_row(rep):
-    raw = tomllib.loads(R.CLAIMS.read_text())["claims"]
+    raw = tomllib.loads(CLAIMS.read_text())["claims"]
     assert [c["id"] for c in raw] == [r["id"] for r in rep["rows"]]
     assert sum(rep["counts"].values()) == len(raw) >= 80
-    assert all(r["status"] in R.STATUSES and r["reason"] and r["section"] for r in rep["rows"])
+    assert all(r["status"] in STATUSES and r["reason"] and r["section"] for r in rep["rows"])
     assert all(r["command"] for r in rep["rows"])
 
 
 def test_reproduced_rows_name_their_records_or_tools(rep):
-    data = R.DATA.resolve()
+    data = DATA.resolve()
     for r in rep["rows"]:
         if r["status"] != "reproduced":
             continue
@@ -62,7 +66,7 @@ def test_reproduced_rows_name_their_records_or_tools(rep):
         if _record_source(r["id"]):
             assert files, f"{r['id']} reads run records but names none"
         for f in files:
-            path = (R.ROOT / f).resolve()
+            path = (ROOT / f).resolve()
             assert path.is_file() and data in path.parents, (r["id"], f)
         for e in r["evidence"]:
             if e.startswith("tool: "):   # an importable module attribute of ours
@@ -83,12 +87,12 @@ def test_robot_rows_are_not_reproducible_and_bottles_rows_wait_for_runs(rep):
         assert rows[k]["status"] == "not reproducible here" and rows[k]["ours_text"] == "-"
     # the UR5's 6-DoF rows: not reproducible, with our simulated counterpart beside them once it is evaluated
     assert rows["pp-task"]["status"] == "not reproducible here"
-    if not (R.DATA / "sixdof" / "sixdof_eval.json").exists():
+    if not (DATA / "sixdof" / "sixdof_eval.json").exists():
         assert rows["pp-task"]["ours_text"] == "-"
-    if not (R.DATA / "sixdof").exists():
+    if not (DATA / "sixdof").exists():
         assert rows["time-6dof"]["status"] == "no run yet"
     assert "58.8" in rows["ur5-success"]["reason"]   # 0.98 x 60, from the paper's own numbers
-    if not (R.DATA / "bottles").exists():
+    if not (DATA / "bottles").exists():
         for k in ("time-bottles", "bot-realizations", "bot-cross-no-clutter", "bot-cross-clutter", "bot-topn-p"):
             assert rows[k]["status"] == "no run yet" and "in progress" in rows[k]["reason"]
 
@@ -108,9 +112,9 @@ def _mutate(data, variants_dir):
 
 def test_record_rows_follow_the_records(rep, fast, tmp_path):
     data = tmp_path / "data"
-    shutil.copytree(R.DATA / "upright", data / "upright")
+    shutil.copytree(DATA / "upright", data / "upright")
     _mutate(data, data / "upright")
-    other = {r["id"]: r for r in R.build(data=data)["rows"]}
+    other = {r["id"]: r for r in build(data=data)["rows"]}
     upright = [r for r in rep["rows"] if any("/data/upright/" in f"/{e}" for e in r["evidence"])]
     assert len(upright) >= 15
     for r in upright:
@@ -123,26 +127,26 @@ def test_record_rows_follow_the_records(rep, fast, tmp_path):
 
 def test_no_records_and_no_tools_leave_no_number_in_ours(tmp_path):
     def missing(ctx, **_):
-        raise R.Missing("stubbed")
-    tools = {k: missing for k in R.SOURCES if not k.startswith(RECORD_PREFIXES) and k not in ("robot", "absent")}
+        raise Missing("stubbed")
+    tools = {k: missing for k in SOURCES if not k.startswith(RECORD_PREFIXES) and k not in ("robot", "absent")}
     (tmp_path / "empty").mkdir()
-    rep = R.build(data=tmp_path / "empty", sources=tools)
+    rep = build(data=tmp_path / "empty", sources=tools)
     assert rep["counts"]["reproduced"] == rep["counts"]["differs"] == 0
     for r in rep["rows"]:
         assert not re.search(r"\d", r["ours_text"]), (r["id"], r["ours_text"])
-    assert R.SOURCES["theorem"] is not missing   # the stubs are gone after the build
+    assert SOURCES["theorem"] is not missing   # the stubs are gone after the build
 
 
 def test_report_regenerates_identically(fast, tmp_path):
     from analysis.cli import main
     out = tmp_path / "report"
     assert main(["report", "--out", str(out)]) == 0
-    first = {f: (out / f).read_bytes() for f in R.FILES}
+    first = {f: (out / f).read_bytes() for f in FILES}
     assert main(["report", "--out", str(out), "--json"]) == 0
-    assert {f: (out / f).read_bytes() for f in R.FILES} == first
+    assert {f: (out / f).read_bytes() for f in FILES} == first
     md, page = first["REPORT.md"].decode(), first["report.html"].decode()
-    assert md.count("\n| **") == len(R.load_claims())
-    assert page.count("data:image/png;base64,") == sum(f["exists"] for f in R.build()["figures"])
+    assert md.count("\n| **") == len(load_claims())
+    assert page.count("data:image/png;base64,") == sum(f["exists"] for f in build()["figures"])
     assert not re.search(r"<(script|link)\b|src=\"(?!data:)", page)   # readable offline: nothing fetched
 
 
@@ -154,13 +158,13 @@ def test_report_refuses_a_folder_not_its_own(tmp_path, capsys):
 
 
 def test_compare_rules():
-    assert R.compare("equal", [5.625, 5.625], 5.625)[0]
-    assert not R.compare("equal", [64, 3], [64, 3, 1])[0]
-    assert R.compare("order", 4.67e16, 1e17)[0] and not R.compare("order", 1.65e12, 1e11)[0]
-    assert R.compare("at_least", 53_084_160, 53_000_000)[0] and not R.compare("at_least", 52e6, 53e6)[0]
-    assert R.compare("holds", False, False)[0] and not R.compare("holds", True, False)[0]
-    assert not R.compare("abs", 3.895, 2.83, 0.1)[0]
-    assert R.compare("equal", ["7x7 stride 2 -> 32x32x32 ReLU"], ["7x7 stride 2 -> 32x32x32 ReLU"])[0]
+    assert compare("equal", [5.625, 5.625], 5.625)[0]
+    assert not compare("equal", [64, 3], [64, 3, 1])[0]
+    assert compare("order", 4.67e16, 1e17)[0] and not compare("order", 1.65e12, 1e11)[0]
+    assert compare("at_least", 53_084_160, 53_000_000)[0] and not compare("at_least", 52e6, 53e6)[0]
+    assert compare("holds", False, False)[0] and not compare("holds", True, False)[0]
+    assert not compare("abs", 3.895, 2.83, 0.1)[0]
+    assert compare("equal", ["7x7 stride 2 -> 32x32x32 ReLU"], ["7x7 stride 2 -> 32x32x32 ReLU"])[0]
 
 
 def test_claims_file_checks(tmp_path):
@@ -168,11 +172,11 @@ def test_claims_file_checks(tmp_path):
     bad.write_text('[[claims]]\nid = "a"\ngroup = "g"\nsection = "s"\nstatement = "x"\npaper = 1\n'
                    'source = "nope"\nrule = "equal"\n')
     with pytest.raises(ValueError, match="unknown source"):
-        R.load_claims(bad)
+        load_claims(bad)
     bad.write_text('[[claims]]\nid = "a"\ngroup = "g"\nsection = "s"\nstatement = "x"\npaper = 1\n'
                    'source = "optimum"\nrule = "holds"\n')
     with pytest.raises(ValueError, match="holds needs"):
-        R.load_claims(bad)
+        load_claims(bad)
 
 
 # ------------------------------------------------------------------ rows that wait for records, given some
@@ -184,7 +188,7 @@ def test_tabular_rows_read_tabular_records(fast, tmp_path):
             TabularConfig(variant="lookahead", m=4, n=2, episodes=200),
             TabularConfig(variant="deictic", m=4, n=2, episodes=200)]
     run_tasks(tabular_tasks(cfgs, range(2)), tmp_path / "tabular", jobs=1, progress=False)
-    rows = {r["id"]: r for r in R.build(data=tmp_path)["rows"]}
+    rows = {r["id"]: r for r in build(data=tmp_path)["rows"]}
     for k in ("tab-reduced-optimal", "tab-faulty-below", "tab-lookahead-deictic-faster", "tab-realizations"):
         assert rows[k]["status"] in ("reproduced", "differs"), (k, rows[k]["reason"])
         assert any("tabular/" in e for e in rows[k]["evidence"])
@@ -216,8 +220,8 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
     (b / "bottles_cross.json").write_text(json.dumps([
         {"trained": "no clutter", "tested": "clutter", "realization": r, "placed_mean": 1.2 + r / 10,
          "grasped_mean": 1.9, "return_mean": 3.0, "episodes": 500} for r in (0, 1)]))
-    shutil.copytree(R.DATA / "upright" / "standard-L123-cpu", tmp_path / "upright" / "standard-L123-cpu")
-    rows = {r["id"]: r for r in R.build(data=tmp_path)["rows"]}
+    shutil.copytree(DATA / "upright" / "standard-L123-cpu", tmp_path / "upright" / "standard-L123-cpu")
+    rows = {r["id"]: r for r in build(data=tmp_path)["rows"]}
     assert rows["bot-realizations"]["ours"] == 2 and rows["bot-realizations"]["status"] == "differs"
     assert rows["bot-cross-no-clutter"]["ours"] == pytest.approx(1.25)
     assert rows["bot-cross-no-clutter"]["status"] == "reproduced"
@@ -231,16 +235,16 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
 
 
 def test_topn_row_reads_the_topn_folder_and_compares_at_the_largest_common_n(rep, tmp_path):
-    kept = R.DATA / "bottles" / "topn" / "bottles_topn.json"
+    kept = DATA / "bottles" / "topn" / "bottles_topn.json"
     if kept.exists():   # the kept study is judged, not reported missing
         assert {r["id"]: r for r in rep["rows"]}["bot-topn-p"]["status"] != "no run yet"
-    claims = [c for c in R.load_claims() if c["id"] == "bot-topn-p"]
+    claims = [c for c in load_claims() if c["id"] == "bot-topn-p"]
     (tmp_path / "bottles" / "topn").mkdir(parents=True)
     for p200, want in ((1.0, True), (0.5, False)):
         confs = [{"rank": r, "n": n, "placed": {"mean": v}}
                  for r, n, v in (("p", 1, 0.2), ("q", 1, 0.9), ("p", 200, p200), ("q", 200, 0.6), ("p", 500, 0.0))]
         (tmp_path / "bottles" / "topn" / "bottles_topn.json").write_text(json.dumps({"episodes": 30, "configurations": confs}))
-        row = R.judge(claims[0], R.Context(tmp_path, claims))
+        row = judge(claims[0], Context(tmp_path, claims))
         assert row["ours"] is want and "n = 200" in row["ours_text"]   # n = 500 has no Q ranking
         assert row["evidence"][0].endswith("bottles/topn/bottles_topn.json") and "--out" in row["command"]
 
@@ -254,9 +258,9 @@ def test_sixdof_rows_read_the_evaluation_records(tmp_path):
                  "grasps": 90, "place_attempts": 90, "places": 90})
     (tmp_path / "sixdof").mkdir()
     (tmp_path / "sixdof" / "sixdof_eval.json").write_text(json.dumps(recs))
-    claims = [c for c in R.load_claims() if c["id"].startswith("pp-")]
-    ctx = R.Context(tmp_path, claims)
-    rows = {c["id"]: R.judge(c, ctx) for c in claims}
+    claims = [c for c in load_claims() if c["id"].startswith("pp-")]
+    ctx = Context(tmp_path, claims)
+    rows = {c["id"]: judge(c, ctx) for c in claims}
     assert rows["pp-grasp"]["ours"][0] == pytest.approx(0.3) and rows["pp-grasp"]["ours_text"] == "0.30 / - / -"
     assert rows["pp-task"]["ours"][0] == pytest.approx(0.1) and rows["pp-grasps"]["ours"] == [200, 0, 0]
     assert rows["pp-places"]["ours"] == [60, 0, 0]
@@ -266,25 +270,25 @@ def test_sixdof_rows_read_the_evaluation_records(tmp_path):
 
 def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp_path):
     row = {r["id"]: r for r in rep["rows"]}["up-zd-mu-large"]
-    if not (R.DATA / "upright_large").is_dir():
+    if not (DATA / "upright_large").is_dir():
         assert "more realizations (issue 16) are not in paper_figs/data/upright_large/ yet" in row["reason"]
     else:   # the kept records: every finished realization of both folders is counted once
         summaries = [f for d in ("upright", "upright_large")
-                     for f in (R.DATA / d / "standard-large-cpu").glob("r*/summary.json")]
+                     for f in (DATA / d / "standard-large-cpu").glob("r*/summary.json")]
         done = [f for f in summaries if json.loads(f.read_text()).get("complete")]
         assert f"{len(done)} realizations of standard-large-cpu" in row["reason"] and len(done) > 3
-        if (R.DATA / "upright_large" / R.STAGES_FILE).exists():   # the greedy stage-by-stage records join the note
+        if (DATA / "upright_large" / STAGES_FILE).exists():   # the greedy stage-by-stage records join the note
             assert "Stage by stage" in row["reason"] and "grasps take nothing" in row["reason"]
             assert "upright_large_stages table" in row["command"]
-        if (R.DATA / R.PROTOCOL_FOLDER).is_dir():   # and the protocol trials' verdict, with its stall line
+        if (DATA / PROTOCOL_FOLDER).is_dir():   # and the protocol trials' verdict, with its stall line
             assert "Protocol trials (paper_figs/data/upright_protocol/" in row["reason"] and "single out large" in row["reason"]
             assert "upright_large_protocol paper_figs/data/upright_protocol" in row["command"]
     data, large = tmp_path / "data", "standard-large-cpu"   # kept realization 2 moved to the second folder
-    shutil.copytree(R.DATA / "upright" / large, data / "upright" / large)
-    shutil.copytree(R.DATA / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
+    shutil.copytree(DATA / "upright" / large, data / "upright" / large)
+    shutil.copytree(DATA / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
     shutil.rmtree(data / "upright" / large / "r0002")
-    shutil.copy(R.DATA / "upright" / ".hsa-toolkit", data / "upright_large" / ".hsa-toolkit")  # a folder of ours
-    other = {r["id"]: r for r in R.build(data=data)["rows"]}["up-zd-mu-large"]
+    shutil.copy(DATA / "upright" / ".hsa-toolkit", data / "upright_large" / ".hsa-toolkit")  # a folder of ours
+    other = {r["id"]: r for r in build(data=data)["rows"]}["up-zd-mu-large"]
     assert "upright_large_sessions" in other["command"] and "3 realizations of standard-large-cpu: 0 end below 3" \
         in other["reason"]
     assert any("upright_large/standard-large-cpu/r0002/" in e for e in other["evidence"])

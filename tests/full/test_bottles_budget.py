@@ -10,7 +10,8 @@ import torch
 from analysis.runner import run_tasks
 from analysis.upright import tasks
 from hsa_full.agents.config import preset
-from paper_figs import bottles_budget as bb
+from analysis.studies.bottles_budget import clock, paper_price
+from investigations import bottles_budget as bb
 
 torch.set_num_threads(1)
 SHORT = dict(domain="bottles", n_episodes=12, greedy_from=8, train_every=4)
@@ -32,7 +33,7 @@ def folders(tmp_path_factory):
 
 def test_the_clock_adds_play_and_round_seconds_and_ends_at_the_wall_time(folders):
     r = folders / "kept" / VARIANT / "r0001"
-    rec, c = bb.clock(r)
+    rec, c = clock(r)
     assert rec["run"] == "r0001" and rec["finished"]
     e, rounds = pd.read_parquet(r / "episodes.parquet"), pd.read_parquet(r / "rounds.parquet")
     wall = json.loads((r / "summary.json").read_text())["wall_s"]
@@ -67,7 +68,7 @@ def test_rows_price_and_files(folders, tmp_path, capsys):
     assert "| narrow | r0000 | 0.5 |" in (tmp_path / "bottles_budget.md").read_text()
     assert "The paper's protocol here" in capsys.readouterr().out
     with pytest.raises(ValueError, match="not the paper's 1.0"):      # narrower networks do not price the paper's
-        bb.paper_price([folders / "trials" / "narrow" / VARIANT / "r0000"])
+        paper_price([folders / "trials" / "narrow" / VARIANT / "r0000"])
 
 
 def test_bad_input_is_one_line_and_exit_2(folders, tmp_path, capsys):

@@ -11,6 +11,8 @@ import analysis.results as results
 from analysis.results import prepare_results_dir, write_json, write_parquet
 from analysis.runner import FINISHED
 from hsa_full.agents.config import preset
+from analysis.bottles import read_cross
+from analysis.realizations import TIMERS
 from paper_figs import bottles_curves, bottles_table
 
 N, GREEDY, UNFINISHED = 3000, 2500, 1500
@@ -100,7 +102,7 @@ def test_table_numbers_equal_the_parquet_files(runs, tmp_path, written):
         t = s["timers_s"]
         assert x["wall_s"] == s["wall_s"] and x["load_1min"][:2] == [min(s["load_average_1min"]), max(s["load_average_1min"])]
         assert x["fractions"]["train"] == pytest.approx(t["train"] / t["wall"])
-        assert x["fractions"]["other"] == pytest.approx(1 - sum(t[k] for k in bottles_curves.TIMERS) / t["wall"])
+        assert x["fractions"]["other"] == pytest.approx(1 - sum(t[k] for k in TIMERS) / t["wall"])
     hours = [x["wall_s"] / 3600 for x in plain["runs"]]
     assert plain["hours"]["mean"] == pytest.approx(np.mean(hours))
     a = saved["actions"]
@@ -166,7 +168,8 @@ def test_cross_test_records_feed_the_table(tmp_path):
 
     from analysis.upright import train_realization
     from hsa_full.agents.config import preset
-    from paper_figs import bottles_cross, bottles_table
+    from investigations import bottles_cross
+    from paper_figs import bottles_table
     torch.set_num_threads(1)
     cfg = preset("tiny", domain="bottles", n_episodes=8, greedy_from=8)
     train_realization(cfg, 0, tmp_path / "runs" / "standard-bottles-t" / "r0000")
@@ -185,7 +188,7 @@ def test_cross_test_records_feed_the_table(tmp_path):
     assert all(r["episodes"] == 4 and r["trained"] == "no clutter" for r in recs)
     path = tmp_path / "cross.json"
     path.write_text(json.dumps(recs))
-    assert bottles_table.read_cross(path)[0]["placed_mean"] == recs[0]["placed_mean"]
+    assert read_cross(path)[0]["placed_mean"] == recs[0]["placed_mean"]
     # each test's world counts its grasp and place tests: every stage is one attempt, each failure has one cause
     for r in recs:
         g, pl = r["tally"]["grasp"], r["tally"]["place"]
@@ -203,4 +206,4 @@ def test_cross_test_records_feed_the_table(tmp_path):
     assert "| second places: attempts, placed | lying places: attempts, placed |" in md
     path.write_text(json.dumps([{**recs[0], "tally": {"grasp": {"attempts": -1}, "place": {}}}]))
     with pytest.raises(ValueError, match="record 0: tally must map"):
-        bottles_table.read_cross(path)
+        read_cross(path)

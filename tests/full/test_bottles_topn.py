@@ -20,7 +20,7 @@ from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.reach import Reach
 from hsa_full.bottles.scene import _corners
 from hsa_full.bottles.world import PLACE_ROTATIONS, BottlesBatch
-from paper_figs import bottles_topn
+from investigations import bottles_topn
 
 torch.set_num_threads(1)
 BOTTLE, COASTER, COASTER2 = 0, 4, 5          # objects of a set of size 4 (tests/full/test_bottles_world.py)

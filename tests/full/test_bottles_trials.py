@@ -7,7 +7,8 @@ import torch
 from analysis.runner import run_tasks
 from analysis.upright import tasks
 from hsa_full.agents.config import preset
-from paper_figs import bottles_trials as bt
+from analysis.studies.bottles_trials import MIN_GAIN
+from investigations import bottles_trials as bt
 
 torch.set_num_threads(1)
 SHORT = dict(domain="bottles", n_episodes=8, greedy_from=8, train_every=8)
@@ -45,7 +46,7 @@ def test_trials_are_measured_window_by_window_against_the_kept_runs(folders, tmp
     trial = _placed(folders / "trials" / "eps10", 0, 4, 8)
     assert conf["eps10"]["placed_gain"] == pytest.approx(trial - kept[1])
     spread = np.std([_placed(folders / "kept", i, 4, 8) for i in range(2)], ddof=1)
-    assert conf["eps10"]["helps"] == (trial - kept[1] > max(2 * spread, bt.MIN_GAIN))
+    assert conf["eps10"]["helps"] == (trial - kept[1] > max(2 * spread, MIN_GAIN))
     assert ("eps10" in r["helps"]) == conf["eps10"]["helps"]
     for f in ("bottles_trials.png", "bottles_trials.md", "bottles_trials.json"):
         assert (tmp_path / f).stat().st_size > 200

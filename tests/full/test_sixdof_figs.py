@@ -9,7 +9,9 @@ import pytest
 from analysis.results import prepare_results_dir, write_json, write_parquet
 from analysis.runner import FINISHED
 from hsa_full.agents.config import TrainConfig, preset
-from paper_figs import sixdof_curves, sixdof_table
+from analysis.sixdof import WORLD, evaluate_runs, variants, worlds_tested
+from paper_figs.extra import sixdof_curves
+from paper_figs import sixdof_table
 
 N, GREEDY = 2000, 1800
 
@@ -52,19 +54,19 @@ DENSE = ("rewards=shaped",)
 
 
 def test_the_scripts_read_the_cpu_presets_world_by_default():
-    assert sixdof_curves.WORLD == preset("cpu", domain="sixdof").world_settings
+    assert WORLD == preset("cpu", domain="sixdof").world_settings
     plain = TrainConfig.from_dict({**preset("cpu", domain="sixdof").to_dict()}).world_config()
     assert plain.rewards == "shaped" and plain.level1_on_points is True
 
 
 def test_folders_are_found_by_their_configs(runs):
-    assert sixdof_curves.variants(runs) == {"blocks": "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu"}
-    assert sixdof_curves.variants(runs, world=DENSE) == {"blocks": "standard-sixdof-rewardsshaped-taskblocks-cpu",
+    assert variants(runs) == {"blocks": "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu"}
+    assert variants(runs, world=DENSE) == {"blocks": "standard-sixdof-rewardsshaped-taskblocks-cpu",
                                                          "mugs": "standard-sixdof-rewardsshaped-taskmugs-cpu"}
-    assert sixdof_curves.variants(runs, world=["rewards=sparse"]) == {"blocks": "standard-sixdof-taskblocks-cpu"}
+    assert variants(runs, world=["rewards=sparse"]) == {"blocks": "standard-sixdof-taskblocks-cpu"}
     with pytest.raises(ValueError, match="colour"):
-        sixdof_curves.variants(runs, world=["colour=red"])
-    assert sixdof_curves.variants(runs, preset="paper") == {}
+        variants(runs, world=["colour=red"])
+    assert variants(runs, preset="paper") == {}
 
 
 def test_curves_draw_every_task_and_name_what_is_missing(runs, tmp_path, capsys):
@@ -120,12 +122,12 @@ def test_bad_evaluation_records_are_one_line_exit_2(bad, msg, runs, tmp_path, ca
 def test_the_tests_play_by_the_ur5_rules_on_held_out_objects():
     for task, family in (("mugs", ("barrel",)), ("bottles", ("flask",))):
         trained = ["rewards=shaped", f"task={task}"]
-        for tested, ws in sixdof_table.worlds_tested(task, trained).items():
+        for tested, ws in worlds_tested(task, trained).items():
             world = TrainConfig.from_dict({**preset("cpu", domain="sixdof").to_dict(), "world_settings": ws}).world_config()
             assert world.task == task and world.rewards == "sparse" and world.retry is False
             held = world.families if world.families else ()
             assert (tested == "held-out objects") == (tuple(held) == family)
-    blocks = sixdof_table.worlds_tested("blocks", ["task=blocks"])
+    blocks = worlds_tested("blocks", ["task=blocks"])
     assert blocks["held-out objects"][-1] == "set_seed=1" and not any("set_seed" in s for s in blocks["training objects"])
 
 
@@ -138,7 +140,7 @@ def test_one_tiny_realization_through_the_greedy_tests(tmp_path):
     d = runs / "standard-sixdof-rewardsshaped-taskmugs-set_size12-tiny" / "r0000"
     train_realization(cfg, 0, d)
     write_json(d / FINISHED, {"task": {"realization": 0}, "config": {"train": cfg.to_dict()}})
-    recs = sixdof_table.evaluate_runs(runs, preset="tiny", world=["rewards=shaped", "set_size=12"], scenes=cfg.n_scenes)
+    recs = evaluate_runs(runs, preset="tiny", world=["rewards=shaped", "set_size=12"], scenes=cfg.n_scenes)
     assert [(r["task"], r["tested"]) for r in recs] == [("mugs", "training objects"), ("mugs", "held-out objects")]
     assert all(r["grasp_attempts"] == cfg.n_scenes and r["place_attempts"] == r["grasps"] for r in recs)
     assert "families=barrel" in recs[1]["world_settings"] and "set_size=12" in recs[1]["world_settings"]
@@ -151,7 +153,7 @@ def test_one_tiny_realization_through_the_greedy_tests(tmp_path):
 
 
 def test_the_level1_ablation_draws_both_configurations(runs, tmp_path, capsys):
-    from paper_figs import sixdof_level1
+    from investigations import sixdof_level1
     r = sixdof_level1.make(runs, tmp_path, segment=500)
     assert r["tasks"] == ["blocks", "mugs"] and (tmp_path / "sixdof_level1.png").stat().st_size > 1000
     out = capsys.readouterr().out
