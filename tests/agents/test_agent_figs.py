@@ -289,10 +289,15 @@ def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
     assert second_grasp_misses(tmp_path, 0) is None
 
 
-def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_path):
-    from pathlib import Path
+def test_large_sessions_on_runs_like_the_kept_ones_weighs_the_papers_failure_mixture(tmp_path):
+    """Three cpu-preset realizations ending near 3.90, recorded before the trainer kept each stage's reward (as the
+    kept bfloat16 runs were): none fails, and the paper's mu and sigma fit 3 failures in 10."""
+    from records import realizations, set_returns, upright_runs
+
     from investigations import upright_large_sessions as ls
-    kept = Path(__file__).resolve().parents[2] / "paper_figs" / "data" / "upright"
+    kept = upright_runs(tmp_path / "kept", variants=["standard-large-cpu"])
+    for k, d in enumerate(realizations(kept, "standard-large-cpu")):
+        set_returns(d, np.full(3000, 3.88 + 0.02 * k), greedy_from=2000, drop_stage_columns=True)
     r = ls.make([kept], tmp_path)
     assert r["realizations"] == 3 and r["failed"] == [] and r["mixture"]["failed"] == 3  # paper: 3 failures in 10
     assert set(r["second_misses"].values()) == {None}   # recorded before the trainer kept each stage's reward

@@ -13,6 +13,7 @@ import tomllib
 import numpy as np
 import pandas as pd
 import pytest
+from records import realizations, rewrite_file, set_returns, upright_runs
 
 from analysis.report.claims import load_claims
 from analysis.report.context import CLAIMS, DATA, ROOT, SOURCES, Context, Missing
@@ -40,7 +41,34 @@ def fast():
 
 @pytest.fixture(scope="module")
 def rep(fast):
+    """The report on the committed records (``paper_figs/data``), as ``hsa report`` writes it."""
     return build()
+
+
+BASE = {"standard-L123-cpu": 3.9, "standard-L12-cpu": 3.8, "standard-L1-cpu": 3.5, "standard-small-cpu": 2.7,
+        "standard-large-cpu": 3.9, "lookahead-lookahead-cpu": 3.4}
+"""The return our small upright records end on, per variant (the paper's z-d means are 2.69 / 3.91 / 2.83)."""
+HOURS = {"standard-L123-cpu": 0.7, "standard-L12-cpu": 0.8, "standard-L1-cpu": 1.4, "standard-small-cpu": 0.7,
+         "standard-large-cpu": 0.7, "lookahead-lookahead-cpu": 2.0}
+"""Their wall hours per realization (the paper: 1.29 h for L = 3, 2.55 h for L = 1, 3.67 h for lookahead)."""
+
+
+@pytest.fixture(scope="module")
+def upright(tmp_path_factory):
+    """A data folder of our own: tiny upright realizations (3 of each variant the report reads), stretched to the
+    12,000 episodes the studies compare over (greedy from 10,000), whose returns climb to :data:`BASE` over the first
+    5,000 (a little higher for each later realization; L = 1 climbs slowest)."""
+    data = tmp_path_factory.mktemp("data")
+    upright_runs(data / "upright")
+    episode = np.arange(12_000)
+    for v, base in BASE.items():
+        climb = 12_000 if v == "standard-L1-cpu" else 5_000
+        for k, d in enumerate(realizations(data / "upright", v)):
+            set_returns(d, base * (0.5 + 0.5 * np.minimum(episode, climb) / climb) + 0.02 * k, greedy_from=10_000)
+            s = json.loads((d / "summary.json").read_text())
+            s["wall_s"] = 3600 * (HOURS[v] + 0.05 * k)
+            rewrite_file(d, "summary.json", json.dumps(s).encode())
+    return data
 
 
 def _record_source(row_id: str) -> bool:
@@ -81,46 +109,51 @@ def test_reproduced_rows_name_their_records_or_tools(rep):
                     obj = getattr(obj, part)
 
 
-def test_robot_rows_are_not_reproducible_and_bottles_rows_wait_for_runs(rep):
-    rows = {r["id"]: r for r in rep["rows"]}
-    for k in ("ur5-attempts", "ur5-success", "bot-3dnet"):
-        assert rows[k]["status"] == "not reproducible here" and rows[k]["ours_text"] == "-"
-    # the UR5's 6-DoF rows: not reproducible, with our simulated counterpart beside them once it is evaluated
-    assert rows["pp-task"]["status"] == "not reproducible here"
-    if not (DATA / "sixdof" / "sixdof_eval.json").exists():
-        assert rows["pp-task"]["ours_text"] == "-"
-    if not (DATA / "sixdof").exists():
-        assert rows["time-6dof"]["status"] == "no run yet"
-    assert "58.8" in rows["ur5-success"]["reason"]   # 0.98 x 60, from the paper's own numbers
-    if not (DATA / "bottles").exists():
-        for k in ("time-bottles", "bot-realizations", "bot-cross-no-clutter", "bot-cross-clutter", "bot-topn-p"):
-            assert rows[k]["status"] == "no run yet" and "in progress" in rows[k]["reason"]
+BOTTLES_ROWS = ("time-bottles", "bot-realizations", "bot-cross-no-clutter", "bot-cross-clutter", "bot-topn-p")
 
 
-def _mutate(data, variants_dir):
+def test_robot_rows_are_not_reproducible_and_bottles_rows_wait_for_runs(rep, fast, upright):
+    committed = {r["id"]: r for r in rep["rows"]}
+    alone = {r["id"]: r for r in build(data=upright)["rows"]}   # no sixdof/ and no bottles/ records
+    for rows in (committed, alone):
+        for k in ("ur5-attempts", "ur5-success", "bot-3dnet"):
+            assert rows[k]["status"] == "not reproducible here" and rows[k]["ours_text"] == "-"
+        # the UR5's 6-DoF rows: not reproducible, with our simulated counterpart beside them once it is evaluated
+        assert rows["pp-task"]["status"] == "not reproducible here"
+        assert "58.8" in rows["ur5-success"]["reason"]   # 0.98 x 60, from the paper's own numbers
+    assert alone["pp-task"]["ours_text"] == "-" and alone["time-6dof"]["status"] == "no run yet"
+    for k in BOTTLES_ROWS:
+        assert alone[k]["status"] == "no run yet" and "in progress" in alone[k]["reason"], k
+    # the committed records hold the 6-DoF evaluation and the bottles runs: those rows are judged
+    assert (DATA / "sixdof" / "sixdof_eval.json").exists() and (DATA / "bottles").is_dir()
+    assert re.search(r"\d", committed["pp-task"]["ours_text"]) and committed["time-6dof"]["status"] != "no run yet"
+    assert all(committed[k]["status"] != "no run yet" for k in BOTTLES_ROWS)
+
+
+def _mutate(variants_dir):
     """Halve every return, double every wall time and drop realization r0002 of every variant."""
     for v in (p for p in variants_dir.iterdir() if p.is_dir()):
         shutil.rmtree(v / "r0002", ignore_errors=True)
         for d in (p for p in v.iterdir() if p.is_dir()):
-            ep = pd.read_parquet(d / "episodes.parquet")
-            ep["return"] = ep["return"] * 0.5
-            ep.to_parquet(d / "episodes.parquet", index=False)
+            set_returns(d, pd.read_parquet(d / "episodes.parquet")["return"] * 0.5)
             s = json.loads((d / "summary.json").read_text())
             s["wall_s"] *= 2
-            (d / "summary.json").write_text(json.dumps(s))
+            rewrite_file(d, "summary.json", json.dumps(s).encode())
 
 
-def test_record_rows_follow_the_records(rep, fast, tmp_path):
+def test_record_rows_follow_the_records(fast, upright, tmp_path):
     data = tmp_path / "data"
-    shutil.copytree(DATA / "upright", data / "upright")
-    _mutate(data, data / "upright")
+    shutil.copytree(upright / "upright", data / "upright")
+    _mutate(data / "upright")
+    base = build(data=upright)
     other = {r["id"]: r for r in build(data=data)["rows"]}
-    upright = [r for r in rep["rows"] if any("/data/upright/" in f"/{e}" for e in r["evidence"])]
-    assert len(upright) >= 15
-    for r in upright:
+    rows = [r for r in base["rows"] if any("/upright/" in f"/{e}" for e in r["evidence"])]
+    assert len(rows) >= 15
+    for r in rows:
         assert other[r["id"]]["ours_text"] != r["ours_text"], r["id"]
-    assert other["up-zd-mu-small"]["status"] == "differs"   # 2.68 / 2 no longer near 2.69
-    for r in rep["rows"]:   # rows of exact tools do not move with the records
+    small = {r["id"]: r for r in base["rows"]}["up-zd-mu-small"]
+    assert small["status"] == "reproduced" and other["up-zd-mu-small"]["status"] == "differs"   # 2.7 / 2: not 2.69
+    for r in base["rows"]:   # rows of exact tools do not move with the records
         if r["evidence"] and all(e.startswith("tool: ") for e in r["evidence"]):
             assert other[r["id"]]["ours_text"] == r["ours_text"], r["id"]
 
@@ -212,7 +245,7 @@ def _bottles_run(d, clutter: int, placed: float, hours: float):
                   "return": np.full(n, 2.0 + placed)}).to_parquet(d / "episodes.parquet", index=False)
 
 
-def test_bottles_rows_read_bottles_records(fast, tmp_path):
+def test_bottles_rows_read_bottles_records(fast, upright, tmp_path):
     b = tmp_path / "bottles"
     _bottles_run(b / "standard-bottles-cpu" / "r0000", 0, 1.5, 2.0)
     _bottles_run(b / "standard-bottles-cpu" / "r0001", 0, 1.7, 2.2)
@@ -220,14 +253,14 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
     (b / "bottles_cross.json").write_text(json.dumps([
         {"trained": "no clutter", "tested": "clutter", "realization": r, "placed_mean": 1.2 + r / 10,
          "grasped_mean": 1.9, "return_mean": 3.0, "episodes": 500} for r in (0, 1)]))
-    shutil.copytree(DATA / "upright" / "standard-L123-cpu", tmp_path / "upright" / "standard-L123-cpu")
+    shutil.copytree(upright / "upright" / "standard-L123-cpu", tmp_path / "upright" / "standard-L123-cpu")
     rows = {r["id"]: r for r in build(data=tmp_path)["rows"]}
     assert rows["bot-realizations"]["ours"] == 2 and rows["bot-realizations"]["status"] == "differs"
     assert rows["bot-cross-no-clutter"]["ours"] == pytest.approx(1.25)
     assert rows["bot-cross-no-clutter"]["status"] == "reproduced"
     assert rows["bot-cross-clutter"]["ours"] == pytest.approx(1.4)   # greedy phase of the clutter runs
     assert rows["bot-clutter-slightly-lower"]["ours"] is True      # 3.4 vs 3.6
-    assert rows["bot-below-upright"]["ours"] is True               # 3.6 vs 3.87
+    assert rows["bot-below-upright"]["ours"] is True               # 3.6 vs 3.9
     assert rows["time-bottles"]["ours"] == pytest.approx(2.1) and rows["time-bottles"]["status"] == "not reproducible here"
     assert rows["bot-topn-p"]["status"] == "no run yet"
     assert rows["time-bottles-paper-protocol"]["status"] == "no run yet"      # these records hold no rounds
@@ -235,9 +268,8 @@ def test_bottles_rows_read_bottles_records(fast, tmp_path):
 
 
 def test_topn_row_reads_the_topn_folder_and_compares_at_the_largest_common_n(rep, tmp_path):
-    kept = DATA / "bottles" / "topn" / "bottles_topn.json"
-    if kept.exists():   # the kept study is judged, not reported missing
-        assert {r["id"]: r for r in rep["rows"]}["bot-topn-p"]["status"] != "no run yet"
+    assert (DATA / "bottles" / "topn" / "bottles_topn.json").exists()   # the kept study is judged, not missing
+    assert {r["id"]: r for r in rep["rows"]}["bot-topn-p"]["status"] != "no run yet"
     claims = [c for c in load_claims() if c["id"] == "bot-topn-p"]
     (tmp_path / "bottles" / "topn").mkdir(parents=True)
     for p200, want in ((1.0, True), (0.5, False)):
@@ -268,26 +300,26 @@ def test_sixdof_rows_read_the_evaluation_records(tmp_path):
                if r["id"] != "pp-setup")
 
 
-def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, tmp_path):
+def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, upright, tmp_path):
+    # the committed records: every finished realization of both folders is counted once, with the greedy
+    # stage-by-stage records and the protocol trials' verdict (and its stall line) in the note
     row = {r["id"]: r for r in rep["rows"]}["up-zd-mu-large"]
-    if not (DATA / "upright_large").is_dir():
-        assert "more realizations (issue 16) are not in paper_figs/data/upright_large/ yet" in row["reason"]
-    else:   # the kept records: every finished realization of both folders is counted once
-        summaries = [f for d in ("upright", "upright_large")
-                     for f in (DATA / d / "standard-large-cpu").glob("r*/summary.json")]
-        done = [f for f in summaries if json.loads(f.read_text()).get("complete")]
-        assert f"{len(done)} realizations of standard-large-cpu" in row["reason"] and len(done) > 3
-        if (DATA / "upright_large" / STAGES_FILE).exists():   # the greedy stage-by-stage records join the note
-            assert "Stage by stage" in row["reason"] and "grasps take nothing" in row["reason"]
-            assert "upright_large_stages table" in row["command"]
-        if (DATA / PROTOCOL_FOLDER).is_dir():   # and the protocol trials' verdict, with its stall line
-            assert "Protocol trials (paper_figs/data/upright_protocol/" in row["reason"] and "single out large" in row["reason"]
-            assert "upright_large_protocol paper_figs/data/upright_protocol" in row["command"]
-    data, large = tmp_path / "data", "standard-large-cpu"   # kept realization 2 moved to the second folder
-    shutil.copytree(DATA / "upright" / large, data / "upright" / large)
-    shutil.copytree(DATA / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
+    summaries = [f for d in ("upright", "upright_large") for f in (DATA / d / "standard-large-cpu").glob("r*/summary.json")]
+    done = [f for f in summaries if json.loads(f.read_text()).get("complete")]
+    assert f"{len(done)} realizations of standard-large-cpu" in row["reason"] and len(done) > 3
+    assert (DATA / "upright_large" / STAGES_FILE).exists() and (DATA / PROTOCOL_FOLDER).is_dir()
+    assert "Stage by stage" in row["reason"] and "grasps take nothing" in row["reason"]
+    assert "upright_large_stages table" in row["command"]
+    assert "Protocol trials (paper_figs/data/upright_protocol/" in row["reason"] and "single out large" in row["reason"]
+    assert "upright_large_protocol paper_figs/data/upright_protocol" in row["command"]
+    # our own records without a second folder: the note says where more realizations would be
+    alone = {r["id"]: r for r in build(data=upright)["rows"]}["up-zd-mu-large"]
+    assert f"more realizations (issue 16) are not in {upright / 'upright_large'}/ yet" in alone["reason"]
+    data, large = tmp_path / "data", "standard-large-cpu"   # realization 2 moved to the second folder
+    shutil.copytree(upright / "upright" / large, data / "upright" / large)
+    shutil.copytree(upright / "upright" / large / "r0002", data / "upright_large" / large / "r0002")
     shutil.rmtree(data / "upright" / large / "r0002")
-    shutil.copy(DATA / "upright" / ".hsa-toolkit", data / "upright_large" / ".hsa-toolkit")  # a folder of ours
+    shutil.copy(upright / "upright" / ".hsa-toolkit", data / "upright_large" / ".hsa-toolkit")  # a folder of ours
     other = {r["id"]: r for r in build(data=data)["rows"]}["up-zd-mu-large"]
     assert "upright_large_sessions" in other["command"] and "3 realizations of standard-large-cpu: 0 end below 3" \
         in other["reason"]

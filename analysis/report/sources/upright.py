@@ -180,8 +180,8 @@ def upright_greedy_similar(ctx: Context, variants: list[str], tol: float, equal_
     note = f"greedy-phase (epsilon = 0) mean return, the statement read as a spread of at most {tol:g}"
     command = _up_cmd(ctx, "paper_figs.upright_levels")
     if equal_steps is not None:
-        from analysis.studies.upright_equal_steps import compare
         from analysis.curves import finished_realizations
+        from analysis.studies.upright_equal_steps import compare
         steps = ctx.runs(equal_steps)
         ctl = ctx.runs(control) if control is not None and ctx.runs(control).is_dir() else None
         try:
