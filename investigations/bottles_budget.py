@@ -17,7 +17,7 @@ measured, as core-hours of training; on both cores at best half of that.
 
 Run: ``python -m investigations.bottles_budget RUNS TRIALS [--out DIR] [--budget 2] [--window 2500] [--variant V]``
 with RUNS the kept runs (``paper_figs/data/bottles``) and TRIALS e.g. ``paper_figs/data/bottles_trials``. Writes
-``bottles_budget.png/.pdf/.md/.json`` into ``--out`` (default TRIALS).
+``bottles_budget.png/.pdf/.md/.json`` into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The clutter cross-test and the novel-object test of the bottles runs: greedy play, training off.
+"""The clutter cross-test and the novel-object test of the bottles runs: greedy play, training off (this script
+plays trained networks: it needs the runs' weights, not only their records).
 
 For every finished realization of the no-clutter and the clutter configuration, the final networks
 play ``--scenes`` fresh scenes greedily (``analysis.upright.evaluate``: epsilon 0, nothing

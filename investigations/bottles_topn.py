@@ -1,5 +1,5 @@
 """Top-n sampling with unreachable poses: a bottles realization's greedy play against n, ranking by p and by Q,
-and the paper's UR5 table beside ours.
+and the paper's UR5 table beside ours (this script plays the trained networks: it needs the run's weights).
 
 The arm is :class:`hsa_full.bottles.reach.Reach` with its defaults (a UR5-like reach from a base
 behind the workspace, approach limits, 10 % random motion-planning failures); at each overt stage

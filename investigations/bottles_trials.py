@@ -15,7 +15,7 @@ longest one, to compare the others over more episodes), which is then not compar
 Run: ``python -m investigations.bottles_trials RUNS TRIALS [--episodes 19000] [--window 1000] [--variant V] [--name N]
 [--out DIR]`` with RUNS holding the kept ``standard-bottles-cpu`` (``paper_figs/data/bottles``; ``--variant
 standard-bottles-n_clutter3-cpu`` for the clutter runs) and TRIALS e.g. ``paper_figs/data/bottles_trials``.  Writes
-``N.png/.pdf/.md/.json`` (default ``bottles_trials``) into ``--out`` (default TRIALS).
+``N.png/.pdf/.md/.json`` (default ``bottles_trials``) into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
 

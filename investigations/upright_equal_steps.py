@@ -21,7 +21,7 @@ compared at equal steps must have equal ``steps_per_round`` (else a one-line err
 Run: ``python -m investigations.upright_equal_steps RUNS STEPS [--control DIR] [--out DIR] [--episodes 10000]`` where RUNS holds
 the 30,000-episode runs (``paper_figs/data/upright``) and STEPS the 10-step L = 3 runs
 (``paper_figs/data/upright_steps``).  Writes ``upright_equal_steps.png/.pdf/.md/.json`` into ``--out``
-(default STEPS).
+(default ``investigations/out/``).
 """
 from __future__ import annotations
 

@@ -25,7 +25,7 @@ the second test needs two realizations of each (with one, a spread is unknown an
 
 Run: ``python -m investigations.upright_large_protocol TRIALS RUNS [RUNS ...] [--out DIR]``, e.g.
 ``paper_figs/data/upright_protocol paper_figs/data/upright paper_figs/data/upright_large``.  Writes
-``upright_large_protocol.png/.pdf/.md/.json`` into ``--out`` (default TRIALS).
+``upright_large_protocol.png/.pdf/.md/.json`` into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ likely so few failures would be if our protocol failed as often as the mixture s
 
 Run: ``python -m investigations.upright_large_sessions RUNS [RUNS ...] [--out DIR]``, e.g.
 ``paper_figs/data/upright paper_figs/data/upright_large``.  Writes ``upright_large_sessions.png/.pdf/.md/.json``
-into ``--out`` (default the first RUNS).
+into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
 

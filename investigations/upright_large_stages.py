@@ -11,12 +11,13 @@ level's chosen cell lay from a free peg (:func:`analysis.upright.grasp_foci`), w
 which hand height level 1 chose, and how often a lone free peg was taken by its height, beside the shortest peg the
 finer levels can still reach from each level-1 height (:func:`analysis.upright.shortest_graspable`).
 
-Two steps, as weights are not kept in the repository (records are):
+Two steps, as weights are not kept in the repository (records are); ``evaluate`` plays trained networks:
 
 - ``evaluate FOLDER [FOLDER ...] --out FILE.json``: realization folders holding ``weights.npz`` (or
   results folders holding ``standard-large-<preset>/r*/``); adds one record per realization to ``FILE.json``
   (a realization already there is replaced).
-- ``table FILE.json [--out DIR]``: ``upright_large_stages.md/.json/.png/.pdf`` from those records.
+- ``table FILE.json [--out DIR]``: ``upright_large_stages.md/.json/.png/.pdf`` from those records (default into
+  ``investigations/out/``).
 """
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ spread (std) of the kept lookahead realizations there and it closes at least hal
 
 Run: ``python -m investigations.upright_lookahead_causes RUNS CANDIDATES [--episodes 10000] [--out DIR]`` with RUNS the
 30,000-episode runs (``paper_figs/data/upright``) and CANDIDATES e.g. ``paper_figs/data/upright_lookahead``.
-Writes ``upright_lookahead_causes.png/.pdf/.md/.json`` into ``--out`` (default CANDIDATES).
+Writes ``upright_lookahead_causes.png/.pdf/.md/.json`` into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
 

@@ -9,8 +9,8 @@ the block start, band mean +- std).  Only finished realizations are drawn; unfin
 missing configurations are named.  Prints each finished realization's means over its greedy
 episodes (``episode >= greedy_from``), as the authors' script prints them.
 
-This module also reads the bottles runs for :mod:`paper_figs.bottles_table`, and any domain's runs with the
-columns ``grasped``, ``placed`` and ``return`` for :mod:`paper_figs.extra.sixdof_curves` and :mod:`paper_figs.sixdof_table`.
+The runs are read by :mod:`analysis.realizations` (as the report and :mod:`paper_figs.bottles_table` read them);
+this module draws them, and lends its panels to :mod:`paper_figs.extra.sixdof_curves`.
 
 Run: ``python -m paper_figs.bottles_curves RUNS [--out DIR] [--preset cpu] [--segment 1000]`` where
 RUNS holds ``standard-bottles-cpu`` (``hsa train bottles``) and ``standard-bottles-n_clutter3-cpu``

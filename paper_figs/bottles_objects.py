@@ -5,7 +5,7 @@ surface cloud, |y| < 1.5 mm, over the solid profile r(z)), coloured by family.  
 height, diameter and diameter/height of all N bottles by family, with the authors' height range
 (3DNet meshes scaled to 10-20 cm) and our body-diameter clip (2.4-7.5 cm) marked.
 
-Run: ``python -m paper_figs.bottles_objects [--out DIR] [--n N] [--seed S]`` (defaults: paper_figs/,
+Run: ``python -m paper_figs.bottles_objects [--out DIR] [--n N] [--seed S]`` (defaults: paper_figs/out/,
 1000, 0).  Writes ``bottles_objects.png`` and prints the numbers it plots.
 """
 from __future__ import annotations

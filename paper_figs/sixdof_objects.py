@@ -7,7 +7,7 @@ handle), bottles ("round", held-out "flask") and coasters.  Middle row: one scen
 (``SixdofConfig(task)``, seed ``S``) as the voxelised cloud its two cameras see, coloured by object
 (the table grey), with the cameras' directions; bottom row: the two depth images of each scene.
 
-Run: ``python -m paper_figs.sixdof_objects [--out DIR] [--n N] [--seed S]`` (defaults: paper_figs/,
+Run: ``python -m paper_figs.sixdof_objects [--out DIR] [--n N] [--seed S]`` (defaults: paper_figs/out/,
 24 objects per set, seed 3).  Writes ``sixdof_objects.png`` and prints the numbers it plots.
 """
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Paper table "pickPlace" (6-DoF pick-place, UR5: grasp, place and task success rates and attempts)
 beside our simulated runs, and the paper's 96.54 h per realization beside our time.
 
-Two steps, because a realization's weights stay in its runs folder and only records travel:
+Two steps, because a realization's weights stay in its runs folder and only records travel.  The first is the one
+step of ``paper_figs`` that plays trained networks (it needs their weights); the second reads saved records only:
 
 1. ``python -m paper_figs.sixdof_table evaluate RUNS [--scenes 500] [--out FILE.json]``: the final networks
    of every finished realization play ``--scenes`` fresh scenes greedily (``analysis.upright.evaluate``:
@@ -19,7 +20,7 @@ so task = grasp x place, as in the paper's table.
 
 Run ``python -m paper_figs.sixdof_table evaluate paper_figs/data/sixdof_runs --out
 paper_figs/data/sixdof/sixdof_eval.json`` where the weights are, then ``table paper_figs/data/sixdof --eval
-paper_figs/data/sixdof/sixdof_eval.json --out paper_figs``.  Writes ``sixdof_table.md`` and ``.json``.
+paper_figs/data/sixdof/sixdof_eval.json``.  Writes ``sixdof_table.md`` and ``.json`` (default into ``paper_figs/out/``).
 """
 from __future__ import annotations
 
