@@ -36,8 +36,7 @@ from analysis.figures import draw, save
 from analysis.results import markdown_table
 from analysis.scripts import exit_code
 from analysis.studies.upright_equal_steps import CONFIGS, WINDOW, compare
-from investigations import OUT
-from paper_figs._upright import horizon_args, publish
+from investigations import OUT, horizon_args, publish
 
 
 def make(runs: Path, steps: Path, out: Path, episodes: int = 10_000, preset: str = "cpu", window: int = WINDOW,

@@ -39,8 +39,7 @@ from analysis.figures import save
 from analysis.results import markdown_table
 from analysis.scripts import exit_code
 from analysis.studies.upright_large_protocol import LEVELS, THRESHOLD, WINDOW, compare
-from investigations import OUT
-from paper_figs._upright import publish
+from investigations import OUT, publish
 
 COLOURS = {"ideal": "tab:blue", "large": "tab:orange"}
 

@@ -27,8 +27,7 @@ from analysis.results import markdown_table
 from analysis.scripts import exit_code
 from analysis.studies.upright_large_sessions import THRESHOLD, summarise
 from analysis.upright import PAPER_SESSIONS, PAPER_ZD
-from investigations import OUT
-from paper_figs._upright import publish
+from investigations import OUT, publish
 
 COLOURS = {"bfloat16": "tab:blue", "float32": "tab:orange"}
 

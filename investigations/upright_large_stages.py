@@ -32,8 +32,7 @@ from analysis.results import markdown_table, write_json
 from analysis.scripts import exit_code
 from analysis.studies.upright_large_stages import (LOWER, OUTCOMES, PATTERN_SHARE, evaluate_folders, merge,
                                                    misses_by_peg, read_eval, realization_folders, summarise)
-from investigations import OUT
-from paper_figs._upright import publish
+from investigations import OUT, publish
 
 
 def make(path: Path, out: Path, lower: float = LOWER) -> dict:

@@ -31,8 +31,7 @@ from analysis.realizations import change_label
 from analysis.results import markdown_table
 from analysis.scripts import exit_code
 from analysis.studies.upright_lookahead_causes import WINDOW, compare
-from investigations import OUT
-from paper_figs._upright import horizon_args, publish
+from investigations import OUT, horizon_args, publish
 
 COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab:pink", "tab:gray")
 

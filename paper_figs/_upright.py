@@ -1,10 +1,10 @@
-"""What the upright-pegs figures share: the runs they read, the paper's numbers, curve summaries, the CLI, and
-the protocol difference of a trial run from a kept one (:func:`change`, also used by the bottles trials).
+"""What the upright-pegs figures share: drawing the curves of a results folder beside the paper's hours, and the
+``RUNS [--out DIR] [--preset cpu] [--segment 1000]`` command line.
 
 Runs are the runner's folders ``RUNS/<variant>/r0000/`` written by ``hsa train upright`` (variant
 names like ``standard-L123-cpu``, :func:`analysis.upright.variant_name`); only finished
-realizations are read.  Curves follow the paper's method (:mod:`analysis.curves`): per episode
-the mean and sample std across realizations, then both averaged over segments.
+realizations are read (:func:`analysis.upright.curve`).  Curves follow the paper's method (:mod:`analysis.curves`):
+per episode the mean and sample std across realizations, then both averaged over segments.
 """
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import argparse
 from pathlib import Path
 
 from analysis.figures import draw, save
-from analysis.results import write_json, write_text
 from analysis.scripts import exit_code
 from analysis.upright import curve
 from paper_figs import OUT
@@ -67,21 +66,5 @@ def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     p.add_argument("--segment", type=int, default=1000, help="episodes per curve segment (default 1000)")
     a = p.parse_args(argv)
     return exit_code(p.prog, lambda: make(a.runs, a.out, a.preset, a.segment))
-
-
-def publish(out: Path, stem: str, md: list[str], result: dict) -> dict:
-    """Write a script's table ``stem.md`` (the lines ``md``) and numbers ``stem.json`` (``result``) into ``out``,
-    each atomically, print the table and return ``result``."""
-    write_text(Path(out) / f"{stem}.md", "\n".join(md))
-    write_json(Path(out) / f"{stem}.json", result)
-    print("\n".join(md))
-    return result
-
-
-def horizon_args(p: argparse.ArgumentParser, window: int) -> None:
-    """The options of the scripts that compare short runs over their first episodes: --episodes, --preset, --window."""
-    p.add_argument("--episodes", type=int, default=10_000, help="horizon compared (default 10000)")
-    p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
-    p.add_argument("--window", type=int, default=window, help=f"episodes per window and segment (default {window})")
 
 
