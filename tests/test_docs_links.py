@@ -9,10 +9,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-PENDING = ("paper_figs/out/", "investigations/", "analysis/studies", "analysis/report/",
-           "hsa_full/core", "hsa_full/objects", "hsa_full/upright")
-"""Repository paths that the layout of issue 45 creates in other branches: links into them are not checked until
-those branches are merged (then empty this tuple)."""
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 FENCE = re.compile(r"^(```|~~~)")
@@ -65,8 +61,6 @@ def broken(page: Path, root: Path = ROOT) -> list[str]:
         except ValueError:
             bad.append(f"{target} (outside the repository)")
             continue
-        if rel.startswith(PENDING):
-            continue
         if not file.exists():
             bad.append(f"{target} (no such file)")
         elif anchor and file.suffix == ".md" and anchor not in anchors(file):
@@ -85,7 +79,7 @@ def test_broken_links_are_found(tmp_path: Path) -> None:
     (tmp_path / "docs").mkdir()
     page = tmp_path / "docs" / "probe.md"
     page.write_text("# Top\n[a](../README.md#front-door) [b](missing.md) [c](#top) [d](#nowhere) [e](https://x.org)\n"
-                    "[g](../README.md#gone) [h](../investigations/later.py) [i](../../outside.md)\n"
+                    "[g](../README.md#gone) [i](../../outside.md)\n"
                     "```\n[f](also-missing.md)\n```\n", encoding="utf-8")
     assert broken(page, tmp_path) == ["missing.md (no such file)", "#nowhere (no heading #nowhere)",
                                       "../README.md#gone (no heading #gone)", "../../outside.md (outside the repository)"]
