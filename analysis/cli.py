@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Callable
 
 from analysis.options import add_options, given
-from hsa_theory.sensors import ENCODINGS, SENSORS
 
 COUNT_METHODS = ("auto", "enumerate", "formula", "closed")
 """`hsa counts --method` choices (hsa_theory.counts.METHODS; a test keeps the two equal, importing it here costs numba)."""
@@ -199,11 +198,15 @@ def _cmd_train_tabular(a) -> None:
         f"{f['mean']:.3f} +- {f['std']:.3f} (95% CI {f['ci'][0]:.3f}-{f['ci'][1]:.3f})"))
 
 
-def _add_train(sub):
+def _add_train(sub, named: set[str] | None):
     tp = sub.add_parser("train", help="train agents over seeded realizations")
     t = tp.add_subparsers(dest="what", metavar="WHAT", parser_class=_Parser)
     tp.set_defaults(func=lambda a: tp.error(f"name what to train: {', '.join(t.choices)} (hsa train WHAT --help)"))
-    p = t.add_parser("tabular", help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
+    _command(t, "tabular", _tabular_options, named, help="tabular Sarsa / Q-learning / MC on tabular pegs on disks")
+    return t
+
+
+def _tabular_options(p) -> None:
     from hsa_theory.learners import TabularConfig   # (imports numba; only for the options' texts)
     add_options(p, TabularConfig, TABULAR_OPTIONS, defaults={"sensor": "reduced for standard"})
     p.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-29 (default 0)")
@@ -214,7 +217,6 @@ def _add_train(sub):
     p.add_argument("--resume", action="store_true", help="keep finished realizations, run the rest")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_train_tabular)
-    return t
 # ------------------------------------------------------------------ end of training commands
 
 
@@ -260,11 +262,18 @@ def _cmd_levels(a) -> None:
           format_levels)
 
 
-def _add_full_commands(sub) -> None:
+def _add_full_commands(sub, named: set[str] | None) -> None:
+    _command(sub, "render", _render_options, named, help="picture of a scene and what each HSA level sees (PNG)")
+    _command(sub, "levels", _levels_options, named, help="an HSA level list: z, d, grids, outputs per decision, reach")
+
+
+def _presets() -> str:
     from hsa_full.levels import presets_help
-    presets = f"HSA level list (default L123): {presets_help()}"
-    r = sub.add_parser("render", help="picture of a scene and what each HSA level sees (PNG)")
-    r.add_argument("--preset", default="L123", help=presets)
+    return f"HSA level list (default L123): {presets_help()}"
+
+
+def _render_options(r) -> None:
+    r.add_argument("--preset", default="L123", help=_presets())
     r.add_argument("--seed", type=int, default=8, help="scene seed (default 8)")
     r.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64, 48 or 60)")
     r.add_argument("--original", action="store_true", help="the authors' geometry (square footprints, ...)")
@@ -278,8 +287,10 @@ def _add_full_commands(sub) -> None:
                    help="PNG to write (default results/levels.png; its folder becomes a results folder)")
     r.add_argument("--json", action="store_true", help="machine-readable output")
     r.set_defaults(func=_cmd_render)
-    v = sub.add_parser("levels", help="an HSA level list: z, d, grids, outputs per decision, reach")
-    v.add_argument("--preset", default="L123", help=presets)
+
+
+def _levels_options(v) -> None:
+    v.add_argument("--preset", default="L123", help=_presets())
     v.add_argument("--image-px", type=int, default=None, help="pixels per image side (default: the preset's, 64, 48 or 60)")
     v.add_argument("--json", action="store_true", help="machine-readable output")
     v.set_defaults(func=_cmd_levels)
@@ -353,11 +364,18 @@ def _format_train(r: dict) -> str:
     return "\n".join(lines)
 
 
-def _add_train_upright(train) -> None:
+def _add_train_upright(train, named: set[str] | None) -> None:
+    _command(train, "upright", _upright_options, named,
+             help="CNN HSA agents on upright pegs on disks (standard, lookahead, deictic)")
+    _command(train, "bottles", _bottles_options, named,
+             help="CNN HSA agents on bottles on coasters (standard HSA, 4 levels)")
+    _command(train, "sixdof", _sixdof_options, named,
+             help="CNN HSA agents on 6-DoF pick-place (standard HSA, 6 levels; no run yet)")
+
+
+def _upright_options(u) -> None:
     from hsa_full.agents.config import VARIANTS, TrainConfig
-    from hsa_full.bottles.config import BottlesConfig
     from hsa_full.levels import presets_help, presets_of
-    u = train.add_parser("upright", help="CNN HSA agents on upright pegs on disks (standard, lookahead, deictic)")
     u.add_argument("--preset", default="cpu",
                    help="protocol: paper (published, for a GPU), cpu (budgeted, default) or tiny (tests)")
     add_options(u, TrainConfig, ["variant", "levels", "grid"], choices={"variant": VARIANTS, "levels": presets_of("upright")},
@@ -366,7 +384,12 @@ def _add_train_upright(train) -> None:
                           "grid": "the preset's"})
     _add_run_options(u)
     u.set_defaults(func=_cmd_train_upright, domain="upright")
-    b = train.add_parser("bottles", help="CNN HSA agents on bottles on coasters (standard HSA, 4 levels)")
+
+
+def _bottles_options(b) -> None:
+    from hsa_full.agents.config import TrainConfig
+    from hsa_full.bottles.config import BottlesConfig
+    from hsa_full.levels import presets_help, presets_of
     b.add_argument("--preset", default="cpu",
                    help="protocol: paper (the authors', for a GPU), cpu (budgeted, default) or tiny (tests)")
     add_options(b, TrainConfig, ["levels"], choices={"levels": presets_of("bottles")},
@@ -376,8 +399,12 @@ def _add_train_upright(train) -> None:
     b.set_defaults(grid=None, variant="standard")
     _add_run_options(b)
     b.set_defaults(func=_cmd_train_upright, domain="bottles")
+
+
+def _sixdof_options(x) -> None:
+    from hsa_full.agents.config import TrainConfig
+    from hsa_full.levels import presets_help, presets_of
     from hsa_full.sixdof.config import SixdofConfig
-    x = train.add_parser("sixdof", help="CNN HSA agents on 6-DoF pick-place (standard HSA, 6 levels; no run yet)")
     x.add_argument("--preset", default="cpu",
                    help="protocol: paper (the earlier system's, for a GPU), cpu (a first budget, default) or tiny (tests)")
     add_options(x, TrainConfig, ["levels"], choices={"levels": presets_of("sixdof")},
@@ -409,11 +436,7 @@ def _add_run_options(u) -> None:
 # ------------------------------------------------------------------------ end of hsa_full.agents section
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    c = sub.add_parser("counts", help="state and action counts: the paper's formulas next to exact counts")
+def _counts_options(c) -> None:
     c.add_argument("--m", type=_sweep("grid sides"), default=[16],
                    help="grid side, a power of two, or a sweep like 2,4,8,16 (default 16)")
     c.add_argument("--n", type=_sweep("peg counts"), default=[3],
@@ -432,7 +455,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true", help="machine-readable output")
     c.set_defaults(func=_cmd_counts)
 
-    v = sub.add_parser("verify", help="decide Q*-, a*- and pi*-irrelevance of an HSA abstraction")
+
+def _verify_options(v) -> None:
+    from hsa_theory.sensors import ENCODINGS, SENSORS   # (imports numba)
     v.add_argument("--m", type=int, default=4, help="grid side, a power of two (default 4)")
     v.add_argument("--n", type=int, default=2, help="number of pegs and of disks (default 2)")
     v.add_argument("--sensor", action="append", required=True,
@@ -443,7 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--json", action="store_true", help="machine-readable output")
     v.set_defaults(func=_cmd_verify)
 
-    d = sub.add_parser("design", help="HSA parameter calculator (levels, d_i, z_i, actions per decision)")
+
+def _design_options(d) -> None:
     d.add_argument("--workspace", type=_floats, default=None, help="workspace size x,y,z in m (default 0.36)")
     d.add_argument("--precision", type=_floats, default=None, help="e.e. precision per axis in m (default 0.005625)")
     d.add_argument("--samples", type=_ints, default=None,
@@ -455,7 +481,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=_cmd_design)
 
-    r = sub.add_parser("reproduce", help="regenerate the paper's counts, verdicts and curves into a folder")
+
+def _reproduce_options(r) -> None:
     g = r.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="reduced protocols, a few minutes (default)")
     g.add_argument("--paper", action="store_true", help="the published protocols (hours)")
@@ -464,16 +491,43 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print the manifest as JSON")
     r.set_defaults(func=_cmd_reproduce)
 
+
+def _report_options(rp) -> None:
     from analysis.report import CLAIMS, DATA
-    rp = sub.add_parser("report", help="every claim of the paper beside ours: REPORT.md, report.html, report.json")
     rp.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
     rp.add_argument("--claims", type=Path, default=CLAIMS, help="claims file (default paper_figs/claims.toml)")
     rp.add_argument("--data", type=Path, default=DATA, help="saved records (default paper_figs/data)")
     rp.add_argument("--json", action="store_true", help="machine-readable output")
     rp.set_defaults(func=_cmd_report)
 
-    _add_train_upright(_add_train(sub))
-    _add_full_commands(sub)
+
+def _command(sub, name: str, options: Callable[[argparse.ArgumentParser], None], named: set[str] | None,
+             help: str) -> None:
+    """Add command ``name`` to ``sub``, with its options (``options(parser)``) only where it is ``named``."""
+    p = sub.add_parser(name, help=help)
+    if named is None or name in named:
+        options(p)
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The ``hsa`` parser.  Given the command line ``argv``, only the commands it names get their options:
+    a command's options import its modules (numba, torch's configs, the report), so ``hsa --help`` and
+    ``hsa train tabular`` import none of the others'.  Without ``argv``, every command's."""
+    named = None if argv is None else set(argv)
+    p = _Parser(prog="hsa", description="hsa-toolkit: hierarchical spatial attention, exact and continuous.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _command(sub, "counts", _counts_options, named,
+             help="state and action counts: the paper's formulas next to exact counts")
+    _command(sub, "verify", _verify_options, named,
+             help="decide Q*-, a*- and pi*-irrelevance of an HSA abstraction")
+    _command(sub, "design", _design_options, named,
+             help="HSA parameter calculator (levels, d_i, z_i, actions per decision)")
+    _command(sub, "reproduce", _reproduce_options, named,
+             help="regenerate the paper's counts, verdicts and curves into a folder")
+    _command(sub, "report", _report_options, named,
+             help="every claim of the paper beside ours: REPORT.md, report.html, report.json")
+    _add_train_upright(_add_train(sub, named), named)
+    _add_full_commands(sub, named)
     p.set_defaults(func=lambda a: p.error(f"name a command: {', '.join(sub.choices)} (hsa --help)"))
     return p
 
@@ -507,7 +561,8 @@ def _user_error(e: BaseException) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     prog = " ".join(["hsa"] + [x for x in (args.command, getattr(args, "what", None)) if x])
     try:

@@ -127,11 +127,11 @@ def log_segment_stats(stats: pd.DataFrame, per_decade: int = 20) -> pd.DataFrame
 def final_performance(wide: pd.DataFrame, last: int = 1000, confidence: float = 0.95, seed: int = 0) -> dict:
     """Each realization's mean over its ``last`` episodes, summarised: mean, std across realizations and
     a bootstrap confidence interval of the mean (``scipy.stats.bootstrap``, BCa, seeded)."""
-    from scipy.stats import bootstrap
     per = wide.iloc[-last:].to_numpy(dtype=np.float64).mean(axis=0)
     out = {"episodes": int(min(last, len(wide))), "realizations": int(per.size), "mean": float(per.mean()),
            "std": float(per.std(ddof=1)) if per.size > 1 else 0.0, "confidence": confidence}
     if per.size > 1 and np.ptp(per) > 0:
+        from scipy.stats import bootstrap   # (a second of imports: only where there is an interval to compute)
         ci = bootstrap((per,), np.mean, confidence_level=confidence, random_state=np.random.default_rng(seed)).confidence_interval
         out["ci"] = [float(ci.low), float(ci.high)]
     else:  # every realization agrees: the interval is that value

@@ -97,3 +97,26 @@ def test_out_is_still_required_to_train(capsys):
     assert main(["train", "upright", "--preset", "tiny"]) == 2
     err = capsys.readouterr().err
     assert "--out is required" in err and err.count("\n") == 1
+
+
+
+@pytest.mark.parametrize("argv,absent", [
+    (["--help"], ("numba", "hsa_theory", "hsa_full", "scipy", "pandas", "gymnasium", "torch")),
+    (["train", "tabular", "--out", "x"], ("hsa_full", "gymnasium", "torch", "scipy.stats")),
+])
+def test_a_command_line_imports_only_what_its_command_needs(argv, absent):
+    """``hsa --help`` starts about as fast as Python: a command's options import its modules only when it is named."""
+    import subprocess
+    import sys
+    code = (f"import sys; from analysis.cli import build_parser; build_parser({argv!r}).format_help(); "
+            f"print(sorted(m for m in {absent!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_a_named_command_gets_every_option_and_the_others_none():
+    p = build_parser(["train", "tabular", "--out", "x"])
+    tabular = {a.dest for a in _sub(p, "train", "tabular")._actions}
+    assert set(TABULAR_OPTIONS) | {"realizations", "seed", "out", "jobs", "scheduler", "resume", "json"} < tabular
+    assert {a.dest for a in _sub(p, "train", "upright")._actions} == {"help"}
+    assert {a.dest for a in _sub(p, "counts")._actions} == {"help"}
