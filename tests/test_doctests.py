@@ -21,9 +21,11 @@ def _modules() -> list[str]:
 
 
 MODULES = _modules()
+SLOW = {"hsa_theory.counts"}
+"""Modules whose examples take seconds (the paper's m = 16, n = 3 orbit count)."""
 
 
-@pytest.mark.parametrize("name", MODULES)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in MODULES])
 def test_docstring_examples(name):
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS, report=False)
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples of {name} fail"

@@ -19,6 +19,7 @@ def _trainer(**kw) -> Trainer:
     return tr
 
 
+@pytest.mark.slow
 def test_standard_greedy_is_the_first_maximum_of_each_scenes_q_map():
     tr = _trainer()
     w, ag = tr.world, tr.agent

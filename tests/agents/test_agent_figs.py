@@ -25,6 +25,7 @@ def runs(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_level_and_lookahead_figures(runs, tmp_path, capsys):
     r = upright_levels.make(runs, tmp_path, "tiny", segment=4)
     assert [c["variant"] for c in r["curves"]] == ["standard-L123-tiny", "standard-L12-tiny", "standard-L1-tiny"]
@@ -37,6 +38,7 @@ def test_level_and_lookahead_figures(runs, tmp_path, capsys):
     assert "paper: 1.29 h" in out and "paper: 2.55 h" in out and "paper: 3.67 h" in out
 
 
+@pytest.mark.slow
 def test_zd_table_prints_the_papers_numbers_beside_ours(runs, tmp_path, capsys):
     r = upright_zd_table.make(runs, tmp_path, "tiny", segment=4)
     md = (tmp_path / "upright_zd_table.md").read_text()
@@ -63,6 +65,7 @@ def test_missing_runs_exit_2(tmp_path, capsys):
     assert err.count("\n") == 1 and "no finished realization" in err
 
 
+@pytest.mark.slow
 def test_missing_curves_are_named_not_drawn(runs, tmp_path, capsys):
     import shutil
     partial = tmp_path / "partial"
@@ -76,6 +79,7 @@ def test_missing_curves_are_named_not_drawn(runs, tmp_path, capsys):
     assert "| realizations x last episodes, ours | not finished | 2 x 8 | not finished |" in md
 
 
+@pytest.mark.slow
 def test_runs_table_lists_every_run_with_its_time(runs, tmp_path):
     from paper_figs import upright_runs
     table = upright_runs.make(runs, tmp_path)
@@ -92,6 +96,7 @@ def test_the_papers_large_sigma_fits_three_failed_sessions_of_ten():
     assert "no failed sessions are needed" in upright_zd_table.mixture_note(2.5)[0]
 
 
+@pytest.mark.slow
 def test_equal_steps_table_compares_like_protocols(runs, tmp_path, capsys):
     import pandas as pd
     from paper_figs import upright_equal_steps as es
@@ -112,6 +117,7 @@ def test_equal_steps_table_compares_like_protocols(runs, tmp_path, capsys):
     assert es.windows(10_000) == [(0, 1000), (5000, 6000), (9000, 10000)]
 
 
+@pytest.mark.slow
 def test_equal_steps_refuses_unequal_budgets(runs, tmp_path, capsys):
     from paper_figs import upright_equal_steps as es
     steps = tmp_path / "steps"
@@ -125,6 +131,7 @@ def test_equal_steps_refuses_unequal_budgets(runs, tmp_path, capsys):
     assert "fewer than --episodes 80" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_lookahead_causes_measures_each_candidate_against_its_reference(runs, tmp_path, capsys):
     import pandas as pd
     from paper_figs import upright_lookahead_causes as lc
@@ -159,6 +166,7 @@ def test_lookahead_causes_measures_each_candidate_against_its_reference(runs, tm
     assert "is not a folder of candidate runs" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys):
     import pandas as pd
     from paper_figs import upright_large_sessions as ls
@@ -188,6 +196,7 @@ def test_large_sessions_pools_folders_and_counts_failures(runs, tmp_path, capsys
     assert "has no standard-large-tiny/" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_large_stages_counts_what_each_greedy_stage_earned(runs, tmp_path, capsys):
     from analysis.upright import evaluate
     from paper_figs import upright_large_stages as st
@@ -296,6 +305,7 @@ def test_large_sessions_on_the_kept_runs_weighs_the_papers_failure_mixture(tmp_p
     assert r["odds"]["p_at_most"] == pytest.approx(0.7 ** 3) and r["odds"]["rate_ci"][0] == 0.0
 
 
+@pytest.mark.slow
 def test_large_protocol_trials_compare_ideal_and_large_under_one_change(runs, tmp_path, capsys):
     import pandas as pd
     from paper_figs import upright_large_protocol as lp

@@ -163,6 +163,7 @@ def test_lookahead_resume_is_bit_for_bit():
     _same_weights(full, cont)
 
 
+@pytest.mark.slow
 def test_realization_folder_resume_and_refusals(tmp_path):
     a = train_realization(TINY, [7, 0], tmp_path / "a")
     first, then = [], []
@@ -232,6 +233,7 @@ def test_timers_accumulate():
     assert t["x"] >= 1.0
 
 
+@pytest.mark.slow
 def test_learning_beats_the_random_policy_on_a_fixed_seed():
     """A short run (small images, quarter-width networks, lr 1e-3, a crowded scene so that random
     grasps succeed now and then) must end far above the random policy of the same world and seed."""
@@ -292,6 +294,7 @@ def test_records_made_before_a_field_was_added_still_resume(tmp_path):
         plan(tasks(dataclasses.replace(cfg, eps_decay=(0, 5)), "cpu", range(2)), out, resume=True)
 
 
+@pytest.mark.slow
 def test_networks_fitted_on_threads_give_the_same_numbers(tmp_path):
     """``--threads N`` fits N networks at once: it changes the speed, never the weights or the records."""
     one = train_realization(TINY, [4, 2], tmp_path / "one", threads=1)
@@ -303,6 +306,7 @@ def test_networks_fitted_on_threads_give_the_same_numbers(tmp_path):
     assert np.count_nonzero(pd.read_parquet(tmp_path / "one" / "rounds.parquet").filter(like="batches_").to_numpy()) > 2
 
 
+@pytest.mark.slow
 def test_a_run_resumes_on_another_thread_count_with_the_same_numbers(tmp_path):
     """A run started on one thread resumes on two (a machine with more cores) and ends where a run on one does;
     torch's own threading (0) gives other numbers, so it is refused."""

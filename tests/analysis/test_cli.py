@@ -49,6 +49,7 @@ def test_verify_json_has_the_promised_keys(capsys):
     assert v["exhaustive"] is True and v["states_checked"] > 0 and v["counterexample"]["states"]
 
 
+@pytest.mark.slow
 def test_verify_all_sensors_at_4_2_from_one_solve(capsys):
     code, out, _ = run(["verify", "--m", "4", "--n", "2", "--json"] +
                        sum([["--sensor", s] for s in ("full", "reduced", "lookahead", "deictic")], []), capsys)

@@ -439,6 +439,7 @@ def measured(args) -> dict:
     return json.loads(r.stdout)
 
 
+@pytest.mark.slow
 def test_memory_refusals_are_immediate_and_small(tmp_path):
     """The issue's runaways are refused before allocating: one line naming the size, under a second of CPU
     and under 200 MB resident (the whole process, interpreter and numba included)."""
@@ -502,6 +503,7 @@ def _alive(pids) -> list[int]:
     return live
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_workers_exit_when_the_driver_is_killed(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -530,6 +532,7 @@ def test_workers_exit_when_the_driver_is_killed(tmp_path):
 
 
 # ------------------------------------------------------------------------------------ 4. one line, wherever it fails
+@pytest.mark.slow
 def test_ctrl_c_is_one_line_and_130(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = tmp_path / "runs"
@@ -554,6 +557,7 @@ def test_ctrl_c_is_one_line_and_130(tmp_path):
     assert p.returncode == 130 and err == "hsa train tabular: interrupted; finished results are kept\n", err
 
 
+@pytest.mark.slow
 def test_a_refusal_inside_a_worker_is_one_line(tmp_path):
     """A realization that fails in a worker process with an OSError (its folder holds a folder where its
     parquet goes) ends in one line naming it, not in a wrapped traceback."""
@@ -607,6 +611,7 @@ def test_dry_run_reports_what_a_real_run_would_do(templates, tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------------ 7. one run per folder
+@pytest.mark.slow
 def test_a_second_run_into_a_folder_in_use_is_refused(tmp_path):
     """A real second process is refused while this one holds the folder; once released, the run goes."""
     from analysis.results import folder_lock, prepare_results_dir
@@ -621,6 +626,7 @@ def test_a_second_run_into_a_folder_in_use_is_refused(tmp_path):
     assert sorted(p.name for p in (out / TV).iterdir()) == ["r0000"]   # the lock file went with the run
 
 
+@pytest.mark.slow
 def test_exit_codes_of_the_real_process(tmp_path):
     assert _cli(["counts", "--m", "3"])[0] == 2
     code, _, err = _cli(["train"])

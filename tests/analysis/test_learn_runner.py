@@ -15,6 +15,7 @@ def _bytes(out):
     return {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("episodes.parquet"))}
 
 
+@pytest.mark.slow
 def test_same_bits_for_one_job_two_jobs_and_a_dask_cluster(tmp_path):
     from distributed import LocalCluster
     tasks = tabular_tasks(SMALL, range(3))

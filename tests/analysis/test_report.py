@@ -133,6 +133,7 @@ def test_no_records_and_no_tools_leave_no_number_in_ours(tmp_path):
     assert R.SOURCES["theorem"] is not missing   # the stubs are gone after the build
 
 
+@pytest.mark.slow
 def test_report_regenerates_identically(fast, tmp_path):
     from analysis.cli import main
     out = tmp_path / "report"

@@ -18,6 +18,7 @@ SENSORS = ("full", "reduced", "faulty")
 ENUMERABLE = [(2, 1), (2, 2), (2, 3), (2, 4), (4, 1)]
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(grid=st.sampled_from(ENUMERABLE), tmax=st.integers(1, 9))
 def test_closed_forms_equal_explicit_enumeration(grid, tmax):
@@ -108,6 +109,7 @@ def test_product_forms_equal_the_general_sum(m, n, tmax, sensor):
     assert _product_form(m, n, sensor, tmax) == observations(m, n, sensor, tmax)
 
 
+@pytest.mark.slow
 def test_closed_method_answers_grids_too_large_to_enumerate():
     with pytest.raises(TooLarge):
         check(256, 12, method="formula")

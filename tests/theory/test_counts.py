@@ -8,7 +8,7 @@ from hsa_theory.grid import Grid
 from hsa_theory.decisions import exhaustive_records
 
 
-@pytest.mark.parametrize("m,n", [(2, 1), (2, 2), (2, 3), (2, 4), (4, 1), (8, 1)])
+@pytest.mark.parametrize("m,n", [(2, 1), (2, 2), (2, 3), (2, 4), (4, 1), pytest.param(8, 1, marks=pytest.mark.slow)])
 def test_orbit_counting_equals_enumeration(m, n):
     g = Grid(m, n)
     _, _, per_t = exhaustive_records(g)
@@ -18,6 +18,7 @@ def test_orbit_counting_equals_enumeration(m, n):
     assert c["reachable_ground_states"] <= c["paper_ground_states"]
 
 
+@pytest.mark.slow
 def test_paper_orders_of_magnitude_for_m16_n3():
     c = counts(16, 3, method="formula")
     assert c["paper_ground_states"] == math.comb(4097, 3) * math.comb(4096, 3) * 6

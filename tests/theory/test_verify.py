@@ -11,7 +11,7 @@ from hsa_theory.sensors import cell_code, faulty_masks, full_masks, reduced_mask
 from hsa_theory.solve import orbit_of, q_values, reachable_orbits, type_counts
 from hsa_theory.verify import ABSTRACTIONS, SIGMA, verify
 
-CROSS = [(2, 1), (2, 2), (2, 3), (2, 4), (4, 1), (8, 1)]
+CROSS = [(2, 1), (2, 2), (2, 3), (2, 4), (4, 1), pytest.param(8, 1, marks=pytest.mark.slow)]
 MASKS = {"full": full_masks, "reduced": reduced_masks, "faulty": faulty_masks}
 
 
@@ -23,7 +23,7 @@ def _cells(c):
     return set(map(tuple, np.column_stack([c.h, c.j, c.t, c.present, c.qmin, c.qmax]).tolist()))
 
 
-@pytest.mark.parametrize("m,n", CROSS + [(4, 2)])
+@pytest.mark.parametrize("m,n", CROSS + [pytest.param(4, 2, marks=pytest.mark.slow)])
 def test_exhaustive_and_symmetry_records_are_the_same_set(m, n, request):
     g = Grid(m, n)
     er, ec, _ = request.getfixturevalue("records_4_2") if (m, n) == (4, 2) else exhaustive_records(g)
@@ -77,8 +77,9 @@ def _check_counterexample(m, n, sensor, ce):
             assert v1 != v2
 
 
+# one (4, 2) exhaustive run here; the CLI test runs the others
 @pytest.mark.parametrize("m,n,sensor", [(m, n, s) for m, n in [(2, 1), (2, 2), (2, 3), (4, 1)] for s in ABSTRACTIONS]
-                         + [(4, 2, "faulty")])  # one (4, 2) exhaustive run here; the CLI test runs the others
+                         + [pytest.param(4, 2, "faulty", marks=pytest.mark.slow)])
 def test_verdicts_and_counterexamples(m, n, sensor, request):
     records = request.getfixturevalue("records_4_2") if (m, n) == (4, 2) else None
     v = verify(m, n, sensor, method="exhaustive", records=records)
@@ -106,6 +107,7 @@ def test_hiding_placed_pegs_breaks_q_star_as_soon_as_a_peg_can_be_placed(sensor)
     assert not verify(2, 2, sensor)["q_star_irrelevant"]["pairwise"]
 
 
+@pytest.mark.slow
 def test_paper_configuration_is_decided_by_symmetry():
     v = verify(16, 3, "full")
     assert v["method"] == "symmetry" and not v["exhaustive"] and v["proved"]
