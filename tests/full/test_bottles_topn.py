@@ -15,10 +15,10 @@ from analysis.upright import load_trained, train_realization
 from hsa_full.agents.agent import GRASP, PLACE, Q_RANGE, Agent, Timers
 from hsa_full.agents.config import preset
 from hsa_full.agents.train import Trainer
-from hsa_full.bottles import hand
+from hsa_full.core.rotations import rx, ry, rz
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.bottles.reach import Reach
-from hsa_full.bottles.scene import _corners
+from hsa_full.objects.footprints import box_corners
 from hsa_full.bottles.world import PLACE_ROTATIONS, BottlesBatch
 from investigations import bottles_topn
 
@@ -106,8 +106,8 @@ def test_top_n_of_one_by_q_is_the_greedy_descent(trainer):
 
 
 def _lying(psi, w, k=BOTTLE):
-    R = hand.rz(psi) @ hand.ry(math.pi / 2)
-    z = -(_corners(w.objects.bbox[k]) @ R.T)[:, 2].min()
+    R = rz(psi) @ ry(math.pi / 2)
+    z = -(box_corners(w.objects.bbox[k]) @ R.T)[:, 2].min()
     return R, np.array([0.0, 0.0, z])
 
 
@@ -165,7 +165,7 @@ def _at(r, phi_deg, z=0.1, base=(0.0, -0.45)):
 def test_reach_distance_and_height_limits():
     r = Reach(p_fail=0.0)
     assert r.base_xy == (0.0, -0.45) and r.r_max == pytest.approx(0.85 - 0.135)
-    for rot in (DOWN, hand.rz(1.0), PLACE_ROTATIONS[1]):
+    for rot in (DOWN, rz(1.0), PLACE_ROTATIONS[1]):
         assert r.rule(_at(r.r_min + 1e-6, 90), rot) == "" and r.rule(_at(r.r_min - 1e-6, 90), rot) == "near"
         assert r.rule(_at(r.r_max - 1e-6, 60), rot) == "" and r.rule(_at(r.r_max + 1e-6, 60), rot) == "far"
         assert r.rule(_at(0.5, 90, r.z_min - 1e-6), rot) == "height" and r.rule(_at(0.5, 90, r.z_min), rot) == ""
@@ -186,11 +186,11 @@ def test_reach_approach_rules():
         assert r.rule(_at(0.5, -(r.side_angle_deg - 0.01)), side) == ""          # either side of the radial
         assert r.rule(_at(0.5, 0.0), side) == ""                                # pointing straight away
         assert r.rule(_at(0.5, 179.0), side) == "approach"                      # straight back at the base
-    for down in (DOWN, hand.rz(2.5), PLACE_ROTATIONS[1]):
+    for down in (DOWN, rz(2.5), PLACE_ROTATIONS[1]):
         assert r.rule(_at(0.5, 179.0), down) == ""                              # top-down: always
-    up = hand.rx(math.pi)                                                       # approach from below
+    up = rx(math.pi)                                                       # approach from below
     assert r.rule(_at(0.5, 90.0), up) == "approach"
-    tilted = hand.ry(math.radians(-60))             # approach along +x, 30 degrees below the horizontal
+    tilted = ry(math.radians(-60))             # approach along +x, 30 degrees below the horizontal
     assert np.allclose(-tilted[:, 2], [math.cos(math.radians(30)), 0, -0.5])
     assert r.rule(_at(0.5, 30.0), tilted) == "" and r.rule(_at(0.5, 120.0), tilted) == "approach"
 
