@@ -70,11 +70,16 @@ def _cmd_counts(a) -> None:
 
 def _cmd_verify(a) -> None:
     from hsa_theory.grid import Grid
-    from hsa_theory.verify import choose_method, decision_records, format_verdict, verify
-    grid = Grid(a.m, a.n)
+    from hsa_theory.verify import choose_method, decision_records, format_verdict, verify, verify_abstraction
+    from hsa_theory.views import load_abstraction
+    if not a.sensor and not a.abstraction:
+        raise ValueError("name what to check: --sensor NAME or --abstraction FILE.py:NAME (repeatable)")
+    mine = [load_abstraction(s) for s in a.abstraction or []]   # a bad FILE.py:NAME is refused before any work
+    grid = Grid(a.m, a.n, a.tmax)
     method = choose_method(grid, a.method)   # refuses grids too large for memory before enumerating
-    records = decision_records(grid, method)  # shared by every sensor asked for
-    out = [verify(a.m, a.n, s, method=method, records=records) for s in dict.fromkeys(a.sensor)]
+    records = decision_records(grid, method)  # shared by every abstraction asked for
+    out = [verify(a.m, a.n, s, method=method, records=records, tmax=a.tmax) for s in dict.fromkeys(a.sensor or [])]
+    out += [verify_abstraction(grid, x, method=method, records=records).to_dict() for x in mine]
     _emit(out[0] if len(out) == 1 else out, a.json,
           lambda r: "\n\n".join(format_verdict(x) for x in (r if isinstance(r, list) else [r])))
 
@@ -435,9 +440,14 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("verify", help="decide Q*-, a*- and pi*-irrelevance of an HSA abstraction")
     v.add_argument("--m", type=int, default=4, help="grid side, a power of two (default 4)")
     v.add_argument("--n", type=int, default=2, help="number of pegs and of disks (default 2)")
-    v.add_argument("--sensor", action="append", required=True,
+    v.add_argument("--sensor", action="append", default=None,
                    choices=[*SENSORS, *ENCODINGS],
-                   help="abstraction to check; repeat to check several from one solve")
+                   help="built-in abstraction to check; repeat to check several from one solve")
+    v.add_argument("--abstraction", action="append", default=None, metavar="FILE.py:NAME",
+                   help="your own abstraction (or module:NAME): a function of hsa_theory.views.DecisionView, or an "
+                        "hsa_theory.views.Abstraction; repeatable, and combines with --sensor")
+    v.add_argument("--tmax", type=int, default=None,
+                   help="overt stages per episode, 1..63 (default 2n, the paper's horizon)")
     v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default="auto",
                    help="enumerate every reachable state, reduce by symmetry, or auto (default)")
     v.add_argument("--json", action="store_true", help="machine-readable output")

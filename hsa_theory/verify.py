@@ -25,7 +25,12 @@ over the cells of the ground MDP (one level), the others over octants of the aug
 """
 from __future__ import annotations
 
+import copy
+import sys
 import time
+import types
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from numba import njit
@@ -36,10 +41,13 @@ from .decisions import (SIGMA, CellRecords, Records, check_records_memory, exhau
                       symmetry_records)
 from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import ENCODINGS, SENSORS
+from .views import CONTENTS, Abstraction, Contents, DecisionView, GroundView
 
 ABSTRACTIONS = SENSORS + ENCODINGS
 EXHAUSTIVE_LIMIT = 2e9
 """Largest ``reachable ground states x cells`` that ``method="auto"`` enumerates explicitly."""
+MAX_TMAX = 63
+"""Largest horizon the decision records hold (``t`` is packed in 6 bits)."""
 
 
 # ----------------------------------------------------------------------------- generic class checks
@@ -49,8 +57,9 @@ def _pairwise(order, cls, opt, width):
 
     Returns ``(i, j)`` rows of the violation whose later row is the most preferred, or ``(-1, -1)``.
     """
-    seen_mask = np.empty(1 << width, np.int64)
-    seen_row = np.empty(1 << width, np.int64)
+    size = min(1 << width, order.shape[0] + 1)  # distinct optimal sets in one class
+    seen_mask = np.empty(size, np.int64)
+    seen_row = np.empty(size, np.int64)
     best_i, best_j, best_pos = -1, -1, order.shape[0]
     start = 0
     R = order.shape[0]
@@ -137,9 +146,8 @@ def _pref(grid: Grid, t, l, j) -> np.ndarray:
     return (grid.tmax - t) * 10_000 + (grid.L - l) * 100 + j
 
 
-def _standard(grid: Grid, rows: Records, sensor: str) -> dict:
-    K = SIGMA[sensor][rows.S]
-    cls = _group([rows.h, rows.t, rows.l, K])
+def _standard(grid: Grid, rows: Records, cls: np.ndarray) -> dict:
+    """Checks for a state abstraction that puts record row ``r`` into class ``cls[r]``."""
     pref = _pref(grid, rows.t, rows.l, rows.j)
     V = rows.Q.max(axis=1)
     opt = ((rows.Q == V[:, None]) * (1 << np.arange(8))).sum(axis=1)
@@ -149,13 +157,15 @@ def _standard(grid: Grid, rows: Records, sensor: str) -> dict:
     return checks
 
 
-def _encoded(grid: Grid, h, t, l, j, present, qmin, qmax) -> dict:
-    """Checks for a state-action encoding; per row and encoding ``e``: present?, min and max Q*."""
-    has = ((present[:, None] >> np.arange(4)) & 1).astype(bool)
+def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax) -> dict:
+    """Checks for a state-action encoding: row ``r`` shows state part ``scls[r]``; per row and encoding
+    ``e``: present?, min and max Q* of the actions carrying it."""
+    width = qmin.shape[1]
+    has = ((present[:, None] >> np.arange(width)) & 1).astype(bool)
     pref = _pref(grid, t, l, j)
-    # Q*: one value per (h, t, l, e) over every row and every action carrying e
+    # Q*: one value per (state part, e) over every row and every action carrying e
     r_idx, e_idx = np.nonzero(has)
-    key = _group([h[r_idx], t[r_idx], l[r_idx], e_idx])
+    key = _group([scls[r_idx], e_idx])
     lo = np.full(key.max() + 1, 2**30)
     hi = np.full(key.max() + 1, -(2**30))
     np.minimum.at(lo, key, qmin[r_idx, e_idx])
@@ -170,23 +180,25 @@ def _encoded(grid: Grid, h, t, l, j, present, qmin, qmax) -> dict:
             pair = _first_mismatch(key, qmin[r_idx, e_idx], pref[r_idx])
             q_rows = (int(r_idx[pair[0]]), int(r_idx[pair[1]]), int(e_idx[pair[1]]))
     V = np.where(has, qmax, -(2**30)).max(axis=1)
-    opt = ((has & (qmin == V[:, None])) * (1 << np.arange(4))).sum(axis=1)
-    cls = _group([h, t, l, present])
-    checks = _class_checks(cls, V, opt, pref, 4)
+    opt = ((has & (qmin == V[:, None])) * (1 << np.arange(width))).sum(axis=1)
+    cls = _group([scls, present])
+    checks = _class_checks(cls, V, opt, pref, width)
     checks["q_rows"] = q_rows
     checks["classes"] = int(cls.max() + 1) if len(cls) else 0
     return checks
 
 
-def _lookahead_inputs(rows: Records):
-    e = SIGMA["reduced"][rows.S]  # (rows, 8) encoding of each octant
-    present = np.zeros(len(rows), np.int64)
-    qmin = np.full((len(rows), 4), 2**30)
-    qmax = np.full((len(rows), 4), -(2**30))
-    for a in range(8):
+def _encoding_inputs(e: np.ndarray, Q: np.ndarray, width: int):
+    """Per row: the mask of encodings on offer and the least and greatest Q* of the actions carrying each,
+    from each action's encoding ``e`` (rows, actions) and ``Q`` (rows, actions); 0 where not on offer."""
+    present = np.zeros(len(e), np.int64)
+    qmin = np.full((len(e), width), 2**30)
+    qmax = np.full((len(e), width), -(2**30))
+    rows = np.arange(len(e))
+    for a in range(e.shape[1]):
         present |= 1 << e[:, a]
-        np.minimum.at(qmin, (np.arange(len(rows)), e[:, a]), rows.Q[:, a])
-        np.maximum.at(qmax, (np.arange(len(rows)), e[:, a]), rows.Q[:, a])
+        np.minimum.at(qmin, (rows, e[:, a]), Q[:, a])
+        np.maximum.at(qmax, (rows, e[:, a]), Q[:, a])
     return present, np.where(qmin > 2**29, 0, qmin), np.where(qmax < -(2**29), 0, qmax)
 
 
@@ -220,34 +232,43 @@ def _cell_state(grid: Grid, cells: CellRecords, r: int) -> tuple[dict, np.ndarra
     return d, ty, q
 
 
-def _counterexample(grid: Grid, kind: str, prop: str, rows, i: int, j: int, e: int | None = None) -> dict:
+@dataclass(frozen=True)
+class _Encoding:
+    """How an abstraction names actions: ``standard`` (by octant), ``octants`` (``codes[r, a]``: key of
+    octant ``a`` in record row ``r``) or ``cells`` (``codes[r, x]``: key of a cell of type ``x``)."""
+
+    kind: str
+    codes: np.ndarray | None = None
+    label: Callable[[int], str] | None = None
+
+
+def _counterexample(grid: Grid, enc: _Encoding, prop: str, rows, i: int, j: int, e: int | None = None) -> dict:
     """Readable counterexample from two record rows (``i`` may equal ``j`` for encodings)."""
-    if kind == "deictic":
+    if enc.kind == "cells":
         (s1, ty1, q1), (s2, ty2, q2) = _cell_state(grid, rows, i), _cell_state(grid, rows, j)
-        if e is None:  # a*/pi*: an optimal type of the first state
-            e = int(np.flatnonzero(q1 == q1.max())[0])
-            e = int(ty1[e])
-        c1 = np.flatnonzero(ty1 == e)
-        c2 = np.flatnonzero(ty2 == e)
+        k1, k2 = enc.codes[i][ty1], enc.codes[j][ty2]  # each cell's key
+        if e is None:  # a*/pi*: the key of an optimal cell of the first state
+            e = int(k1[int(np.flatnonzero(q1 == q1.max())[0])])
+        c1 = np.flatnonzero(k1 == e)
+        c2 = np.flatnonzero(k2 == e)
         a1 = int(c1[np.argmax(q1[c1])] if i == j else c1[0])
         a2 = int(c2[np.argmin(q2[c2])] if i == j else c2[0])
         if i != j and q1[a1] == q2[a2]:
             a1, a2 = int(c1[np.argmax(q1[c1])]), int(c2[np.argmin(q2[c2])])
-        return {"property": prop, "encoding": f"cell ({TYPE_NAMES[e]})",
+        return {"property": prop, "encoding": enc.label(e),
                 "actions": [{"cell": a1, "xyz": list(cell_xyz(a1, grid.L))},
                             {"cell": a2, "xyz": list(cell_xyz(a2, grid.L))}],
                 "states": [s1, s2], "q_star_at_action": [int(q1[a1]), int(q2[a2])]}
     s1, s2 = _standard_state(grid, rows, i), _standard_state(grid, rows, j)
     q1, q2 = np.array(s1["q_star"]), np.array(s2["q_star"])
-    if kind == "lookahead":
-        enc = SIGMA["reduced"][rows.S]
+    if enc.kind == "octants":
         if e is None:
-            e = int(enc[i][int(np.argmax(q1))])
-        o1 = np.flatnonzero(enc[i] == e)
-        o2 = np.flatnonzero(enc[j] == e)
+            e = int(enc.codes[i][int(np.argmax(q1))])
+        o1 = np.flatnonzero(enc.codes[i] == e)
+        o2 = np.flatnonzero(enc.codes[j] == e)
         a1 = int(o1[np.argmax(q1[o1])])
         a2 = int(o2[np.argmin(q2[o2])])
-        return {"property": prop, "encoding": f"octant bits (G_p, G_d) = ({e & 1}, {e >> 1})",
+        return {"property": prop, "encoding": enc.label(e),
                 "actions": [{"octant": a1}, {"octant": a2}], "states": [s1, s2],
                 "q_star_at_action": [int(q1[a1]), int(q2[a2])]}
     if prop == "q_star_irrelevant":
@@ -257,10 +278,147 @@ def _counterexample(grid: Grid, kind: str, prop: str, rows, i: int, j: int, e: i
     return {"property": prop, "action": a, "states": [s1, s2], "q_star_at_action": [int(q1[a]), int(q2[a])]}
 
 
-# ----------------------------------------------------------------------------- entry point
+# ----------------------------------------------------------------------------- a user's abstraction
+class BadAbstraction(ValueError):
+    """A user's ``phi`` or ``action_key`` that raised, returned an unhashable, or is not a function of its view."""
+
+
+SAMPLE = 32
+"""Views on which a user's functions are called a second time, to check that they are functions of the view."""
+MAX_ACTION_KEYS = 60
+"""Most distinct action keys of a state-action abstraction (the checks hold them as bits of an integer)."""
+
+
+def _call_all(fn: Callable, args: list[tuple], what: str) -> list:
+    """``fn(*a)`` for every ``a``, refusing (one line) a call that raises or an unhashable result; then a
+    second call on :data:`SAMPLE` fresh copies of the arguments must give equal results."""
+    out = []
+    try:
+        for a in args:
+            out.append(fn(*a))
+    except Exception as e:  # the user's code: any failure is theirs, reported in one line
+        raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on {_brief(args[len(out)])}"
+                             ) from e
+    for k, a in zip(out, args):
+        try:
+            hash(k)
+        except TypeError:
+            raise BadAbstraction(f"{what} returned an unhashable {type(k).__name__} on {_brief(a)}; "
+                                 f"return a tuple, number or string") from None
+    rng = np.random.default_rng(0)
+    for r in rng.choice(len(args), size=min(SAMPLE, len(args)), replace=False):
+        fresh = tuple(_copy(x) for x in args[r])
+        try:
+            again = fn(*fresh)
+        except Exception as e:
+            raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on a second call "
+                                 f"with {_brief(fresh)}") from e
+        if not (again == out[r] and hash(again) == hash(out[r])):
+            raise BadAbstraction(f"{what} returned {out[r]!r} and then {again!r} for the same view "
+                                 f"{_brief(fresh)}; it must be a function of the view")
+    return out
+
+
+def _copy(x):
+    """An equal, distinct copy of a view (or an octant index)."""
+    if isinstance(x, DecisionView):
+        return DecisionView(int(x.level), int(x.t), bool(x.holding), tuple(Contents(*o) for o in x.octants))
+    if isinstance(x, GroundView):
+        return GroundView(int(x.t), bool(x.holding), Contents(*x.grid))
+    if isinstance(x, Contents):
+        return Contents(*x)
+    return int(x)
+
+
+def _brief(args: tuple) -> str:
+    def one(x):
+        if isinstance(x, DecisionView):
+            return (f"DecisionView(level={x.level}, t={x.t}, holding={x.holding}, "
+                    f"octant bits={[o.bits for o in x.octants]})")
+        return repr(x)
+    return ", ".join(one(x) for x in args)
+
+
+def _number(keys: list) -> tuple[np.ndarray, list]:
+    """Class index of each key, numbering the distinct keys in sorted order where they are comparable
+    (so that a ``phi`` returning a named sensor's own tuple numbers classes as that sensor does)."""
+    distinct = list(dict.fromkeys(keys))
+    try:
+        distinct = sorted(distinct)
+    except TypeError:
+        pass
+    ids = {k: i for i, k in enumerate(distinct)}
+    return np.array([ids[k] for k in keys], np.int64).reshape(-1), distinct
+
+
+def _decision_views(rows: Records) -> tuple[list[DecisionView], np.ndarray]:
+    """The distinct views of the records and, per record row, the index of its view."""
+    low = np.zeros(len(rows), np.int64)
+    for a in range(8):
+        low |= rows.S[:, a] << (4 * a)
+    packed = (rows.h << 43) | (rows.t << 37) | (rows.l << 32) | low
+    uniq, inv = np.unique(packed, return_inverse=True)
+    S = [((uniq >> (4 * a)) & 15).tolist() for a in range(8)]
+    views = [DecisionView(l, t, bool(h), tuple(CONTENTS[x] for x in oct_))
+             for h, t, l, *oct_ in zip(((uniq >> 43) & 1).tolist(), ((uniq >> 37) & 63).tolist(),
+                                       ((uniq >> 32) & 31).tolist(), *S)]
+    return views, inv.ravel()
+
+
+def _ground_views(cells: CellRecords) -> tuple[list[GroundView], np.ndarray]:
+    packed = (cells.h << 43) | (cells.t << 37) | cells.present
+    uniq, inv = np.unique(packed, return_inverse=True)
+    views = [GroundView(t, bool(h), CONTENTS[p]) for h, t, p in
+             zip(((uniq >> 43) & 1).tolist(), ((uniq >> 37) & 63).tolist(), (uniq & 15).tolist())]
+    return views, inv.ravel()
+
+
+def _action_codes(abst: Abstraction, views: list, args: list[tuple], shape: tuple) -> tuple[np.ndarray, list]:
+    keys = _call_all(abst.action_key, args, f"action_key of {abst.name}")
+    codes, distinct = _number(keys)
+    if len(distinct) > MAX_ACTION_KEYS:
+        raise BadAbstraction(f"action_key of {abst.name} names actions by {len(distinct)} distinct keys; "
+                             f"at most {MAX_ACTION_KEYS} are supported")
+    return codes.reshape(shape), distinct
+
+
+def _user_checks(grid: Grid, abst: Abstraction, rows: Records, cells: CellRecords):
+    """Checks, source records and encoding of a user's abstraction; its functions are called once per
+    distinct view (and action), never per state."""
+    if abst.ground:
+        views, inv = _ground_views(cells)
+        scls = _number(_call_all(abst.phi, [(v,) for v in views], f"phi of {abst.name}"))[0]
+        args = [(v, CONTENTS[1 << x]) for v in views for x in range(4)]
+        codes, distinct = _action_codes(abst, views, args, (len(views), 4))
+        codes = codes[inv]
+        present = np.zeros(len(cells), np.int64)
+        qmin = np.full((len(cells), len(distinct)), 2**30)
+        qmax = np.full((len(cells), len(distinct)), -(2**30))
+        for x in range(4):
+            on = np.flatnonzero((cells.present >> x) & 1)
+            k = codes[on, x]
+            present[on] |= 1 << k
+            qmin[on, k] = np.minimum(qmin[on, k], cells.qmin[on, x])
+            qmax[on, k] = np.maximum(qmax[on, k], cells.qmax[on, x])
+        qmin, qmax = np.where(qmin > 2**29, 0, qmin), np.where(qmax < -(2**29), 0, qmax)
+        c = _encoded(grid, scls[inv], cells.t, np.ones(len(cells), np.int64), cells.j, present, qmin, qmax)
+        return c, cells, _Encoding("cells", codes, lambda e: f"cell key {distinct[e]!r}")
+    views, inv = _decision_views(rows)
+    cls = _number(_call_all(abst.phi, [(v,) for v in views], f"phi of {abst.name}"))[0][inv]
+    if abst.action_key is None:
+        return _standard(grid, rows, cls), rows, _Encoding("standard")
+    codes, distinct = _action_codes(abst, views, [(v, a) for v in views for a in range(8)], (len(views), 8))
+    codes = codes[inv]
+    c = _encoded(grid, cls, rows.t, rows.l, rows.j, *_encoding_inputs(codes, rows.Q, len(distinct)))
+    return c, rows, _Encoding("octants", codes, lambda e: f"action key {distinct[e]!r}")
+
+
+# ----------------------------------------------------------------------------- entry points
 def choose_method(grid: Grid, method: str) -> str:
     if method not in ("auto", "exhaustive", "symmetry"):
         raise ValueError(f"unknown method {method!r}; choose auto, exhaustive or symmetry")
+    if grid.tmax > MAX_TMAX:
+        raise ValueError(f"verifying takes tmax <= {MAX_TMAX} (records hold t in 6 bits), got tmax={grid.tmax}")
     check_records_memory(grid, "verifying")  # before any enumeration (refusal, one line)
     if method == "auto":
         return "exhaustive" if exhaustive_cost(grid) <= EXHAUSTIVE_LIMIT else "symmetry"
@@ -281,55 +439,124 @@ def decision_records(grid: Grid, method: str):
     return rows, cells, {"augmented": reps, "ground": len(cells)}
 
 
-def verify(m: int, n: int, sensor: str, method: str = "auto", records=None) -> dict:
-    """Verdicts for one abstraction (``full``, ``reduced``, ``faulty``, ``lookahead``, ``deictic``).
+def verify(m: int, n: int, sensor: str, method: str = "auto", records=None, *, tmax: int | None = None) -> dict:
+    """Verdicts for one built-in abstraction (``full``, ``reduced``, ``faulty``, ``lookahead``, ``deictic``).
 
-    ``records`` may pass precomputed :func:`decision_records` for the same grid and method.
+    ``tmax``: overt stages per episode (default ``2 n``, the paper's).  ``records`` may pass
+    precomputed :func:`decision_records` for the same grid and method.
     """
     if sensor not in ABSTRACTIONS:
         raise ValueError(f"unknown sensor {sensor!r}; choose one of {', '.join(ABSTRACTIONS)}")
-    grid = Grid(m, n)
+    grid = Grid(m, n, tmax)
     method = choose_method(grid, method)
     t0 = time.perf_counter()
     rows, cells, checked = decision_records(grid, method) if records is None else records
     t_records = time.perf_counter() - t0
     if sensor in SENSORS:
-        c = _standard(grid, rows, sensor)
-        kind, src = "standard", rows
+        c = _standard(grid, rows, _group([rows.h, rows.t, rows.l, SIGMA[sensor][rows.S]]))
+        src, enc = rows, _Encoding("standard")
     elif sensor == "lookahead":
-        present, qmin, qmax = _lookahead_inputs(rows)
-        c = _encoded(grid, rows.h, rows.t, rows.l, rows.j, present, qmin, qmax)
-        kind, src = "lookahead", rows
-    else:
-        ones = np.ones(len(cells), np.int64)
-        c = _encoded(grid, cells.h, cells.t, ones, cells.j, cells.present, cells.qmin, cells.qmax)
-        kind, src = "deictic", cells
+        codes = SIGMA["reduced"][rows.S]
+        c = _encoded(grid, _group([rows.h, rows.t, rows.l]), rows.t, rows.l, rows.j,
+                     *_encoding_inputs(codes, rows.Q, 4))
+        src, enc = rows, _Encoding("octants", codes, lambda e: f"octant bits (G_p, G_d) = ({e & 1}, {e >> 1})")
+    elif sensor == "deictic":
+        codes = np.tile(np.arange(4), (len(cells), 1))  # a cell is keyed by its type
+        c = _encoded(grid, _group([cells.h, cells.t]), cells.t, np.ones(len(cells), np.int64), cells.j,
+                     cells.present, cells.qmin, cells.qmax)
+        src, enc = cells, _Encoding("cells", codes, lambda e: f"cell ({TYPE_NAMES[e]})")
+    else:  # a name in ABSTRACTIONS that no branch handles is a bug, never another branch's verdict
+        raise AssertionError(f"no check for abstraction {sensor!r}")
+    return _verdict(grid, method, sensor, c, src, enc, checked, t0, t_records)
+
+
+def verify_abstraction(grid: Grid, phi: Callable | Abstraction, *, method: str = "auto", records=None) -> Verdict:
+    """Verdicts for a user's abstraction: exact, by the same records and methods as :func:`verify`.
+
+    ``phi`` is a function of a :class:`~hsa_theory.views.DecisionView` returning any hashable, or an
+    :class:`~hsa_theory.views.Abstraction` (with an action key, or over ground states).  It is called
+    once per distinct view of the decision records (plus :data:`SAMPLE` repeat calls that check it is a
+    function of the view), never once per state; a ``phi`` that raises, returns an unhashable or is
+    not a function of its view is refused with one line (:class:`BadAbstraction`).
+
+    >>> from hsa_theory import Grid
+    >>> v = verify_abstraction(Grid(2, 2), lambda v: (v.holding, v.t, v.level, tuple(o.bits for o in v.octants)))
+    >>> v.q_star_irrelevant, v.to_dict()["observation_classes"]
+    (True, 2912)
+    >>> no_t = verify_abstraction(Grid(2, 2), lambda v: (v.holding, tuple(o.bits for o in v.octants)))
+    >>> no_t.q_star_irrelevant, no_t.pi_star_irrelevant
+    (False, True)
+    """
+    if not isinstance(grid, Grid):
+        raise ValueError(f"grid must be a hsa_theory.Grid, got {type(grid).__name__}")
+    abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
+    method = choose_method(grid, method)
+    t0 = time.perf_counter()
+    rows, cells, checked = decision_records(grid, method) if records is None else records
+    t_records = time.perf_counter() - t0
+    c, src, enc = _user_checks(grid, abst, rows, cells)
+    return Verdict(_verdict(grid, method, abst.name, c, src, enc, checked, t0, t_records))
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What :func:`verify_abstraction` decided; :meth:`to_dict` is an ``hsa verify --json`` record."""
+
+    record: dict
+
+    def to_dict(self) -> dict:
+        return copy.deepcopy(self.record)
+
+    @property
+    def q_star_irrelevant(self) -> bool:
+        return self.record["q_star_irrelevant"]["class"]
+
+    @property
+    def a_star_irrelevant(self) -> bool:
+        """The class reading (one action optimal for every state of a class, with one value)."""
+        return self.record["a_star_irrelevant"]["class"]
+
+    @property
+    def pi_star_irrelevant(self) -> bool:
+        """The class reading (one action optimal for every state of a class)."""
+        return self.record["pi_star_irrelevant"]["class"]
+
+    def __str__(self) -> str:
+        return format_verdict(self.record)
+
+
+def _verdict(grid: Grid, method: str, name: str, c: dict, src, enc: _Encoding, checked: dict, t0: float,
+             t_records: float) -> dict:
+    """The ``hsa verify --json`` record from the checks ``c`` over records ``src``."""
+    ground = enc.kind == "cells"
     q_ok = c["q_rows"] is None
     verdict = {
-        "m": m, "n": n, "sensor": sensor, "method": method,
+        "m": grid.m, "n": grid.n, "sensor": name, "method": method,
         "exhaustive": method == "exhaustive",
         "proved": True,
         "q_star_irrelevant": {"pairwise": q_ok, "class": q_ok},
         "a_star_irrelevant": {"pairwise": c["v_const"] and c["pi_pair"], "class": c["v_const"] and c["pi_class"]},
         "pi_star_irrelevant": {"pairwise": c["pi_pair"], "class": c["pi_class"]},
-        "states_checked": int(checked["ground" if sensor == "deictic" else "augmented"]),
+        "states_checked": int(checked["ground" if ground else "augmented"]),
         "reachable_decision_states": int(reachable_ground_states(grid))
-        * (1 if sensor == "deictic" else foci_per_ground_state(grid)),
+        * (1 if ground else foci_per_ground_state(grid)),
         "observation_classes": c["classes"],
         "distinct_records": len(src),
     }
+    if grid.tmax != 2 * grid.n:  # the paper's horizon is implied; another one is said
+        verdict["tmax"] = grid.tmax
     cex = {}
     if not q_ok:
         i, j, *e = c["q_rows"]
-        cex["q_star_irrelevant"] = _counterexample(grid, kind, "q_star_irrelevant", src, i, j, *(e or [None]))
+        cex["q_star_irrelevant"] = _counterexample(grid, enc, "q_star_irrelevant", src, i, j, *(e or [None]))
     if not c["v_const"] or not c["pi_pair"]:
         i, j = c["v_rows"] if not c["v_const"] else c["pi_pair_rows"]
-        cex["a_star_irrelevant"] = _counterexample(grid, kind, "a_star_irrelevant", src, i, j)
+        cex["a_star_irrelevant"] = _counterexample(grid, enc, "a_star_irrelevant", src, i, j)
     if not c["pi_class"]:
         rws = c["pi_class_rows"]
-        ce = _counterexample(grid, kind, "pi_star_irrelevant", src, rws[0], rws[1])
+        ce = _counterexample(grid, enc, "pi_star_irrelevant", src, rws[0], rws[1])
         if len(rws) > 2:
-            ce["more_states"] = [(_standard_state(grid, src, r) if kind != "deictic" else _cell_state(grid, src, r)[0])
+            ce["more_states"] = [(_cell_state(grid, src, r)[0] if ground else _standard_state(grid, src, r))
                                  for r in rws[2:]]
         cex["pi_star_irrelevant"] = ce
     verdict["counterexample"] = next(iter(cex.values()), None)
@@ -370,3 +597,14 @@ def format_verdict(v: dict) -> str:
             lines.append(f"  {prop} fails too: {at} has Q* {other['q_star_at_action'][0]} vs "
                          f"{other['q_star_at_action'][1]} (V* {v1} vs {v2}); pictures in --json")
     return "\n".join(lines)
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable as its entry point: ``hsa_theory.verify(m, n, sensor)`` is :func:`verify`
+    (the package exports the name ``verify``, and a submodule of that name would shadow a function)."""
+
+    def __call__(self, *args, **kwargs) -> dict:
+        return verify(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

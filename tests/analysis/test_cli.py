@@ -34,10 +34,54 @@ def test_bad_input_one_line_exit_2(args, needle, capsys, tmp_path, monkeypatch):
 
 def test_unknown_sensor_and_malformed_flags_exit_2(capsys):
     for args in (["verify", "--sensor", "bogus"], ["counts", "--m", "x"], ["verify"]):
-        with pytest.raises(SystemExit) as e:
-            main(args)
-        assert e.value.code == 2
+        try:
+            code = main(args)
+        except SystemExit as e:   # argparse errors exit from inside the parser
+            code = e.code
+        assert code == 2
         assert capsys.readouterr().err.count("\n") == 1
+
+
+BAD_PHIS = """
+def raises(v):
+    raise KeyError("boom")
+def unhashable(v):
+    return {"t": v.t}
+_calls = [0]
+def drifts(v):
+    _calls[0] += 1
+    return _calls[0]
+"""
+
+
+@pytest.mark.parametrize("extra,needle", [
+    (["--abstraction", "{f}:raises"], "raised KeyError"),
+    (["--abstraction", "{f}:unhashable"], "unhashable dict"),
+    (["--abstraction", "{f}:drifts"], "for the same view"),
+    (["--abstraction", "{d}/missing.py:phi"], "no such file"),
+    (["--abstraction", "{f}:nope"], "has no 'nope'"),
+    (["--abstraction", "no_such_module_xyz:phi"], "no module named"),
+    (["--sensor", "full", "--tmax", "0"], "tmax"),
+    (["--sensor", "full", "--tmax", "64"], "tmax <= 63"),
+])
+def test_verify_bad_abstraction_or_tmax_one_line_exit_2(extra, needle, capsys, tmp_path, monkeypatch):
+    f = tmp_path / "phis.py"
+    f.write_text(BAD_PHIS)
+    monkeypatch.chdir(tmp_path)
+    before = sorted(tmp_path.rglob("*"))
+    code, out, err = run(["verify", "--m", "2", "--n", "1"] + [x.format(f=f, d=tmp_path) for x in extra], capsys)
+    assert code == 2 and needle in err and err.count("\n") == 1 and out == ""
+    assert sorted(p for p in tmp_path.rglob("*") if "__pycache__" not in p.parts) == before
+
+
+def test_verify_own_abstraction_beside_a_sensor(capsys, tmp_path):
+    f = tmp_path / "mine.py"
+    f.write_text("def no_level(v):\n    return (v.holding, v.t, tuple(o.bits for o in v.octants))\n")
+    code, out, _ = run(["verify", "--m", "8", "--n", "1", "--sensor", "full", "--abstraction", f"{f}:no_level",
+                        "--json"], capsys)
+    full, mine = json.loads(out)
+    assert code == 0 and mine["sensor"] == "no_level" and set(mine) == set(full)
+    assert mine["q_star_irrelevant"]["class"] and mine["observation_classes"] < full["observation_classes"]
 
 
 def test_verify_json_has_the_promised_keys(capsys):

@@ -1,0 +1,132 @@
+"""The public views a user's abstraction ``phi`` reads, and :class:`Abstraction`, its declaration.
+
+An abstraction of the augmented MDP is a function of a :class:`DecisionView`: what the HSA agent
+could observe at one decision.  By the symmetry of the rules (cells enter them only through "peg
+here?" and "disk here?") Q* at a decision depends on nothing else but how many pegs are placed, so
+the view holds everything an observation *can* sensibly depend on:
+
+* ``level`` (1..L), ``t`` (overt stage, 0..tmax-1), ``holding`` (a peg in hand);
+* ``octants``: 8 :class:`Contents`, in the octant order of :mod:`hsa_theory.grid`
+  (``a = 4 bx + 2 by + bz``), each saying whether the octant holds an unplaced peg, an unoccupied
+  disk, a placed peg (a peg on a disk) and an empty cell.
+
+``phi(view)`` returns any hashable; two decisions are in one class when ``phi`` says so (so a
+``phi`` that ignores ``t`` merges stages).  A state-action abstraction (like Lookahead HSA) also
+names each action by ``action_key(view, a)``; the agent then tells actions apart only by their keys.
+A *ground* abstraction (like Deictic Image Mapping) reads a :class:`GroundView` of a ground state
+instead and keys each cell by its :class:`Contents` (exactly one field true).
+
+>>> full = Abstraction(lambda v: (v.holding, v.t, v.level, tuple(o.bits for o in v.octants)), name="full")
+>>> v = DecisionView(level=1, t=0, holding=False, octants=(CONTENTS[G_P | G_E],) + (CONTENTS[G_E],) * 7)
+>>> v.octants[0]
+Contents(unplaced_peg=True, free_disk=False, placed_peg=False, empty=True)
+>>> full.phi(v)
+(False, 0, 1, (9, 8, 8, 8, 8, 8, 8, 8))
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Hashable, NamedTuple
+
+from .sensors import G_D, G_E, G_P, G_PD
+
+__all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E"]
+
+
+class Contents(NamedTuple):
+    """Which kinds of cell a region (an octant, the grid, one cell) holds."""
+
+    unplaced_peg: bool
+    free_disk: bool
+    placed_peg: bool
+    empty: bool
+
+    @property
+    def bits(self) -> int:
+        """The four fields as bits ``G_P | G_D | G_PD | G_E`` (the ``full`` sensor's code of an octant)."""
+        return G_P * self.unplaced_peg | G_D * self.free_disk | G_PD * self.placed_peg | G_E * self.empty
+
+
+CONTENTS = tuple(Contents(bool(s & G_P), bool(s & G_D), bool(s & G_PD), bool(s & G_E)) for s in range(16))
+"""The 16 :class:`Contents`, indexed by their :attr:`~Contents.bits`."""
+
+
+class DecisionView(NamedTuple):
+    """One HSA decision as an abstraction sees it (see the module docstring)."""
+
+    level: int
+    t: int
+    holding: bool
+    octants: tuple[Contents, ...]
+
+
+class GroundView(NamedTuple):
+    """One ground-MDP decision (a single level over every cell): stage, hand and the grid's contents."""
+
+    t: int
+    holding: bool
+    grid: Contents
+
+
+@dataclass(frozen=True)
+class Abstraction:
+    """A user's abstraction: ``phi`` of a view, optionally an ``action_key`` per action, and a name.
+
+    ``ground=False``: ``phi(DecisionView)`` and ``action_key(DecisionView, octant)``;
+    ``ground=True``: ``phi(GroundView)`` and ``action_key(GroundView, Contents of the cell)``
+    (required: a ground abstraction always names cells by a key).
+    """
+
+    phi: Callable[..., Hashable]
+    action_key: Callable[..., Hashable] | None = None
+    ground: bool = False
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        if not callable(self.phi):
+            raise ValueError(f"phi must be callable, got {type(self.phi).__name__}")
+        if self.action_key is not None and not callable(self.action_key):
+            raise ValueError(f"action_key must be callable, got {type(self.action_key).__name__}")
+        if self.ground and self.action_key is None:
+            raise ValueError("a ground abstraction needs an action_key (the key of each cell)")
+        if self.name is None:
+            object.__setattr__(self, "name", getattr(self.phi, "__name__", "phi"))
+
+
+def load_abstraction(spec: str) -> Abstraction:
+    """The abstraction named ``FILE.py:NAME`` or ``module:NAME`` (``hsa verify --abstraction``).
+
+    ``NAME`` is an :class:`Abstraction` or a function of a :class:`DecisionView`; anything missing,
+    unloadable or of another kind is refused with one line (``ValueError``).
+    """
+    import importlib
+    import importlib.util
+    from pathlib import Path
+
+    where, sep, name = spec.rpartition(":")
+    if not sep or not where or not name.isidentifier():
+        raise ValueError(f"--abstraction takes FILE.py:NAME or module:NAME, got {spec!r}")
+    try:
+        if where.endswith(".py"):
+            path = Path(where)
+            if not path.is_file():
+                raise ValueError(f"no such file: {where}")
+            mod_spec = importlib.util.spec_from_file_location(f"_hsa_abstraction_{path.stem}", path)
+            module = importlib.util.module_from_spec(mod_spec)
+            mod_spec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(where)
+    except ValueError:
+        raise
+    except ModuleNotFoundError as e:
+        raise ValueError(f"cannot load {spec!r}: no module named {e.name!r}") from e
+    except Exception as e:  # the user's file failed to run
+        raise ValueError(f"cannot load {spec!r}: {type(e).__name__} ({' '.join(str(e).split())})") from e
+    if not hasattr(module, name):
+        raise ValueError(f"{where} has no {name!r}")
+    obj = getattr(module, name)
+    if isinstance(obj, Abstraction):
+        return obj
+    if callable(obj):
+        return Abstraction(obj, name=name)
+    raise ValueError(f"{spec} is a {type(obj).__name__}, not a function or an Abstraction")
