@@ -26,6 +26,7 @@ over the cells of the ground MDP (one level), the others over octants of the aug
 from __future__ import annotations
 
 import copy
+import gc
 import sys
 import time
 import types
@@ -289,22 +290,23 @@ MAX_ACTION_KEYS = 60
 """Most distinct action keys of a state-action abstraction (the checks hold them as bits of an integer)."""
 
 
-def _call_all(fn: Callable, args: list[tuple], what: str) -> list:
-    """``fn(*a)`` for every ``a``, refusing (one line) a call that raises or an unhashable result; then a
-    second call on :data:`SAMPLE` fresh copies of the arguments must give equal results."""
-    out = []
+def _classes(fn: Callable, args: list[tuple], what: str) -> tuple[np.ndarray, list]:
+    """``fn(*a)`` for every ``a`` as class numbers (:func:`_number`) and the distinct results.
+
+    A call that raises or an unhashable result is refused with one line; then a second call on
+    :data:`SAMPLE` fresh copies of the arguments must give equal results (a function of the view).
+    """
     try:
-        for a in args:
-            out.append(fn(*a))
+        out = [fn(*a) for a in args]
     except Exception as e:  # the user's code: any failure is theirs, reported in one line
-        raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on {_brief(args[len(out)])}"
-                             ) from e
-    for k, a in zip(out, args):
-        try:
-            hash(k)
-        except TypeError:
-            raise BadAbstraction(f"{what} returned an unhashable {type(k).__name__} on {_brief(a)}; "
-                                 f"return a tuple, number or string") from None
+        bad = next(a for a in args if not _calls_cleanly(fn, a))
+        raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on {_brief(bad)}") from e
+    try:
+        distinct = list(dict.fromkeys(out))
+    except TypeError:
+        k, a = next((k, a) for k, a in zip(out, args) if not _hashable(k))
+        raise BadAbstraction(f"{what} returned an unhashable {type(k).__name__} on {_brief(a)}; "
+                             f"return a tuple, number or string") from None
     rng = np.random.default_rng(0)
     for r in rng.choice(len(args), size=min(SAMPLE, len(args)), replace=False):
         fresh = tuple(_copy(x) for x in args[r])
@@ -313,10 +315,26 @@ def _call_all(fn: Callable, args: list[tuple], what: str) -> list:
         except Exception as e:
             raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on a second call "
                                  f"with {_brief(fresh)}") from e
-        if not (again == out[r] and hash(again) == hash(out[r])):
+        if not (again == out[r] and _hashable(again) and hash(again) == hash(out[r])):
             raise BadAbstraction(f"{what} returned {out[r]!r} and then {again!r} for the same view "
                                  f"{_brief(fresh)}; it must be a function of the view")
-    return out
+    return _number(out, distinct)
+
+
+def _calls_cleanly(fn: Callable, a: tuple) -> bool:
+    try:
+        fn(*a)
+    except Exception:
+        return False
+    return True
+
+
+def _hashable(k) -> bool:
+    try:
+        hash(k)
+    except TypeError:
+        return False
+    return True
 
 
 def _copy(x):
@@ -339,16 +357,15 @@ def _brief(args: tuple) -> str:
     return ", ".join(one(x) for x in args)
 
 
-def _number(keys: list) -> tuple[np.ndarray, list]:
-    """Class index of each key, numbering the distinct keys in sorted order where they are comparable
+def _number(keys: list, distinct: list) -> tuple[np.ndarray, list]:
+    """Class index of each key, numbering the ``distinct`` keys in sorted order where they are comparable
     (so that a ``phi`` returning a named sensor's own tuple numbers classes as that sensor does)."""
-    distinct = list(dict.fromkeys(keys))
     try:
         distinct = sorted(distinct)
     except TypeError:
         pass
-    ids = {k: i for i, k in enumerate(distinct)}
-    return np.array([ids[k] for k in keys], np.int64).reshape(-1), distinct
+    ids = dict(zip(distinct, range(len(distinct))))
+    return np.fromiter(map(ids.__getitem__, keys), np.int64, len(keys)), distinct
 
 
 def _decision_views(rows: Records) -> tuple[list[DecisionView], np.ndarray]:
@@ -358,10 +375,12 @@ def _decision_views(rows: Records) -> tuple[list[DecisionView], np.ndarray]:
         low |= rows.S[:, a] << (4 * a)
     packed = (rows.h << 43) | (rows.t << 37) | (rows.l << 32) | low
     uniq, inv = np.unique(packed, return_inverse=True)
-    S = [((uniq >> (4 * a)) & 15).tolist() for a in range(8)]
-    views = [DecisionView(l, t, bool(h), tuple(CONTENTS[x] for x in oct_))
-             for h, t, l, *oct_ in zip(((uniq >> 43) & 1).tolist(), ((uniq >> 37) & 63).tolist(),
-                                       ((uniq >> 32) & 31).tolist(), *S)]
+    lows, low_inv = np.unique(uniq & 0xFFFFFFFF, return_inverse=True)   # views share their octants
+    octants = [tuple(CONTENTS[(x >> (4 * a)) & 15] for a in range(8)) for x in lows.tolist()]
+    make = DecisionView._make
+    views = [make((l, t, h == 1, octants[o])) for h, t, l, o in
+             zip(((uniq >> 43) & 1).tolist(), ((uniq >> 37) & 63).tolist(), ((uniq >> 32) & 31).tolist(),
+                 low_inv.ravel().tolist())]
     return views, inv.ravel()
 
 
@@ -373,9 +392,8 @@ def _ground_views(cells: CellRecords) -> tuple[list[GroundView], np.ndarray]:
     return views, inv.ravel()
 
 
-def _action_codes(abst: Abstraction, views: list, args: list[tuple], shape: tuple) -> tuple[np.ndarray, list]:
-    keys = _call_all(abst.action_key, args, f"action_key of {abst.name}")
-    codes, distinct = _number(keys)
+def _action_codes(abst: Abstraction, args: list[tuple], shape: tuple) -> tuple[np.ndarray, list]:
+    codes, distinct = _classes(abst.action_key, args, f"action_key of {abst.name}")
     if len(distinct) > MAX_ACTION_KEYS:
         raise BadAbstraction(f"action_key of {abst.name} names actions by {len(distinct)} distinct keys; "
                              f"at most {MAX_ACTION_KEYS} are supported")
@@ -384,12 +402,24 @@ def _action_codes(abst: Abstraction, views: list, args: list[tuple], shape: tupl
 
 def _user_checks(grid: Grid, abst: Abstraction, rows: Records, cells: CellRecords):
     """Checks, source records and encoding of a user's abstraction; its functions are called once per
-    distinct view (and action), never per state."""
+    distinct view (and action), never per state.  The garbage collector pauses meanwhile: the views
+    and keys are hundreds of thousands of small tuples that would trigger it again and again (about a
+    third of the time at m = 16, n = 3), and none of them is garbage until the checks end."""
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        return _user_checks_now(grid, abst, rows, cells)
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRecords):
     if abst.ground:
         views, inv = _ground_views(cells)
-        scls = _number(_call_all(abst.phi, [(v,) for v in views], f"phi of {abst.name}"))[0]
+        scls = _classes(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0]
         args = [(v, CONTENTS[1 << x]) for v in views for x in range(4)]
-        codes, distinct = _action_codes(abst, views, args, (len(views), 4))
+        codes, distinct = _action_codes(abst, args, (len(views), 4))
         codes = codes[inv]
         present = np.zeros(len(cells), np.int64)
         qmin = np.full((len(cells), len(distinct)), 2**30)
@@ -404,10 +434,10 @@ def _user_checks(grid: Grid, abst: Abstraction, rows: Records, cells: CellRecord
         c = _encoded(grid, scls[inv], cells.t, np.ones(len(cells), np.int64), cells.j, present, qmin, qmax)
         return c, cells, _Encoding("cells", codes, lambda e: f"cell key {distinct[e]!r}")
     views, inv = _decision_views(rows)
-    cls = _number(_call_all(abst.phi, [(v,) for v in views], f"phi of {abst.name}"))[0][inv]
+    cls = _classes(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0][inv]
     if abst.action_key is None:
         return _standard(grid, rows, cls), rows, _Encoding("standard")
-    codes, distinct = _action_codes(abst, views, [(v, a) for v in views for a in range(8)], (len(views), 8))
+    codes, distinct = _action_codes(abst, [(v, a) for v in views for a in range(8)], (len(views), 8))
     codes = codes[inv]
     c = _encoded(grid, cls, rows.t, rows.l, rows.j, *_encoding_inputs(codes, rows.Q, len(distinct)))
     return c, rows, _Encoding("octants", codes, lambda e: f"action key {distinct[e]!r}")

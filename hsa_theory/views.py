@@ -33,18 +33,25 @@ from .sensors import G_D, G_E, G_P, G_PD
 __all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E"]
 
 
-class Contents(NamedTuple):
-    """Which kinds of cell a region (an octant, the grid, one cell) holds."""
-
+class _Fields(NamedTuple):
     unplaced_peg: bool
     free_disk: bool
     placed_peg: bool
     empty: bool
 
-    @property
-    def bits(self) -> int:
-        """The four fields as bits ``G_P | G_D | G_PD | G_E`` (the ``full`` sensor's code of an octant)."""
-        return G_P * self.unplaced_peg | G_D * self.free_disk | G_PD * self.placed_peg | G_E * self.empty
+
+class Contents(_Fields):
+    """Which kinds of cell a region (an octant, the grid, one cell) holds; ``bits`` holds the four fields
+    as bits ``G_P | G_D | G_PD | G_E`` (the ``full`` sensor's code of an octant), computed once."""
+
+    def __new__(cls, unplaced_peg: bool, free_disk: bool, placed_peg: bool, empty: bool) -> "Contents":
+        self = super().__new__(cls, bool(unplaced_peg), bool(free_disk), bool(placed_peg), bool(empty))
+        self.bits = G_P * self[0] | G_D * self[1] | G_PD * self[2] | G_E * self[3]
+        return self
+
+    @classmethod
+    def _make(cls, iterable) -> "Contents":
+        return cls(*iterable)
 
 
 CONTENTS = tuple(Contents(bool(s & G_P), bool(s & G_D), bool(s & G_PD), bool(s & G_E)) for s in range(16))
