@@ -495,6 +495,88 @@ def symmetry_records(grid: Grid) -> tuple[Records, CellRecords, int]:
     return rows, cells, reps
 
 
+# ----------------------------------------------------------------------------- how many states a record stands for
+@njit(cache=True)
+def _ways(S, totals, s, R, lf):
+    """Ground states of an orbit with cell counts ``totals`` (per type) whose 8 octants of ``s`` cells each
+    hold exactly the type sets ``S`` (the rest of the grid: ``R`` cells): a sum of products of multinomials,
+    by dynamic programming over the octants on the counts of pegs, disks and placed pegs used so far."""
+    TU, TD, TP, TE = totals[0], totals[1], totals[2], totals[3]
+    cur = np.zeros((TU + 1, TD + 1, TP + 1))
+    cur[0, 0, 0] = 1.0
+    for a in range(8):
+        Sa = S[a]
+        nxt = np.zeros_like(cur)
+        for u in range(TU + 1):
+            for d in range(TD + 1):
+                for p in range(TP + 1):
+                    w = cur[u, d, p]
+                    if w == 0.0:
+                        continue
+                    e_used = a * s - u - d - p
+                    for xu in range(1 if Sa & 1 else 0, (min(TU - u, s) if Sa & 1 else 0) + 1):
+                        for xd in range(1 if Sa & 2 else 0, (min(TD - d, s) if Sa & 2 else 0) + 1):
+                            for xp in range(1 if Sa & 4 else 0, (min(TP - p, s) if Sa & 4 else 0) + 1):
+                                xe = s - xu - xd - xp
+                                if xe < 0 or (xe > 0) != ((Sa & 8) != 0) or e_used + xe > TE:
+                                    continue
+                                nxt[u + xu, d + xd, p + xp] += w * np.exp(lf[s] - lf[xu] - lf[xd] - lf[xp] - lf[xe])
+        cur = nxt
+    total = 0.0
+    for u in range(TU + 1):
+        for d in range(TD + 1):
+            for p in range(TP + 1):
+                e = 8 * s - u - d - p
+                if cur[u, d, p] > 0.0 and 0 <= e <= TE:
+                    total += cur[u, d, p] * np.exp(lf[R] - lf[TU - u] - lf[TD - d] - lf[TP - p] - lf[TE - e])
+    return total
+
+
+@njit(cache=True)
+def _ways_all(S, totals, s, R, lf):
+    out = np.empty(S.shape[0])
+    for r in range(S.shape[0]):
+        out[r] = _ways(S[r], totals[r], s[r], R[r], lf)
+    return out
+
+
+def _log_factorials(N: int) -> np.ndarray:
+    from scipy.special import gammaln
+    return gammaln(np.arange(N + 1) + 1.0)
+
+
+def record_weights(grid: Grid, rows: Records) -> np.ndarray:
+    """How many reachable augmented states each record stands for (float64: at the paper's size they pass
+    2^63): the ground states of its orbit ``(h, j)`` at its ``t`` whose focus has its octant type sets,
+    times the foci of its level.  They sum to every reachable decision state (a test checks it).
+
+    >>> g = Grid(4, 1)
+    >>> from hsa_theory.solve import foci_per_ground_state, reachable_ground_states
+    >>> round(record_weights(g, symmetry_records(g)[0]).sum()) == reachable_ground_states(g) * foci_per_ground_state(g)
+    True
+    """
+    N, L = grid.n_cells, grid.L
+    Ssorted = np.sort(rows.S, axis=1)  # the count does not depend on the octants' order
+    low = np.zeros(len(rows), np.int64)
+    for a in range(8):
+        low |= Ssorted[:, a] << (4 * a)
+    key = (rows.j << 38) | (rows.h << 37) | (rows.l << 32) | low
+    uniq, inv = np.unique(key, return_inverse=True)
+    h, j, l = (uniq >> 37) & 1, uniq >> 38, (uniq >> 32) & 31
+    S = np.stack([(uniq >> (4 * a)) & 15 for a in range(8)], axis=1)
+    totals = np.stack([grid.n - h - j, grid.n - j, j, N - 2 * grid.n + h + j], axis=1)
+    s = 8 ** (L - l)
+    ways = _ways_all(S, totals, s, N - 8 * s, _log_factorials(N))
+    return (ways * 8.0 ** (l - 1))[inv.ravel()]
+
+
+def cell_record_weights(grid: Grid, cells: CellRecords) -> np.ndarray:
+    """How many reachable ground states each deictic record stands for: its orbit's size."""
+    lf = _log_factorials(grid.n_cells)
+    T = np.stack([type_counts(grid, int(h), int(j)) for h, j in zip(cells.h, cells.j)]) if len(cells) else np.zeros((0, 4), np.int64)
+    return np.exp(lf[grid.n_cells] - lf[T].sum(axis=1))
+
+
 # ----------------------------------------------------------------------------- concrete witnesses
 def realize(grid: Grid, h: int, j: int, l: int, S, rng: np.random.Generator | None = None
             ) -> tuple[np.ndarray, np.ndarray, int]:

@@ -38,8 +38,8 @@ from numba import njit
 
 from .draw import draw_state
 from .grid import HAND, Grid, cell_xyz
-from .decisions import (SIGMA, CellRecords, Records, check_records_memory, exhaustive_cost, exhaustive_records, realize,
-                      symmetry_records)
+from .decisions import (SIGMA, CellRecords, Records, cell_record_weights, check_records_memory, exhaustive_cost,
+                        exhaustive_records, realize, record_weights, symmetry_records)
 from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import ENCODINGS, SENSORS
 from .views import CONTENTS, Abstraction, Contents, DecisionView, GroundView
@@ -155,12 +155,44 @@ def _standard(grid: Grid, rows: Records, cls: np.ndarray) -> dict:
     checks = _class_checks(cls, V, opt, pref, 8)
     checks["q_rows"] = _first_mismatch(cls, rows.Q, pref)
     checks["classes"] = int(cls.max() + 1) if len(cls) else 0
+    spread = (_per_class(cls, rows.Q, np.maximum) - _per_class(cls, rows.Q, np.minimum)).max(axis=1)
+    checks["distance"] = _distance(cls, V, V[:, None] - rows.Q, int(spread.max(initial=0)), (spread > 0)[cls],
+                                   record_weights(grid, rows))
     return checks
 
 
-def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax) -> dict:
+def _per_class(cls: np.ndarray, X: np.ndarray, ufunc) -> np.ndarray:
+    """``ufunc`` reduced over the rows of each class (classes numbered 0..C-1), indexed by class."""
+    order = np.argsort(cls, kind="stable")
+    cs = cls[order]
+    return ufunc.reduceat(X[order], np.flatnonzero(np.r_[True, cs[1:] != cs[:-1]]))
+
+
+def _distance(cls: np.ndarray, V: np.ndarray, gap: np.ndarray, eps_q: int, q_bad: np.ndarray, w: np.ndarray) -> dict:
+    """How far the classes ``cls`` are from each irrelevance, exactly (Q* values are integers):
+
+    * ``epsilon_q``: the largest spread of one (abstract) action's Q* within a class;
+    * ``epsilon_v``: the largest spread of V* within a class;
+    * ``epsilon_pi``: over classes, the largest ``min over actions of max over the class of V* - Q*``
+      (0 iff every class has an action optimal for all its states);
+    * ``violating_share``: the share of reachable decision states (each record weighted by the states
+      it stands for, ``w``) that lie in classes violating Q*-, a*- and pi*-irrelevance.
+
+    ``gap[r, a] = V*(r) - Q*(r, a)`` (large where action ``a`` is not on offer); ``q_bad[r]``: row ``r``
+    shares a class (state part and action key) with a different Q*."""
+    v_spread = _per_class(cls, V, np.maximum) - _per_class(cls, V, np.minimum)
+    eps_pi = _per_class(cls, gap, np.maximum).min(axis=1)
+    wc = np.bincount(cls, weights=w)
+    total = wc.sum()
+    return {"epsilon_q": int(eps_q), "epsilon_v": int(v_spread.max(initial=0)), "epsilon_pi": int(eps_pi.max(initial=0)),
+            "violating_share": {"q_star": float(w[q_bad].sum() / total),
+                                "a_star": float(wc[(eps_pi > 0) | (v_spread > 0)].sum() / total),
+                                "pi_star": float(wc[eps_pi > 0].sum() / total)}}
+
+
+def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax, w) -> dict:
     """Checks for a state-action encoding: row ``r`` shows state part ``scls[r]``; per row and encoding
-    ``e``: present?, min and max Q* of the actions carrying it."""
+    ``e``: present?, min and max Q* of the actions carrying it; ``w``: the states each row stands for."""
     width = qmin.shape[1]
     has = ((present[:, None] >> np.arange(width)) & 1).astype(bool)
     pref = _pref(grid, t, l, j)
@@ -186,6 +218,10 @@ def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax) -> dict:
     checks = _class_checks(cls, V, opt, pref, width)
     checks["q_rows"] = q_rows
     checks["classes"] = int(cls.max() + 1) if len(cls) else 0
+    q_bad = np.zeros(len(scls), bool)
+    q_bad[r_idx[(hi - lo)[key] > 0]] = True
+    gap = np.where(has, V[:, None] - qmin, 2**30)
+    checks["distance"] = _distance(cls, V, gap, int((hi - lo).max(initial=0)), q_bad, w)
     return checks
 
 
@@ -431,7 +467,8 @@ def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRe
             qmin[on, k] = np.minimum(qmin[on, k], cells.qmin[on, x])
             qmax[on, k] = np.maximum(qmax[on, k], cells.qmax[on, x])
         qmin, qmax = np.where(qmin > 2**29, 0, qmin), np.where(qmax < -(2**29), 0, qmax)
-        c = _encoded(grid, scls[inv], cells.t, np.ones(len(cells), np.int64), cells.j, present, qmin, qmax)
+        c = _encoded(grid, scls[inv], cells.t, np.ones(len(cells), np.int64), cells.j, present, qmin, qmax,
+                     cell_record_weights(grid, cells))
         return c, cells, _Encoding("cells", codes, lambda e: f"cell key {distinct[e]!r}")
     views, inv = _decision_views(rows)
     cls = _classes(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0][inv]
@@ -439,7 +476,8 @@ def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRe
         return _standard(grid, rows, cls), rows, _Encoding("standard")
     codes, distinct = _action_codes(abst, [(v, a) for v in views for a in range(8)], (len(views), 8))
     codes = codes[inv]
-    c = _encoded(grid, cls, rows.t, rows.l, rows.j, *_encoding_inputs(codes, rows.Q, len(distinct)))
+    c = _encoded(grid, cls, rows.t, rows.l, rows.j, *_encoding_inputs(codes, rows.Q, len(distinct)),
+                 record_weights(grid, rows))
     return c, rows, _Encoding("octants", codes, lambda e: f"action key {distinct[e]!r}")
 
 
@@ -488,12 +526,12 @@ def verify(m: int, n: int, sensor: str, method: str = "auto", records=None, *, t
     elif sensor == "lookahead":
         codes = SIGMA["reduced"][rows.S]
         c = _encoded(grid, _group([rows.h, rows.t, rows.l]), rows.t, rows.l, rows.j,
-                     *_encoding_inputs(codes, rows.Q, 4))
+                     *_encoding_inputs(codes, rows.Q, 4), record_weights(grid, rows))
         src, enc = rows, _Encoding("octants", codes, lambda e: f"octant bits (G_p, G_d) = ({e & 1}, {e >> 1})")
     elif sensor == "deictic":
         codes = np.tile(np.arange(4), (len(cells), 1))  # a cell is keyed by its type
         c = _encoded(grid, _group([cells.h, cells.t]), cells.t, np.ones(len(cells), np.int64), cells.j,
-                     cells.present, cells.qmin, cells.qmax)
+                     cells.present, cells.qmin, cells.qmax, cell_record_weights(grid, cells))
         src, enc = cells, _Encoding("cells", codes, lambda e: f"cell ({TYPE_NAMES[e]})")
     else:  # a name in ABSTRACTIONS that no branch handles is a bug, never another branch's verdict
         raise AssertionError(f"no check for abstraction {sensor!r}")
@@ -572,6 +610,7 @@ def _verdict(grid: Grid, method: str, name: str, c: dict, src, enc: _Encoding, c
         * (1 if ground else foci_per_ground_state(grid)),
         "observation_classes": c["classes"],
         "distinct_records": len(src),
+        "distance": c["distance"],
     }
     if grid.tmax != 2 * grid.n:  # the paper's horizon is implied; another one is said
         verdict["tmax"] = grid.tmax
@@ -599,7 +638,8 @@ def format_verdict(v: dict) -> str:
     how = ("proved by exhaustive enumeration" if v["exhaustive"] else
            "proved by symmetry reduction (exact orbit enumeration)")
     yes = {True: "yes", False: "NO"}
-    lines = [f"sensor {v['sensor']} on m={v['m']} n={v['n']}: {how}",
+    horizon = f" tmax={v['tmax']}" if "tmax" in v else ""
+    lines = [f"sensor {v['sensor']} on m={v['m']} n={v['n']}{horizon}: {how}",
              f"  {v['reachable_decision_states']:,} reachable decision states, {v['states_checked']:,} "
              f"{'states' if v['exhaustive'] else 'orbit representatives'} checked, "
              f"{v['observation_classes']:,} observation classes, {v['seconds']['total']} s",
@@ -607,6 +647,11 @@ def format_verdict(v: dict) -> str:
     for k, name in (("q_star_irrelevant", "Q*-irrelevant"), ("a_star_irrelevant", "a*-irrelevant"),
                     ("pi_star_irrelevant", "pi*-irrelevant")):
         lines.append(f"  {name:<20}{yes[v[k]['pairwise']]:<10}{yes[v[k]['class']]}")
+    d = v["distance"]
+    share = d["violating_share"]
+    lines.append(f"  distance: epsilon_q = {d['epsilon_q']}, epsilon_v = {d['epsilon_v']}, "
+                 f"epsilon_pi = {d['epsilon_pi']}; decision states in violating classes: "
+                 f"Q* {share['q_star']:.2%}, a* {share['a_star']:.2%}, pi* {share['pi_star']:.2%}")
     ce = v["counterexample"]
     if ce:
         lines.append(f"  smallest counterexample ({ce['property']}):")

@@ -119,3 +119,34 @@ def test_load_abstraction(tmp_path):
                          (f"{f}:x", "not a function"), ("no_such_module_xyz:f", "no module named"), ("f", "FILE.py:NAME")):
         with pytest.raises(ValueError, match=needle):
             load_abstraction(spec)
+
+
+# ----------------------------------------------------------------------------- how far from Q*-irrelevance
+@pytest.mark.parametrize("sensor", ABSTRACTIONS)
+def test_distances_agree_with_the_verdicts(sensor, records_4_2):
+    v = verify(4, 2, sensor, method="exhaustive", records=records_4_2)
+    d, share = v["distance"], v["distance"]["violating_share"]
+    assert (d["epsilon_q"] == 0) == v["q_star_irrelevant"]["class"] == (share["q_star"] == 0)
+    assert (d["epsilon_pi"] == 0) == v["pi_star_irrelevant"]["class"] == (share["pi_star"] == 0)
+    assert (d["epsilon_pi"] == d["epsilon_v"] == 0) == v["a_star_irrelevant"]["class"] == (share["a_star"] == 0)
+    assert 0 <= share["pi_star"] <= share["a_star"] <= 1 and 0 <= share["q_star"] <= 1
+    assert d["epsilon_v"] <= d["epsilon_q"] or sensor in ("lookahead", "deictic")
+
+
+def test_record_weights_count_every_reachable_decision_state(records_4_2):
+    from hsa_theory.decisions import cell_record_weights, record_weights, symmetry_records
+    from hsa_theory.solve import foci_per_ground_state, reachable_ground_states
+    for grid, (rows, cells, _) in ((Grid(4, 2), records_4_2), (Grid(16, 3), symmetry_records(Grid(16, 3))),
+                                   (Grid(8, 2, tmax=7), symmetry_records(Grid(8, 2, tmax=7)))):
+        ground = reachable_ground_states(grid)
+        assert record_weights(grid, rows).sum() == pytest.approx(ground * foci_per_ground_state(grid), rel=1e-9)
+        assert cell_record_weights(grid, cells).sum() == pytest.approx(ground, rel=1e-9)
+
+
+def test_reduced_and_faulty_are_one_unit_of_q_star_away_at_the_paper_grid():
+    # the finding: both have a largest Q* spread of 1 within a class at m = 16, n = 3 ...
+    rec = decision_records(Grid(16, 3), "symmetry")
+    reduced, faulty = (verify(16, 3, s, records=rec)["distance"] for s in ("reduced", "faulty"))
+    assert reduced["epsilon_q"] == faulty["epsilon_q"] == 1
+    # ... yet far more of the reduced sensor's decision states lie in classes that break Q*-irrelevance
+    assert reduced["violating_share"]["q_star"] > 100 * faulty["violating_share"]["q_star"] > 0
