@@ -159,3 +159,24 @@ def test_sigma_tables_match_the_sensors():
             got = fn(pegs, disks, level, prefix, g.L)
             want = [sum(((SIGMA[name][S[a]] >> k) & 1) << a for a in range(8)) for k in range(len(got))]
             assert list(got) == want, name
+
+
+def test_full_sensor_beyond_the_papers_horizon():
+    """The theorem assumes tmax = 2n.  The full sensor stays Q*-irrelevant a little beyond (m = 4, n = 1
+    up to tmax = 4 = 2n + 2; m = 16, n = 3 up to 7 = 2n + 1) and then breaks (the issue's cases)."""
+    for t in range(1, 5):
+        assert verify(4, 1, "full", tmax=t)["q_star_irrelevant"]["class"], t
+    v = verify(4, 1, "full", tmax=5)
+    assert not v["q_star_irrelevant"]["class"] and v["pi_star_irrelevant"]["class"]
+    assert v["observation_classes"] == 801 and v["tmax"] == 5 and v["distance"]["epsilon_q"] == 1
+    assert v["counterexample"]["states"][0]["t"] < 5
+    assert "tmax" not in verify(4, 1, "full")   # the paper's horizon is implied
+    assert verify(16, 3, "full", tmax=7)["q_star_irrelevant"]["class"]
+    assert not verify(16, 3, "full", tmax=8)["q_star_irrelevant"]["class"]
+
+
+def test_horizon_is_refused_outside_the_records_range():
+    with pytest.raises(ValueError, match="tmax <= 63"):
+        verify(2, 1, "full", tmax=64)
+    with pytest.raises(ValueError, match="tmax"):
+        verify(2, 1, "full", tmax=0)
