@@ -1,0 +1,149 @@
+"""A brute-force oracle for abstraction verdicts, written independently of the exact tools.
+
+:func:`brute_force_verdict` enumerates every concrete reachable state of a tiny grid (pegs and disks
+as cell sets, the rules written out again here in plain Python), computes Q* by its own backward
+induction, applies a user's ``phi`` to *every* decision state (not once per record), groups the
+states and decides Q*-, a*- and pi*-irrelevance and the distances of :func:`hsa_theory.verify_abstraction`.
+It shares nothing with :mod:`hsa_theory.decisions` or :mod:`hsa_theory.solve` (only the public
+views and the grid's Morton conventions), so agreement between the two is evidence for both.
+
+It is exponential in ``n``: grids past :data:`BRUTE_LIMIT` ground-state moves are refused with one line.
+
+>>> from hsa_theory import Grid
+>>> full = lambda v: (v.holding, v.t, v.level, tuple(o.bits for o in v.octants))
+>>> b = brute_force_verdict(Grid(2, 2), full)
+>>> b["q_star_irrelevant"], b["decision_states"], b["observation_classes"]
+(True, 2912, 2912)
+>>> brute_force_verdict(Grid(2, 2), lambda v: (v.holding, v.t))["epsilon_q"]
+1
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections import defaultdict
+from typing import Callable
+
+from .grid import Grid
+from .views import CONTENTS, Abstraction, DecisionView, GroundView
+
+BRUTE_LIMIT = 5e6
+"""Most ``disk sets x peg configurations x stages x cells`` moves the oracle will make."""
+_HAND = -1
+
+
+def _move(pegs: tuple, disks: frozenset, cell: int) -> tuple[tuple, int]:
+    """The paper's move-effect on cell sets: grasp a peg from ``cell`` with an empty hand (reward -1 when
+    it stood on a disk), or place the held peg on a peg-free ``cell`` (reward +1 on a disk)."""
+    holding = _HAND in pegs
+    if not holding:
+        if cell in pegs:
+            return tuple(sorted(_HAND if p == cell else p for p in pegs)), (-1 if cell in disks else 0)
+        return pegs, 0
+    if cell in pegs:
+        return pegs, 0
+    return tuple(sorted(cell if p == _HAND else p for p in pegs)), (1 if cell in disks else 0)
+
+
+def brute_force_size(grid: Grid) -> int:
+    """The moves :func:`brute_force_verdict` would make (an upper bound)."""
+    N, n = grid.n_cells, grid.n
+    return math.comb(N, n) * (math.comb(N, n) + math.comb(N, n - 1)) * grid.tmax * N
+
+
+def ground_values(grid: Grid, disks: frozenset) -> list[dict]:
+    """``V[t][pegs]`` over the states reachable at each ``t`` (from every start with these disks), by
+    forward reachability and then backward induction; ``V[tmax]`` is 0."""
+    N, n, T = grid.n_cells, grid.n, grid.tmax
+    free = [c for c in range(N) if c not in disks]
+    reach = [set(itertools.combinations(free, n))]
+    for _ in range(T - 1):
+        reach.append({_move(p, disks, c)[0] for p in reach[-1] for c in range(N)})
+    V = [dict() for _ in range(T + 1)]
+    V[T] = defaultdict(int)
+    for t in range(T - 1, -1, -1):
+        for p in reach[t]:
+            V[t][p] = max(r + V[t + 1][q] for q, r in (_move(p, disks, c) for c in range(N)))
+    return V
+
+
+def _contents(cells, pegs: tuple, disks: frozenset):
+    kinds = 0
+    for c in cells:
+        peg, disk = c in pegs, c in disks
+        kinds |= 4 if peg and disk else 1 if peg else 2 if disk else 8
+    return CONTENTS[kinds]
+
+
+def decisions(grid: Grid, ground: bool = False):
+    """Every reachable decision as ``(view, [(action, Q*)...])``, one per concrete state: per ground
+    state and stage, every level and focus of the augmented MDP (actions: octants 0..7), or with
+    ``ground`` the ground MDP itself (actions: cells, viewed by their :class:`~hsa_theory.views.Contents`)."""
+    N, n, L, T = grid.n_cells, grid.n, grid.L, grid.tmax
+    if brute_force_size(grid) > BRUTE_LIMIT:
+        raise ValueError(f"brute force at m={grid.m}, n={n}, tmax={T} would make about {brute_force_size(grid):.2g} "
+                         f"moves, over {BRUTE_LIMIT:.0g}; use a smaller grid")
+    for D in itertools.combinations(range(N), n):
+        disks = frozenset(D)
+        V = ground_values(grid, disks)
+        for t in range(T):
+            for pegs in V[t]:
+                q = [r + V[t + 1][p] for p, r in (_move(pegs, disks, c) for c in range(N))]
+                holding = _HAND in pegs
+                if ground:
+                    view = GroundView(t, holding, _contents(range(N), pegs, disks))
+                    yield view, [(_contents((c,), pegs, disks), q[c]) for c in range(N)]
+                    continue
+                for level in range(1, L + 1):
+                    per = 8 ** (L - level)
+                    for prefix in range(8 ** (level - 1)):
+                        blocks = [range((8 * prefix + a) * per, (8 * prefix + a + 1) * per) for a in range(8)]
+                        view = DecisionView(level, t, holding, tuple(_contents(b, pegs, disks) for b in blocks))
+                        yield view, [(a, max(q[c] for c in b)) for a, b in enumerate(blocks)]
+
+
+def brute_force_verdict(grid: Grid, phi: Callable | Abstraction, states: list | None = None) -> dict:
+    """Q*-, a*- and pi*-irrelevance (class readings; pairwise for a* and pi*), the observation classes,
+    ``epsilon_q``, ``epsilon_v``, ``epsilon_pi`` and the share of decision states in violating classes,
+    from every concrete decision state (see the module docstring).  ``states`` may pass
+    ``list(decisions(grid, ground))`` to check several abstractions from one enumeration."""
+    abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
+    key_of = abst.action_key or (lambda view, a: a)  # a state abstraction tells every action apart
+    by_key = defaultdict(list)     # (phi, action key) -> Q* of every action carrying it, in every state
+    classes = defaultdict(list)    # (phi, keys on offer) -> per state (V*, {key: worst Q*}, optimal keys)
+    count = 0
+    for view, actions in (decisions(grid, abst.ground) if states is None else states):
+        obs = abst.phi(view)
+        worst, best = {}, {}
+        for a, q in actions:
+            e = key_of(view, a)
+            by_key[obs, e].append(q)
+            worst[e] = min(worst.get(e, q), q)
+            best[e] = max(best.get(e, q), q)
+        v = max(best.values())
+        optimal = frozenset(e for e, q in worst.items() if q == v)  # every action with the key is optimal
+        classes[obs, frozenset(worst)].append((v, worst, optimal))
+        count += 1
+    bad_obs = {o for (o, _), qs in by_key.items() if max(qs) != min(qs)}
+    eps_q = max(max(qs) - min(qs) for qs in by_key.values())
+    eps_v = eps_pi = 0
+    in_q = in_a = in_pi = 0
+    pi_pair = True
+    for (obs, offer), states in classes.items():
+        vs = [v for v, _, _ in states]
+        eps_v = max(eps_v, max(vs) - min(vs))
+        pi = min(max(v - worst[e] for v, worst, _ in states) for e in offer)
+        eps_pi = max(eps_pi, pi)
+        sets = [opt for _, _, opt in states]   # two states share an optimal key (an empty set shares none)
+        pi_pair &= all(a & b for a, b in itertools.combinations(set(sets), 2)) and sets.count(frozenset()) < 2
+        in_pi += len(states) * (pi > 0)
+        in_a += len(states) * (pi > 0 or max(vs) != min(vs))
+        in_q += len(states) * (obs in bad_obs and any(e in offer and (obs, e) in by_key
+                                                       and max(by_key[obs, e]) != min(by_key[obs, e])
+                                                       for e in offer))
+    return {"q_star_irrelevant": eps_q == 0,
+            "a_star_irrelevant": {"pairwise": eps_v == 0 and pi_pair, "class": eps_v == 0 and eps_pi == 0},
+            "pi_star_irrelevant": {"pairwise": pi_pair, "class": eps_pi == 0},
+            "observation_classes": len(classes), "decision_states": count,
+            "epsilon_q": eps_q, "epsilon_v": eps_v, "epsilon_pi": eps_pi,
+            "violating_share": {"q_star": in_q / count, "a_star": in_a / count, "pi_star": in_pi / count}}
