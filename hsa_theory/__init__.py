@@ -5,20 +5,21 @@ MDP kernels), ``sensors`` (observations and encodings), ``envs`` (Gymnasium), ``
 Q*/V*), ``decisions`` (the decision records of reachable
 augmented states), ``views`` (what a user's abstraction reads) and ``verify`` (abstraction verdicts),
 ``counts``, ``learners`` and ``hash_index`` (tabular Sarsa, Q-learning, Monte Carlo; the state index),
-``memory`` (the memory budget), ``draw`` (text pictures).
+``memory`` (the memory budget), ``draw`` (text pictures), ``mdp`` (the MDP as matrices) and
+``testing`` (a brute-force oracle).
 
 The library's front door is importable from here (loaded on first use, so ``import hsa_theory``
 stays cheap):
 
 >>> import hsa_theory
 >>> sorted(hsa_theory.__all__)
-['Abstraction', 'DecisionView', 'Grid', 'GroundView', 'verify', 'verify_abstraction']
+['Abstraction', 'DecisionView', 'Grid', 'GroundView', 'export_mdp', 'verify', 'verify_abstraction']
 """
 from ._numba_cache import configure as _configure
 
 _configure()
 
-_EXPORTS = {"Grid": "grid", "verify_abstraction": "verify",
+_EXPORTS = {"Grid": "grid", "verify_abstraction": "verify", "export_mdp": "mdp",
             "Abstraction": "views", "DecisionView": "views", "GroundView": "views"}
 """Name -> the submodule that defines it.  ``verify`` is the submodule itself, which is callable
 (``hsa_theory.verify(m, n, sensor)`` is :func:`hsa_theory.verify.verify`), so that the name means

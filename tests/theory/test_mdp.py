@@ -1,0 +1,46 @@
+"""export_mdp: explicit matrices that another solver can use, checked by numpy/scipy backward induction."""
+import numpy as np
+import pytest
+
+from hsa_theory import Grid, export_mdp
+from hsa_theory.mdp import EXPORT_LIMIT, export_size
+from hsa_theory.solve import overt_values, q_cells, q_values
+
+
+def backward_induction(mdp):
+    """V* and Q* by undiscounted backward induction on the matrices alone (V = 0 at terminal states)."""
+    V = np.zeros(mdp.n_states)
+    for _ in range(mdp.horizon):
+        Q = (mdp.R + mdp.P @ V).reshape(-1, mdp.n_actions)
+        V = np.where(mdp.terminal, 0.0, Q.max(axis=1))
+    return V, (mdp.R + mdp.P @ V).reshape(-1, mdp.n_actions)
+
+
+@pytest.mark.parametrize("grid,kind", [(Grid(2, 1), "ground"), (Grid(2, 2), "ground"), (Grid(2, 3), "hsa"),
+                                       (Grid(4, 1), "ground"), (Grid(4, 1), "hsa"), (Grid(4, 1, tmax=5), "hsa")])
+def test_v_star_is_n_from_every_start_and_q_star_matches_the_exact_solver(grid, kind):
+    mdp = export_mdp(grid, kind)
+    S, A = mdp.n_states, mdp.n_actions
+    assert mdp.P.shape == (S * A, S) and mdp.R.shape == (S * A,) and mdp.P.shape[0] == export_size(grid, kind)
+    assert np.allclose(np.asarray(mdp.P.sum(axis=1)).ravel(), 1.0)   # every row a distribution
+    V, Q = backward_induction(mdp)
+    assert set(V[mdp.initial].tolist()) == {float(overt_values(grid)[0, 0, 0])}
+    if grid.tmax == 2 * grid.n:
+        assert set(V[mdp.initial].tolist()) == {float(grid.n)}   # the paper's V* = n
+    assert not mdp.terminal[mdp.initial].any() and (V[mdp.terminal] == 0).all()
+    rng = np.random.default_rng(0)
+    for i in rng.choice(np.flatnonzero(~mdp.terminal), size=40, replace=False):
+        d = mdp.decode(int(i))
+        pegs, disks = np.array(d["pegs"], np.int64), np.array(d["disks"], np.int64)
+        exact = (q_values(grid, pegs, disks, d["t"], d["level"], d["prefix"]) if kind == "hsa"
+                 else q_cells(grid, pegs, disks, d["t"]))
+        assert Q[i].tolist() == exact.tolist(), d
+
+
+def test_refusals_are_one_line():
+    with pytest.raises(ValueError, match="unknown kind 'tabular'"):
+        export_mdp(Grid(2, 1), "tabular")
+    assert export_size(Grid(4, 2), "ground") > EXPORT_LIMIT
+    with pytest.raises(ValueError, match="would build .* state-actions, over") as e:
+        export_mdp(Grid(4, 2), "ground")
+    assert "\n" not in str(e.value)
