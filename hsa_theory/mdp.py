@@ -149,3 +149,45 @@ def export_mdp(grid: Grid, kind: str = "ground") -> MatrixMDP:
     terminal = np.array([s[0] == T for s in states], bool)
     return MatrixMDP(P=P, R=np.array(rew), n_actions=A, initial=initial, terminal=terminal, states=states,
                      kind=kind, horizon=T * (L if hsa else 1))
+
+
+def greedy_loss(grid: Grid, phi) -> dict:
+    """The exact value lost by acting greedily on a state abstraction's class Q*, on a grid small enough
+    to export (:func:`export_mdp`, kind ``hsa``).
+
+    A class's Q* is the mean of its reachable decision states' Q* (each concrete state once); the agent
+    takes an action of greatest class Q* and ties are broken against it (worst case).  Returns the
+    largest ``V* - V^greedy`` over every reachable decision state and over the start states, and its
+    mean over the start distribution (uniform over the start states).  ``phi`` is called on every state.
+
+    >>> from hsa_theory import Grid
+    >>> greedy_loss(Grid(2, 2), lambda v: (v.holding, v.t, v.level, tuple(o.bits for o in v.octants)))
+    {'worst_state': 0.0, 'worst_start': 0.0, 'mean_start': 0.0}
+    >>> greedy_loss(Grid(2, 2), lambda v: v.holding)["mean_start"] > 0
+    True
+    """
+    from .views import Abstraction, decision_view
+
+    abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
+    if abst.action_key is not None or abst.ground:
+        raise ValueError(f"greedy_loss takes a state abstraction (a phi without action_key, not ground); {abst.name} is not")
+    mdp = export_mdp(grid, "hsa")
+    A, S = mdp.n_actions, mdp.n_states
+    V = np.zeros(S)
+    for _ in range(mdp.horizon):
+        V = np.where(mdp.terminal, 0.0, (mdp.R + mdp.P @ V).reshape(-1, A).max(axis=1))
+    Q = (mdp.R + mdp.P @ V).reshape(-1, A)
+    live = np.flatnonzero(~mdp.terminal)
+    ids: dict = {}
+    cls = np.array([ids.setdefault(abst.phi(decision_view(grid, s[3], s[4], s[0], s[1], s[2])), len(ids))
+                    for s in (mdp.states[i] for i in live)], np.int64)
+    sums = np.zeros((len(ids), A))
+    np.add.at(sums, cls, np.rint(Q[live]))   # integer sums: the same count per class, so exact ties
+    greedy = np.zeros((S, A), bool)
+    greedy[live] = sums[cls] == sums[cls].max(axis=1, keepdims=True)
+    W = np.zeros(S)
+    for _ in range(mdp.horizon):
+        W = np.where(mdp.terminal, 0.0, np.where(greedy, (mdp.R + mdp.P @ W).reshape(-1, A), np.inf).min(axis=1))
+    loss = V - W
+    return {"worst_state": float(loss[live].max()), "worst_start": float(loss[mdp.initial].max()),
+            "mean_start": float(loss[mdp.initial].mean())}

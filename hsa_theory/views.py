@@ -30,7 +30,8 @@ from typing import Callable, Hashable, NamedTuple
 
 from .sensors import G_D, G_E, G_P, G_PD
 
-__all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E"]
+__all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E",
+           "decision_view", "load_abstraction"]
 
 
 class _Fields(NamedTuple):
@@ -137,3 +138,28 @@ def load_abstraction(spec: str) -> Abstraction:
     if callable(obj):
         return Abstraction(obj, name=name)
     raise ValueError(f"{spec} is a {type(obj).__name__}, not a function or an Abstraction")
+
+
+def decision_view(grid, pegs, disks, t: int, level: int, prefix: int) -> DecisionView:
+    """The :class:`DecisionView` of a concrete augmented state (``pegs``: cells, ``-1`` in hand).
+
+    >>> from hsa_theory import Grid
+    >>> v = decision_view(Grid(4, 1), pegs=[-1], disks=[9], t=1, level=1, prefix=0)
+    >>> v.holding, [o.bits for o in v.octants]
+    (True, [10, 8, 8, 8, 8, 8, 8, 8])
+    """
+    L = grid.L
+    shift = 3 * (L - level)
+    per = 8 ** (L - level)
+    pegs_on = {int(c) for c in pegs if c >= 0}
+    disks_on = {int(c) for c in disks}
+    bits = [0] * 8
+    used = [0] * 8
+    for c in pegs_on | disks_on:
+        if c >> (shift + 3) != prefix:
+            continue
+        a = (c >> shift) & 7
+        bits[a] |= G_PD if c in pegs_on and c in disks_on else G_P if c in pegs_on else G_D
+        used[a] += 1
+    return DecisionView(level, t, any(c < 0 for c in pegs),
+                        tuple(CONTENTS[b | (G_E if used[a] < per else 0)] for a, b in enumerate(bits)))

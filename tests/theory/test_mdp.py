@@ -44,3 +44,39 @@ def test_refusals_are_one_line():
     with pytest.raises(ValueError, match="would build .* state-actions, over") as e:
         export_mdp(Grid(4, 2), "ground")
     assert "\n" not in str(e.value)
+
+
+def full(v):
+    return (v.holding, v.t, v.level, tuple(o.bits for o in v.octants))
+
+
+def test_greedy_loss_is_zero_for_a_q_star_irrelevant_abstraction_and_positive_for_a_blind_one():
+    from hsa_theory.mdp import greedy_loss
+    for grid in (Grid(2, 2), Grid(4, 1)):
+        assert greedy_loss(grid, full) == {"worst_state": 0.0, "worst_start": 0.0, "mean_start": 0.0}
+    blind = greedy_loss(Grid(2, 2), lambda v: v.holding)   # sees only the hand: greedy picks by class means
+    assert 0 < blind["mean_start"] <= blind["worst_start"] <= blind["worst_state"]
+    assert blind["worst_start"] <= 2   # never more than V* = n
+
+
+def test_greedy_loss_of_the_reduced_sensor_past_the_papers_horizon():
+    from hsa_theory.mdp import greedy_loss
+    from hsa_theory.verify import SIGMA
+    reduced = lambda v: (v.holding, v.t, v.level, tuple(int(SIGMA["reduced"][o.bits]) for o in v.octants))
+    assert greedy_loss(Grid(4, 1), reduced)["worst_state"] == 0
+    assert greedy_loss(Grid(4, 1, tmax=5), reduced) == {"worst_state": 1.0, "worst_start": 1.0, "mean_start": 1.0}
+    with pytest.raises(ValueError, match="state abstraction"):
+        from hsa_theory import Abstraction
+        greedy_loss(Grid(2, 1), Abstraction(full, action_key=lambda v, a: a))
+
+
+def test_decision_view_of_a_concrete_state_matches_the_records():
+    from hsa_theory.verify import decision_records
+    from hsa_theory.views import decision_view
+    from hsa_theory.decisions import realize
+    grid = Grid(4, 2)
+    rows = decision_records(grid, "symmetry")[0]
+    for r in np.random.default_rng(1).choice(len(rows), 50, replace=False):
+        pegs, disks, prefix = realize(grid, int(rows.h[r]), int(rows.j[r]), int(rows.l[r]), rows.S[r])
+        v = decision_view(grid, pegs, disks, int(rows.t[r]), int(rows.l[r]), prefix)
+        assert [o.bits for o in v.octants] == rows.S[r].tolist() and v.holding == bool(rows.h[r])
