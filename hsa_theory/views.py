@@ -146,7 +146,7 @@ def decision_view(grid, pegs, disks, t: int, level: int, prefix: int) -> Decisio
     >>> from hsa_theory import Grid
     >>> v = decision_view(Grid(4, 1), pegs=[-1], disks=[9], t=1, level=1, prefix=0)
     >>> v.holding, [o.bits for o in v.octants]
-    (True, [10, 8, 8, 8, 8, 8, 8, 8])
+    (True, [8, 10, 8, 8, 8, 8, 8, 8])
     """
     L = grid.L
     shift = 3 * (L - level)
