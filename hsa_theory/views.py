@@ -109,6 +109,7 @@ def load_abstraction(spec: str) -> Abstraction:
     """
     import importlib
     import importlib.util
+    import sys
     from pathlib import Path
 
     where, sep, name = spec.rpartition(":")
@@ -121,7 +122,12 @@ def load_abstraction(spec: str) -> Abstraction:
                 raise ValueError(f"no such file: {where}")
             mod_spec = importlib.util.spec_from_file_location(f"_hsa_abstraction_{path.stem}", path)
             module = importlib.util.module_from_spec(mod_spec)
-            mod_spec.loader.exec_module(module)
+            sys.modules[mod_spec.name] = module   # (a dataclass in the file looks its module up there)
+            try:
+                mod_spec.loader.exec_module(module)
+            except BaseException:
+                del sys.modules[mod_spec.name]
+                raise
         else:
             module = importlib.import_module(where)
     except ValueError:

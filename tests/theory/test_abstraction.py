@@ -115,6 +115,14 @@ def test_load_abstraction(tmp_path):
     f.write_text("def no_t(v):\n    return (v.holding, v.level, tuple(o.bits for o in v.octants))\nx = 3\n")
     assert load_abstraction(f"{f}:no_t").name == "no_t"
     assert load_abstraction("json:dumps").phi.__module__ == "json"   # module:NAME
+    g = tmp_path / "dc.py"   # a file that defines a dataclass (it needs its module registered) and an Abstraction
+    g.write_text("from dataclasses import dataclass\nfrom hsa_theory import Abstraction\n@dataclass(frozen=True)\n"
+                 "class Obs:\n    t: int\nmine = Abstraction(lambda v: Obs(v.t), name='by_t')\n")
+    assert load_abstraction(f"{g}:mine").name == "by_t"
+    bad = tmp_path / "bad.py"
+    bad.write_text("def phi(v):\n    return (\n")
+    with pytest.raises(ValueError, match="cannot load .*SyntaxError"):
+        load_abstraction(f"{bad}:phi")
     for spec, needle in ((f"{tmp_path}/gone.py:x", "no such file"), (f"{f}:y", "has no 'y'"),
                          (f"{f}:x", "not a function"), ("no_such_module_xyz:f", "no module named"), ("f", "FILE.py:NAME")):
         with pytest.raises(ValueError, match=needle):
