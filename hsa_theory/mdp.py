@@ -33,6 +33,7 @@ import numpy as np
 from .grid import HAND, Grid
 from .memory import require_memory
 from .solve import foci_per_ground_state, reachable_ground_states
+from .views import Abstraction, decision_view
 from .world import move_effect
 
 KINDS = ("ground", "hsa")
@@ -166,8 +167,6 @@ def greedy_loss(grid: Grid, phi) -> dict:
     >>> greedy_loss(Grid(2, 2), lambda v: v.holding)["mean_start"] > 0
     True
     """
-    from .views import Abstraction, decision_view
-
     abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
     if abst.action_key is not None or abst.ground:
         raise ValueError(f"greedy_loss takes a state abstraction (a phi without action_key, not ground); {abst.name} is not")
