@@ -80,3 +80,17 @@ def test_decision_view_of_a_concrete_state_matches_the_records():
         pegs, disks, prefix = realize(grid, int(rows.h[r]), int(rows.j[r]), int(rows.l[r]), rows.S[r])
         v = decision_view(grid, pegs, disks, int(rows.t[r]), int(rows.l[r]), prefix)
         assert [o.bits for o in v.octants] == rows.S[r].tolist() and v.holding == bool(rows.h[r])
+
+
+@pytest.mark.parametrize("grid", [Grid(2, 2), Grid(2, 3), Grid(4, 1), Grid(4, 1, tmax=5)], ids=str)
+def test_greedy_loss_stays_under_the_approximate_abstraction_bound(grid):
+    """docs/abstraction-distance.md: V* - V^greedy <= 2 epsilon_q H, H = tmax * L decisions."""
+    from hsa_theory import verify_abstraction
+    from hsa_theory.mdp import greedy_loss
+    from hsa_theory.verify import SIGMA
+    for name in ("full", "reduced", "faulty"):
+        phi = (lambda sig: lambda v: (v.holding, v.t, v.level, tuple(int(sig[o.bits]) for o in v.octants)))(SIGMA[name])
+        eps = verify_abstraction(grid, phi).to_dict()["distance"]["epsilon_q"]
+        loss = greedy_loss(grid, phi)
+        assert loss["worst_state"] <= 2 * eps * grid.tmax * grid.L, name
+        assert (eps == 0) <= (loss["worst_state"] == 0)   # Q*-irrelevant: nothing lost
