@@ -72,7 +72,7 @@ def _cmd_verify(a) -> None:
     from hsa_theory.verify import choose_method, decision_records, format_verdict, verify, verify_abstraction
     from hsa_theory.views import load_abstraction
     if not a.sensor and not a.abstraction:
-        raise ValueError("name what to check: --sensor NAME or --abstraction FILE.py:NAME (repeatable)")
+        raise ValueError("required: --sensor NAME or --abstraction FILE.py:NAME (repeatable)")
     mine = [load_abstraction(s) for s in a.abstraction or []]   # a bad FILE.py:NAME is refused before any work
     grid = Grid(a.m, a.n, a.tmax)
     method = choose_method(grid, a.method)   # refuses grids too large for memory before enumerating
