@@ -159,13 +159,14 @@ def _spans(s: str, example: str, cap: int, what: str) -> list[int]:
     return list(dict.fromkeys(r for a, b in spans for r in range(a, b + 1)))
 
 
-def _sweep(what: str) -> Callable[[str], list[int]]:
-    """Parser of a ``--m`` / ``--n`` / ``--tmax`` value: one integer or a sweep (at most 64 values).
+def _sweep(what: str, example: str) -> Callable[[str], list[int]]:
+    """Parser of a ``--m`` / ``--n`` / ``--tmax`` value: one integer or a sweep (at most 64 values); an error
+    shows ``example``, a value valid for that option (``--m`` takes powers of two only, so no range).
 
-    >>> _sweep("grid sides")("2,4,8-8")
+    >>> _sweep("grid sides", "2,4,8,16")("2,4,8-8")
     [2, 4, 8]
     """
-    return lambda s: _spans(s, "2,4,8 or 1-4", 64, what)
+    return lambda s: _spans(s, example, 64, what)
 
 
 def _realizations(s: str) -> list[int]:
@@ -437,11 +438,11 @@ def _add_run_options(u) -> None:
 
 
 def _counts_options(c) -> None:
-    c.add_argument("--m", type=_sweep("grid sides"), default=[16],
+    c.add_argument("--m", type=_sweep("grid sides", "2,4,8,16"), default=[16],
                    help="grid side, a power of two, or a sweep like 2,4,8,16 (default 16)")
-    c.add_argument("--n", type=_sweep("peg counts"), default=[3],
+    c.add_argument("--n", type=_sweep("peg counts", "1,2,3 or 1-4"), default=[3],
                    help="number of pegs and of disks, or a sweep like 1-4 (default 3)")
-    c.add_argument("--tmax", type=_sweep("tmax values"), default=None,
+    c.add_argument("--tmax", type=_sweep("tmax values", "2,4,6 or 2-8"), default=None,
                    help="overt stages per episode, or a sweep like 2-8 (default 2n for each grid)")
     c.add_argument("--method", choices=list(COUNT_METHODS), default="auto",
                    help="closed forms always; formula adds orbit counting, enumerate explicit enumeration, "

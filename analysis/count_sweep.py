@@ -39,16 +39,16 @@ def sweep(ms: list[int], ns: list[int], tmaxes: list[int] | None = None, method:
     Grids that cannot hold ``2 n`` objects are skipped (a sweep over ``n`` is rectangular only
     where it fits); every other refusal (memory, bad method) is raised.
     """
-    from tqdm.auto import tqdm
-
     from hsa_theory.counts import check, counts
+
+    from .progress import bar
     grids = [(m, n, t) for m in ms for n in ns if 2 * n <= m**3 for t in (tmaxes or [2 * n])]
     if not grids:
         raise ValueError("no grid of the sweep holds its 2n pegs and disks; make m larger or n smaller")
     for g in grids:
         check(*g[:2], method, g[2])     # every refusal before any work
     rows = []
-    for m, n, t in tqdm(grids, desc="counts", unit="grid", disable=not progress):
+    for m, n, t in bar(grids, desc="counts", unit="grid", progress=progress):
         c = counts(m, n, method=method, tmax=t)
         row = {k: c.get(k) for k in COLUMNS if k in c}
         row.update(entries_inserted=None, entries_updated=None)

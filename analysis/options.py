@@ -75,7 +75,8 @@ def _parser_of(f: dataclasses.Field, default):
     if isinstance(default, bool):
         return None
     if isinstance(default, tuple):
-        item = next((t for t in (int, float, str) if t.__name__ in str(f.type)), str)
+        from hsa_full.core.settings import tuple_item   # (cls is a config of hsa_theory or hsa_full: both loaded)
+        item = tuple_item(f) or str
 
         def parse(s: str) -> tuple:
             try:

@@ -45,12 +45,17 @@ def check_folder_path(path: Path) -> Path:
 
 def check_results_dir(path: Path) -> Path:
     """Refuse (``ValueError``, writing nothing) a results path that :func:`prepare_results_dir` would not take:
-    a file, a path below a file (:func:`check_folder_path`), or a folder holding files not written by
-    hsa-toolkit."""
+    a file, a path below a file (:func:`check_folder_path`), a folder holding files not written by
+    hsa-toolkit, or one we may not write into or create (read-only, immutable, another user's).  Every
+    command that writes results calls it before any work, so a bad folder costs no computation."""
     path = check_folder_path(path)
     if path.is_dir() and not (path / MARKER).exists() and any(path.iterdir()):
         raise ValueError(f"results folder {path} holds files not written by hsa-toolkit "
                          f"(no {MARKER} marker); choose another folder")
+    up = next((p for p in (path, *path.parents) if p.exists()), None)
+    if up is not None and not os.access(up, os.W_OK | os.X_OK):   # (the kernel's answer: mode bits, chattr +i, ro mounts)
+        why = "is not writable" if up == path else f"cannot be created: {up} is not writable"
+        raise ValueError(f"results folder {path} {why}; choose another folder")
     return path
 
 

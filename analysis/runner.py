@@ -433,13 +433,13 @@ class LogLines:
 
 
 def _run(todo: list[Task], out: Path, seed: int, backend, progress: bool, unit: str) -> None:
-    from tqdm import tqdm
-    bars = progress and sys.stderr.isatty()
+    from .progress import bar, bars_shown
+    bars = bars_shown(progress)
     units = sum(t.units for t in todo)
     lines = progress and not bars   # a log file: a plain line every 5 minutes instead of bars
-    with tqdm(total=len(todo), desc="realizations", unit="run", position=0, disable=not bars) as bar_r, \
+    with bar(total=len(todo), desc="realizations", unit="run", position=0, progress=bars) as bar_r, \
             (LogLines(units, unit) if lines else
-             tqdm(total=units, desc=unit, unit="", unit_scale=True, position=1, disable=not bars)) as bar_u:
+             bar(total=units, desc=unit, unit="", unit_scale=True, position=1, progress=bars)) as bar_u:
         if backend is None:
             for t in todo:
                 with _naming(t):

@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .actions import checked_action
 from .draw import draw_state
 from .grid import HAND, Grid
 from .sensors import CHANNELS, SENSORS, masks
@@ -84,7 +85,7 @@ class GroundEnv(gym.Env):
     def step(self, action):
         if self.t >= self.grid.tmax:
             raise RuntimeError("episode is over; call reset()")
-        r = move_effect(self.pegs, self.disks, int(action))
+        r = move_effect(self.pegs, self.disks, checked_action(self.action_space, action))
         self.t += 1
         return self._obs(), float(r), self.t >= self.grid.tmax, False, {}
 
@@ -168,7 +169,7 @@ class HSAEnv(gym.Env):
         if self.t >= self.grid.tmax:
             raise RuntimeError("episode is over; call reset()")
         r, self.t, self.level, self.prefix = hsa_step(self.pegs, self.disks, self.t, self.level, self.prefix,
-                                                      int(action), self.grid.L)
+                                                      checked_action(self.action_space, action), self.grid.L)
         if self.t >= self.grid.tmax:  # the observation after the end is a fixed, valid one
             self.level, self.prefix = 1, 0
         return self._obs(), float(r), self.t >= self.grid.tmax, False, self._info()

@@ -109,8 +109,9 @@ def render_html(rep: dict, markdown_intro: str) -> str:
 
 def write_report(out: Path, claims: Path = CLAIMS, data: Path = DATA, sources: dict | None = None) -> dict:
     """Build the report and write :data:`FILES` into the results folder ``out`` (atomically)."""
-    from analysis.results import prepare_results_dir, write_json, write_text
+    from analysis.results import check_results_dir, prepare_results_dir, write_json, write_text
     t0 = time.perf_counter()
+    check_results_dir(Path(out))   # a folder we would refuse costs no build
     rep = build(claims, data, sources)
     out = prepare_results_dir(Path(out))
     md = render_markdown(rep, out)

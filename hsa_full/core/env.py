@@ -9,6 +9,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from hsa_theory.actions import checked_action
+
 
 class BatchEnv(gym.Env):
     """One scene of a batched world (``self.batch``, one row) as a Gymnasium env: what every domain shares.
@@ -70,9 +72,6 @@ class BatchEnv(gym.Env):
     def step(self, action):
         if self.batch.done[0]:
             raise RuntimeError("episode is over; call reset()")
-        a = int(action)
-        if not 0 <= a < self.action_space.n:
-            raise ValueError(f"action must lie in 0..{self.action_space.n - 1}, got {action!r}")
-        self._act[0] = a
+        self._act[0] = checked_action(self.action_space, action)
         r = float(self.batch.step(self._act)[0])
         return self._obs(), r, bool(self.batch.done[0]), False, self._info()

@@ -1,6 +1,7 @@
 """The one ``--set FIELD=VALUE`` parser of every frozen config (the domains' worlds, training)."""
 from __future__ import annotations
 
+import re
 from dataclasses import fields, replace
 
 
@@ -22,7 +23,8 @@ def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple =
     Demo(settle=False, size=(0.03, 0.04))
     """
     changes = {}
-    names = [f.name for f in fields(cfg) if f.name not in fixed]
+    by_name = {f.name: f for f in fields(cfg)}
+    names = [n for n in by_name if n not in fixed]
     for a in assignments:
         name, eq, text = a.partition("=")
         name = name.strip().replace("-", "_")
@@ -40,7 +42,8 @@ def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple =
             elif isinstance(old, int):
                 changes[name] = int(text)
             elif isinstance(old, tuple):
-                words = old and all(isinstance(x, str) for x in old)
+                item = tuple_item(by_name[name])   # the annotation says, even where the tuple is empty
+                words = item is str or (item is None and old and all(isinstance(x, str) for x in old))
                 kind = "comma-separated names" if words else "comma-separated numbers"
                 changes[name] = tuple(x.strip() if words else float(x) for x in text.split(",") if x.strip())
                 if not words and len(old) == 2 and len(changes[name]) != 2:
@@ -55,3 +58,18 @@ def apply_settings(cfg, assignments, what: str = "world setting", fixed: tuple =
                 raise
             raise ValueError(f"{what} {name}: cannot read {text!r} as {kind}") from None
     return replace(cfg, **changes)
+
+
+def tuple_item(f) -> type | None:
+    """The item type (``int``, ``float`` or ``str``) that the annotation of the tuple field ``f`` names, or
+    ``None`` where it names none (a bare ``tuple``).
+
+    >>> from dataclasses import dataclass, fields
+    >>> @dataclass
+    ... class Demo:
+    ...     families: tuple[str, ...] | None = ()
+    >>> tuple_item(fields(Demo)[0]).__name__
+    'str'
+    """
+    text = f.type if isinstance(f.type, str) else str(f.type)
+    return next((t for t in (int, float, str) if re.search(rf"\b{t.__name__}\b", text)), None)

@@ -117,7 +117,7 @@ class SixdofConfig:
         allowed = TASK_FAMILIES[self.task]
         if self.task == "blocks":
             if fam:
-                raise ValueError(f"blocks have no families; got {fam}")
+                raise ValueError(f"blocks have no families (mugs and bottles do); leave families out, got {fam}")
         elif not fam or any(f not in allowed for f in fam) or len(set(fam)) != len(fam):
             raise ValueError(f"families must name {self.task} families among {', '.join(allowed)}; got {fam}")
         object.__setattr__(self, "families", fam)

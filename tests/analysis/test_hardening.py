@@ -233,7 +233,7 @@ CASES = [
     ("tab-out-file", TAB + ["--out", "FILE"], "exists and is not a folder", "file"),
     ("tab-out-below-file", TAB + ["--out", "FILE/sub"], "which is a file", "file"),
     ("tab-out-foreign", TAB + ["--out", "foreign"], "not written by hsa-toolkit", "foreign"),
-    ("tab-out-immutable", TAB + ["--out", "ro"], "Operation not permitted", "empty", None, _immutable("ro")),
+    ("tab-out-immutable", TAB + ["--out", "ro"], "is not writable", "empty", None, _immutable("ro")),
     # ---------------------------------------------------------------- train tabular, a folder with r0000-r0001
     ("tab-exists", TAB + ["--realizations", "0-1", "--out", "runs"], "exists already; pass --resume", "tab"),
     ("tab-resume-episodes", TAB + ["--realizations", "0-1", "--resume", "--episodes", "2000", "--out", "runs"],
