@@ -35,10 +35,10 @@ def comparable(v: dict) -> dict:
 
 
 @pytest.mark.parametrize("sensor", ABSTRACTIONS)
-@pytest.mark.parametrize("m,n", [(2, 1), (2, 2), (4, 1), (4, 2)])
-def test_builtin_sensors_written_as_phi_give_identical_records(sensor, m, n, records_4_2):
+@pytest.mark.parametrize("m,n", [(2, 1), (2, 2), (4, 1), pytest.param(4, 2, marks=pytest.mark.slow)])
+def test_builtin_sensors_written_as_phi_give_identical_records(sensor, m, n, request):
     grid = Grid(m, n)
-    rec = records_4_2 if (m, n) == (4, 2) else decision_records(grid, "exhaustive")
+    rec = request.getfixturevalue("records_4_2") if (m, n) == (4, 2) else decision_records(grid, "exhaustive")
     named = verify(m, n, sensor, method="exhaustive", records=rec)
     mine = verify_abstraction(grid, AS_PHI[sensor], method="exhaustive", records=rec).to_dict()
     assert set(mine) == set(named)
@@ -47,6 +47,7 @@ def test_builtin_sensors_written_as_phi_give_identical_records(sensor, m, n, rec
     assert comparable(mine) == comparable(named)
 
 
+@pytest.mark.slow
 def test_builtin_sensors_as_phi_by_symmetry_at_the_paper_grid():
     grid = Grid(16, 3)
     rec = decision_records(grid, "symmetry")
@@ -57,6 +58,7 @@ def test_builtin_sensors_as_phi_by_symmetry_at_the_paper_grid():
         assert mine == named, sensor
 
 
+@pytest.mark.slow
 def test_phi_is_called_once_per_distinct_view(records_4_2):
     rows = records_4_2[0]
     calls = []
@@ -73,6 +75,7 @@ def test_phi_is_called_once_per_distinct_view(records_4_2):
     assert not v.q_star_irrelevant and v.to_dict()["counterexample"]["property"] == "q_star_irrelevant"
 
 
+@pytest.mark.slow
 def test_issue_findings_full_without_level_holds_merging_octants_breaks(records_4_2):
     no_level = verify_abstraction(Grid(4, 2), lambda v: (v.holding, v.t, tuple(o.bits for o in v.octants)),
                                   records=records_4_2)
@@ -88,9 +91,9 @@ def test_issue_findings_full_without_level_holds_merging_octants_breaks(records_
     (lambda v, _n=iter(range(10**9)): next(_n), "for the same view"),
     (lambda v: object(), "for the same view"),
 ])
-def test_bad_phi_is_refused_with_one_line(phi, needle, records_4_2):
+def test_bad_phi_is_refused_with_one_line(phi, needle):
     with pytest.raises(BadAbstraction) as e:
-        verify_abstraction(Grid(4, 2), phi, records=records_4_2)
+        verify_abstraction(Grid(2, 2), phi)
     assert needle in str(e.value) and "\n" not in str(e.value)
 
 
@@ -130,6 +133,7 @@ def test_load_abstraction(tmp_path):
 
 
 # ----------------------------------------------------------------------------- how far from Q*-irrelevance
+@pytest.mark.slow
 @pytest.mark.parametrize("sensor", ABSTRACTIONS)
 def test_distances_agree_with_the_verdicts(sensor, records_4_2):
     v = verify(4, 2, sensor, method="exhaustive", records=records_4_2)
@@ -141,6 +145,7 @@ def test_distances_agree_with_the_verdicts(sensor, records_4_2):
     assert d["epsilon_v"] <= d["epsilon_q"] or sensor in ("lookahead", "deictic")
 
 
+@pytest.mark.slow
 def test_record_weights_count_every_reachable_decision_state(records_4_2):
     from hsa_theory.decisions import cell_record_weights, record_weights, symmetry_records
     from hsa_theory.solve import foci_per_ground_state, reachable_ground_states
@@ -151,6 +156,7 @@ def test_record_weights_count_every_reachable_decision_state(records_4_2):
         assert cell_record_weights(grid, cells).sum() == pytest.approx(ground, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_reduced_and_faulty_are_one_unit_of_q_star_away_at_the_paper_grid():
     # the issue's finding: both have a largest Q* spread of 1 within a class at m = 16, n = 3 ...
     rec = decision_records(Grid(16, 3), "symmetry")

@@ -24,7 +24,9 @@ ABSTRACTIONS = {
     "pegs_only": Abstraction(lambda v: (v.holding, v.t), action_key=lambda v, a: v.octants[a].unplaced_peg),
     "hand_only": lambda v: v.holding,
 }
-GRIDS = [Grid(2, 1), Grid(2, 2), Grid(2, 3), Grid(4, 1), Grid(4, 1, tmax=5), Grid(2, 2, tmax=7)]
+SLOW = pytest.mark.slow
+GRIDS = [Grid(2, 1), Grid(2, 2), pytest.param(Grid(2, 3), marks=SLOW), pytest.param(Grid(4, 1), marks=SLOW),
+         pytest.param(Grid(4, 1, tmax=5), marks=SLOW), pytest.param(Grid(2, 2, tmax=7), marks=SLOW)]
 
 
 @pytest.mark.parametrize("grid", GRIDS, ids=lambda g: f"m{g.m}n{g.n}t{g.tmax}")
@@ -51,6 +53,7 @@ def test_verify_abstraction_agrees_with_brute_force(grid):
             assert named["pi_star_irrelevant"] == v["pi_star_irrelevant"], name
 
 
+@pytest.mark.slow
 def test_the_oracle_sees_failures():
     """Not vacuous: on these grids the oracle finds each property failing for some abstraction."""
     b = brute_force_verdict(Grid(4, 1, tmax=5), ABSTRACTIONS["full"])

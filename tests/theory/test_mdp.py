@@ -17,7 +17,8 @@ def backward_induction(mdp):
 
 
 @pytest.mark.parametrize("grid,kind", [(Grid(2, 1), "ground"), (Grid(2, 2), "ground"), (Grid(2, 3), "hsa"),
-                                       (Grid(4, 1), "ground"), (Grid(4, 1), "hsa"), (Grid(4, 1, tmax=5), "hsa")])
+                                       (Grid(4, 1), "ground"), (Grid(4, 1), "hsa"),
+                                       pytest.param(Grid(4, 1, tmax=5), "hsa", marks=pytest.mark.slow)])
 def test_v_star_is_n_from_every_start_and_q_star_matches_the_exact_solver(grid, kind):
     mdp = export_mdp(grid, kind)
     S, A = mdp.n_states, mdp.n_actions
@@ -59,6 +60,7 @@ def test_greedy_loss_is_zero_for_a_q_star_irrelevant_abstraction_and_positive_fo
     assert blind["worst_start"] <= 2   # never more than V* = n
 
 
+@pytest.mark.slow
 def test_greedy_loss_of_the_reduced_sensor_past_the_papers_horizon():
     from hsa_theory.mdp import greedy_loss
     from hsa_theory.verify import SIGMA
@@ -82,7 +84,8 @@ def test_decision_view_of_a_concrete_state_matches_the_records():
         assert [o.bits for o in v.octants] == rows.S[r].tolist() and v.holding == bool(rows.h[r])
 
 
-@pytest.mark.parametrize("grid", [Grid(2, 2), Grid(2, 3), Grid(4, 1), Grid(4, 1, tmax=5)], ids=str)
+@pytest.mark.parametrize("grid", [Grid(2, 2), Grid(2, 3), pytest.param(Grid(4, 1), marks=pytest.mark.slow),
+                                  pytest.param(Grid(4, 1, tmax=5), marks=pytest.mark.slow)], ids=str)
 def test_greedy_loss_stays_under_the_approximate_abstraction_bound(grid):
     """docs/abstraction-distance.md: V* - V^greedy <= 2 epsilon_q H, H = tmax * L decisions."""
     from hsa_theory import verify_abstraction

@@ -163,6 +163,7 @@ def test_sigma_tables_match_the_sensors():
             assert list(got) == want, name
 
 
+@pytest.mark.slow
 def test_full_sensor_beyond_the_papers_horizon():
     """The theorem assumes tmax = 2n.  The full sensor stays Q*-irrelevant a little beyond (m = 4, n = 1
     up to tmax = 4 = 2n + 2; m = 16, n = 3 up to 7 = 2n + 1) and then breaks (the issue's cases)."""
