@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .curves import final_performance, load_episodes
 from .results import write_figure
-from .scripts import exit_code
+from .scripts import exit_code, parser
 
 
 def draw(ax, seg, label: str, color: str) -> None:
@@ -62,8 +62,7 @@ def finish(fig, out: Path, stem: str, rows: list[dict], best: int) -> dict:
 def main(make, module: str, doc: str, argv: list[str] | None, out: Path) -> int:
     """The command line of a figure script drawn from one results folder: ``RUNS [--out DIR]`` (default ``out``);
     bad input -> one line, exit 2."""
-    import argparse
-    p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
+    p = parser(module, doc)
     p.add_argument("runs", type=Path, help="results folder holding the realizations")
     p.add_argument("--out", type=Path, default=out, help=f"where to write the figure (default: {_shown(out)})")
     a = p.parse_args(argv)

@@ -13,7 +13,6 @@ Run: ``python -m analysis.sixdof_difficulty [--task blocks] [--batches 4] [--sce
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -59,8 +58,8 @@ def place_difficulty(task: str = "blocks", batches: int = 4, scenes: int = 50, s
 
 def main(argv: list[str] | None = None) -> int:
     from analysis.results import write_json
-    from analysis.scripts import exit_code
-    p = argparse.ArgumentParser(prog="python -m analysis.sixdof_difficulty", description=__doc__.split("\n\n")[0])
+    from analysis.scripts import exit_code, parser
+    p = parser("analysis.sixdof_difficulty", __doc__)
     p.add_argument("--task", default="blocks", help="blocks, mugs or bottles (default blocks)")
     p.add_argument("--batches", type=int, default=4, help="batches of scenes per k (default 4)")
     p.add_argument("--scenes", type=int, default=50, help="scenes per batch (default 50)")

@@ -21,13 +21,12 @@ with RUNS the kept runs (``paper_figs/data/bottles``) and TRIALS e.g. ``paper_fi
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from analysis.figures import save
 from analysis.results import markdown_table, write_json, write_text
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.bottles_budget import TARGET, paper_price, row, runs
 from analysis.studies.bottles_trials import KEPT
 from investigations import OUT
@@ -103,7 +102,7 @@ def _figure(curves: list, rows: list[dict], out: Path, budget: float, price: dic
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.bottles_budget", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.bottles_budget", __doc__)
     p.add_argument("runs", type=Path, help="results folder with the kept standard-bottles-cpu runs")
     p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")

@@ -16,14 +16,13 @@ record names the weights it played (``weights``, ``trained_episodes``), so write
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 from analysis.realizations import configurations
 from analysis.results import write_json
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 
 TESTS = {"no clutter": [], "clutter": ["n_clutter=3"], "novel family": ["families=flask"]}
 """World settings added to (or replacing the clutter of) the trained world, per test."""
@@ -69,7 +68,7 @@ def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345,
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.bottles_cross", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.bottles_cross", __doc__)
     p.add_argument("runs", type=Path, help="results folder of hsa train bottles")
     p.add_argument("--out", type=Path, default=None, help="where to write bottles_cross.json (default: RUNS)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")

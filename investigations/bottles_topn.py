@@ -20,7 +20,7 @@ from pathlib import Path
 
 from analysis.bottles import PAPER_UR5, topn_study
 from analysis.results import markdown_table, write_figure, write_json, write_text
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 
 FILES = ("bottles_topn.md", "bottles_topn.json", "bottles_topn.png")
 RANK_LABELS = {"p": "ranked by p_L (the paper)", "q": "ranked by raw Q_l (the authors' code)"}
@@ -122,7 +122,7 @@ def _ints(text: str) -> tuple[int, ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.bottles_topn", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.bottles_topn", __doc__)
     p.add_argument("run", type=Path, help="a bottles realization folder (task.json, weights.npz or checkpoint.npz)")
     p.add_argument("--out", type=Path, required=True, help="where to write the files")
     p.add_argument("--episodes", type=int, default=30,

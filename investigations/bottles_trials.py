@@ -19,7 +19,6 @@ standard-bottles-n_clutter3-cpu`` for the clutter runs) and TRIALS e.g. ``paper_
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -27,7 +26,7 @@ from analysis.bottles import realization_ids
 from analysis.figures import draw, save
 from analysis.realizations import change_label
 from analysis.results import markdown_table, write_json, write_text
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.bottles_trials import HORIZON, KEPT, compare
 from investigations import OUT
 
@@ -86,7 +85,7 @@ def _figure(result: dict, out: Path, name: str, variant: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.bottles_trials", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.bottles_trials", __doc__)
     p.add_argument("runs", type=Path, help="results folder with the kept standard-bottles-cpu runs")
     p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")

@@ -25,7 +25,6 @@ the 30,000-episode runs (``paper_figs/data/upright``) and STEPS the 10-step L = 
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -34,7 +33,7 @@ import numpy as np
 from analysis.curves import episode_stats, segment_stats
 from analysis.figures import draw, save
 from analysis.results import markdown_table
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.upright_equal_steps import CONFIGS, WINDOW, compare
 from investigations import OUT, horizon_args, publish
 
@@ -84,7 +83,7 @@ def _figure(got: dict, out: Path, episodes: int, window: int) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.upright_equal_steps", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.upright_equal_steps", __doc__)
     p.add_argument("runs", type=Path, help="results folder with standard-L1-cpu and standard-L123-cpu (30,000 episodes)")
     p.add_argument("steps", type=Path, help="results folder with the 10-minibatch standard-L123-cpu runs")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")

@@ -29,7 +29,6 @@ Run: ``python -m investigations.upright_large_protocol TRIALS RUNS [RUNS ...] [-
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -37,7 +36,7 @@ import numpy as np
 
 from analysis.figures import save
 from analysis.results import markdown_table
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.upright_large_protocol import LEVELS, THRESHOLD, WINDOW, compare
 from investigations import OUT, publish
 
@@ -92,7 +91,7 @@ def _figure(found: list[dict], result: dict, out: Path, window: int) -> list[str
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.upright_large_protocol", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.upright_large_protocol", __doc__)
     p.add_argument("trials", type=Path, help="folder with one subfolder (a results folder) per trial")
     p.add_argument("runs", type=Path, nargs="+", help="results folders of the kept runs (standard-L123-, standard-large-)")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")

@@ -16,7 +16,6 @@ into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -24,7 +23,7 @@ import numpy as np
 
 from analysis.figures import save
 from analysis.results import markdown_table
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.upright_large_sessions import THRESHOLD, summarise
 from analysis.upright import PAPER_SESSIONS, PAPER_ZD
 from investigations import OUT, publish
@@ -91,7 +90,7 @@ def _figure(got: list[dict], result: dict, out: Path, segment: int) -> list[str]
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.upright_large_sessions", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.upright_large_sessions", __doc__)
     p.add_argument("runs", type=Path, nargs="+", help="results folders holding standard-large-<preset>/")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")

@@ -21,7 +21,6 @@ Two steps, as weights are not kept in the repository (records are); ``evaluate``
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -29,7 +28,7 @@ import numpy as np
 
 from analysis.figures import save
 from analysis.results import markdown_table, write_json
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.upright_large_stages import (LOWER, OUTCOMES, PATTERN_SHARE, evaluate_folders, merge,
                                                    misses_by_peg, read_eval, realization_folders, summarise)
 from investigations import OUT, publish
@@ -116,7 +115,7 @@ def _heights_panel(ax, heights: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.upright_large_stages", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.upright_large_stages", __doc__)
     sub = p.add_subparsers(dest="step", required=True)
     e = sub.add_parser("evaluate", help="greedy episodes of finished realizations (needs their weights)")
     e.add_argument("folders", type=Path, nargs="+", help="realization folders, or results folders holding them")

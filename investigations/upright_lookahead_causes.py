@@ -19,7 +19,6 @@ Writes ``upright_lookahead_causes.png/.pdf/.md/.json`` into ``--out`` (default `
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from analysis.curves import episode_stats, segment_stats
 from analysis.figures import draw, save
 from analysis.realizations import change_label
 from analysis.results import markdown_table
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.studies.upright_lookahead_causes import WINDOW, compare
 from investigations import OUT, horizon_args, publish
 
@@ -77,7 +76,7 @@ def _figure(got: dict, result: dict, out: Path, episodes: int, window: int) -> N
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m investigations.upright_lookahead_causes", description=__doc__.split("\n\n")[0])
+    p = parser("investigations.upright_lookahead_causes", __doc__)
     p.add_argument("runs", type=Path, help="results folder with standard-L123-cpu and lookahead-lookahead-cpu")
     p.add_argument("candidates", type=Path, help="folder with one subfolder (a results folder) per candidate")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")

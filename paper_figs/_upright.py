@@ -8,11 +8,10 @@ per episode the mean and sample std across realizations, then both averaged over
 """
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from analysis.figures import draw, save
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.upright import curve
 from paper_figs import OUT
 
@@ -59,7 +58,7 @@ def curves_figure(runs: Path, out: Path, stem: str, curves: list[tuple], segment
 
 def main(make, module: str, doc: str, argv: list[str] | None) -> int:
     """``RUNS [--out DIR] [--preset cpu] [--segment 1000]``; bad input -> one line, exit 2."""
-    p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
+    p = parser(module, doc)
     p.add_argument("runs", type=Path, help="results folder of hsa train upright")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure (default: paper_figs/out/)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")

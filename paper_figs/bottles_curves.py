@@ -18,7 +18,6 @@ RUNS holds ``standard-bottles-cpu`` (``hsa train bottles``) and ``standard-bottl
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import textwrap
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 from analysis.curves import episode_stats, segment_stats
 from analysis.figures import draw, save
 from analysis.realizations import METRICS, across, configurations, finished, status, wide
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from paper_figs import OUT
 
 
@@ -105,7 +104,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000) -> dic
 def cli(make, module: str, doc: str, argv: list[str] | None, segment: bool = True, cross: bool = False,
         out: Path = OUT) -> int:
     """``RUNS [--out DIR] [--preset cpu] [--segment 1000] [--cross FILE]``; bad input -> one line, exit 2."""
-    p = argparse.ArgumentParser(prog=f"python -m {module}", description=doc.split("\n\n")[0])
+    p = parser(module, doc)
     p.add_argument("runs", type=Path, help="results folder of hsa train (bottles or sixdof)")
     p.add_argument("--out", type=Path, default=out, help=f"where to write the files (default: {out.parent.name}/{out.name}/)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")

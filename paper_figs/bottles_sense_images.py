@@ -12,7 +12,6 @@ Options: ``--out DIR`` (default paper_figs/), ``--seed S``, ``--levels PRESET`` 
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -24,10 +23,11 @@ def main(argv: list[str] | None = None) -> dict:
     import matplotlib
     matplotlib.use("Agg")
     from analysis.results import write_figure
+    from analysis.scripts import parser
     from hsa_full.bottles.config import BottlesConfig
     from hsa_full.bottles.draw import levels_figure
 
-    ap = argparse.ArgumentParser(prog="paper_figs/bottles_sense_images.py", description=__doc__.splitlines()[0])
+    ap = parser("paper_figs.bottles_sense_images", __doc__)
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "out", help="folder of the figure (default: paper_figs/out/)")
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"scene seed (default {DEFAULT_SEED})")
     ap.add_argument("--levels", default="bottles", help="HSA preset: bottles (default) or bottles404")

@@ -24,7 +24,6 @@ paper_figs/data/sixdof/sixdof_eval.json``.  Writes ``sixdof_table.md`` and ``.js
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -32,7 +31,7 @@ import numpy as np
 
 from analysis.realizations import across, finished, status
 from analysis.results import markdown_table, write_json, write_text
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.sixdof import (PAPER, PAPER_EPISODES, PAPER_HOURS, TASKS, TESTS, WORLD, add_world_option, configurations,
                              evaluate_runs, failures, rates, read_eval, records_of)
 from paper_figs import OUT
@@ -104,7 +103,7 @@ def table(runs: Path, out: Path, preset: str = "cpu", world=WORLD, evals: Path |
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.sixdof_table", description=__doc__.split("\n\n")[0])
+    p = parser("paper_figs.sixdof_table", __doc__)
     sub = p.add_subparsers(dest="step", required=True)
     for name, what in (("evaluate", "greedy tests of the finished realizations (needs their weights)"),
                        ("table", "the table beside the paper's")):

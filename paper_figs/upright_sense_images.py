@@ -7,15 +7,15 @@ level list, with the blue sampling region d and the red selected cell, chosen by
 """
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from analysis.results import write_figure
+from analysis.scripts import parser
 from hsa_full.upright.draw import levels_figure
 
 
 def main(argv: list[str] | None = None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser("paper_figs.upright_sense_images", __doc__)
     ap.add_argument("--preset", default="L123")
     ap.add_argument("--seed", type=int, default=8)
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "upright_sense_images.png"))

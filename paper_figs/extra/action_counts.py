@@ -21,7 +21,6 @@ Run: ``python -m paper_figs.extra.action_counts [--out DIR]`` (default: paper_fi
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import textwrap
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.results import check_folder_path, markdown_table, write_figure, write_json, write_text
+from analysis.scripts import parser
 from hsa_full.core.design import design
 from paper_figs import OUT
 
@@ -240,7 +240,7 @@ def _markdown(result: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.extra.action_counts", description=__doc__.split("\n\n")[0])
+    p = parser("paper_figs.extra.action_counts", __doc__)
     p.add_argument("--out", type=Path, default=OUT, help="folder of the files (default: paper_figs/out/)")
     a = p.parse_args(argv)
     try:

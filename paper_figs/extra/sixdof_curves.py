@@ -15,13 +15,12 @@ task's default world with the ``--world`` settings (default the cpu preset's: ``
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from analysis.figures import save
 from analysis.realizations import status
-from analysis.scripts import exit_code
+from analysis.scripts import exit_code, parser
 from analysis.sixdof import TASKS, WORLD, add_world_option, configurations
 from paper_figs import OUT
 from paper_figs.bottles_curves import _panel, greedy_lines
@@ -62,7 +61,7 @@ def make(runs: Path, out: Path, preset: str = "cpu", segment: int = 1000, world=
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m paper_figs.extra.sixdof_curves", description=__doc__.split("\n\n")[0])
+    p = parser("paper_figs.extra.sixdof_curves", __doc__)
     p.add_argument("runs", type=Path, help="results folder of hsa train sixdof")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the files (default: paper_figs/out/)")
     p.add_argument("--preset", default="cpu", help="protocol preset of the runs (default cpu)")
