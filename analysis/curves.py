@@ -55,6 +55,30 @@ def finished_realizations(runs: Path, variant: str) -> list[Path]:
     return [p for p, _ in pooled(runs, variant)]
 
 
+def read_checked(d: Path, rec: dict, name: str) -> bytes:
+    """The bytes of the file ``name`` of the finished realization ``d`` (marker ``rec``), checked against what the
+    marker records of it (size and SHA-256, where recorded); a missing or altered file raises ``ValueError``."""
+    data = check_files(d, rec, [name]).get(name)
+    if data is None:
+        raise ValueError(f"{Path(d) / name} is missing; delete {d} to run that realization again")
+    return data
+
+
+def read_table(d: Path, rec: dict, name: str, columns: list[str] | None = None) -> pd.DataFrame:
+    """The parquet file ``name`` of a finished realization (:func:`read_checked`), with ``columns`` (all when None);
+    an unreadable file or one lacking a column raises ``ValueError`` naming it."""
+    path, again = Path(d) / name, f"delete {d} to run that realization again"
+    data = read_checked(d, rec, name)
+    try:
+        frame = pd.read_parquet(io.BytesIO(data))
+    except Exception as e:  # pyarrow's errors differ by cause; all mean an unreadable file
+        raise ValueError(f"{path} cannot be read ({type(e).__name__}: {' '.join(str(e).split())[:100]}); {again}") from None
+    lacking = [c for c in columns or [] if c not in frame.columns]
+    if lacking:
+        raise ValueError(f"{path} lacks the column(s) {', '.join(lacking)}; {again}")
+    return frame if columns is None else frame[columns]
+
+
 def load_episodes(runs: Path, variant: str, column: str = "placed", file: str = "episodes.parquet") -> pd.DataFrame:
     """One column per finished realization (named by its index), one row per episode.
 
@@ -63,24 +87,22 @@ def load_episodes(runs: Path, variant: str, column: str = "placed", file: str = 
     (``task.units``); files of other names must all have one length."""
     cols = {}
     for d, rec in pooled(runs, variant):
-        path = d / file
-        again = f"delete {d} to run that realization again"
-        data = check_files(d, rec, [file]).get(file)
-        if data is None:
-            raise ValueError(f"{path} is missing; {again}")
-        try:
-            v = pd.read_parquet(io.BytesIO(data), columns=[column])[column].to_numpy()
-        except (OSError, ValueError, KeyError) as e:
-            raise ValueError(f"{path} cannot be read ({' '.join(str(e).split())[:120]}); {again}") from None
-        want = rec["task"].get("units") if file == "episodes.parquet" else None
-        if want is not None and len(v) != want:
-            raise ValueError(f"{path} holds {len(v):,} episodes, not the {want:,} of its config; {again}")
+        v = read_table(d, rec, file, [column])[column].to_numpy()
+        check_units(d, rec, file, len(v))
         cols[rec["task"]["realization"]] = v
     lengths = {len(v) for v in cols.values()}
     if len(lengths) > 1:
         raise ValueError(f"the {file} files of {Path(runs) / variant} have different lengths "
                          f"({', '.join(f'{n:,}' for n in sorted(lengths))}); keep one protocol per folder")
     return pd.DataFrame(cols)
+
+
+def check_units(d: Path, rec: dict, file: str, rows: int) -> None:
+    """Refuse (``ValueError``) an ``episodes.parquet`` of ``rows`` episodes where the task asks for another number."""
+    want = rec["task"].get("units") if file == "episodes.parquet" else None
+    if want is not None and rows != want:
+        raise ValueError(f"{Path(d) / file} holds {rows:,} episodes, not the {want:,} of its config; "
+                         f"delete {d} to run that realization again")
 
 
 def episode_stats(wide: pd.DataFrame) -> pd.DataFrame:

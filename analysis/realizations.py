@@ -15,13 +15,30 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .curves import finished_realizations, load_episodes
+from .curves import check_units, finished_realizations, load_episodes, pooled, read_checked, read_table
 from . import results
-from .runner import FINISHED
+from .runner import FINISHED, read_record
 
 
-CONFIGURATIONS = (("no clutter", "standard-bottles-{preset}"), ("clutter", "standard-bottles-n_clutter3-{preset}"))
-"""The two configurations and their variant folders (``hsa train bottles [--clutter 3] --preset ...``)."""
+CONFIGURATIONS = (("no clutter", ()), ("clutter", ("n_clutter=3",)))
+"""The two bottles configurations and the world settings each adds to its preset's (``hsa train bottles [--clutter 3]``)."""
+
+
+def variant_folders(preset: str) -> list[tuple[str, str]]:
+    """``(configuration, variant folder)`` of :data:`CONFIGURATIONS` as ``hsa train bottles [--clutter 3] --preset
+    PRESET`` names them (the tiny preset's own world settings included); an unknown preset is a ``ValueError``.
+
+    >>> variant_folders("tiny")
+    [('no clutter', 'standard-bottles-set_size8-tiny'), ('clutter', 'standard-bottles-set_size8-n_clutter3-tiny')]
+    """
+    import dataclasses
+
+    from hsa_full.agents.config import preset as train_preset
+
+    from .upright import variant_name
+    cfg = train_preset(preset, domain="bottles", variant="standard")
+    return [(name, variant_name(dataclasses.replace(cfg, world_settings=cfg.world_settings + extra), preset))
+            for name, extra in CONFIGURATIONS]
 
 
 METRICS = ("grasped", "placed", "return")
@@ -43,21 +60,6 @@ def read_json(path: Path):
         raise ValueError(f"{path} is not JSON ({e.msg} at line {e.lineno})") from None
 
 
-def read_episodes(path: Path) -> pd.DataFrame:
-    """``episodes.parquet`` of a bottles realization: ``episode`` and :data:`METRICS`, or ``ValueError`` naming it."""
-    path = Path(path)
-    if not path.exists():
-        raise ValueError(f"{path} is missing from a finished realization")
-    try:
-        frame = pd.read_parquet(path)
-    except Exception as e:  # pyarrow's errors differ by cause; all mean an unreadable file
-        raise ValueError(f"{path} is not a readable parquet file ({type(e).__name__})") from None
-    lacking = [c for c in ("episode", *METRICS) if c not in frame.columns]
-    if lacking:
-        raise ValueError(f"{path} lacks the column(s) {', '.join(lacking)}; is it a bottles or 6-DoF run?")
-    return frame
-
-
 def _clutter(config: dict, path: Path) -> int | None:
     """Clutter blocks per scene of a run's config (its ``world_settings`` applied to the world's defaults);
     None for a world without clutter blocks (6-DoF pick-place)."""
@@ -69,57 +71,106 @@ def _clutter(config: dict, path: Path) -> int | None:
         raise ValueError(f"{path}: config is not a bottles run's ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
 
 
-def realization(d: Path) -> tuple[dict, pd.DataFrame | None]:
-    """What one realization folder holds: a JSON-able record and, when finished, its episodes."""
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _summary(data: bytes, path: Path) -> dict:
+    """A ``summary.json`` (its bytes), checked for the types this module reads; ``ValueError`` naming it."""
+    try:
+        s = json.loads(data)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise ValueError(f"{path} is damaged (not JSON)") from None
+    bad = None
+    if not isinstance(s, dict):
+        bad = "not a JSON object"
+    elif not isinstance(s.get("timers_s", {}), dict) or not all(_number(v) for v in s.get("timers_s", {}).values()):
+        bad = "timers_s is not seconds by activity"
+    elif not all(s.get(k) is None or _number(s[k]) for k in ("wall_s", "episodes_done")):
+        bad = "wall_s or episodes_done is not a number"
+    elif not isinstance(s.get("load_average_1min") or [], list) or not all(_number(v) for v in s.get("load_average_1min") or []):
+        bad = "load_average_1min is not a list of numbers"
+    if bad:
+        raise ValueError(f"{path} is damaged ({bad})")
+    return s
+
+
+def _train_config(config, path: Path) -> dict:
+    if not (isinstance(config, dict) and all(isinstance(config.get(k), int) and not isinstance(config.get(k), bool)
+                                             for k in ("n_episodes", "greedy_from"))):
+        raise ValueError(f"{path} is damaged (its config lacks n_episodes or greedy_from)")
+    return config
+
+
+def realization(d: Path, rec: dict | None = None) -> tuple[dict, pd.DataFrame | None]:
+    """What one realization folder holds: a JSON-able record and, when finished, its episodes.  A finished one is
+    read through its marker ``rec`` (read here when None): every file read must hold what the marker records
+    (:func:`analysis.curves.read_checked`) and its episodes the number its task asks for; anything else is a
+    ``ValueError`` naming the file."""
     d = Path(d)
-    rec: dict = {"run": d.name, "realization": int(d.name[1:]), "finished": (d / FINISHED).exists(),
+    if rec is None and (d / FINISHED).exists():
+        rec = read_record(d)
+    out: dict = {"run": d.name, "realization": int(d.name[1:]), "finished": rec is not None,
                  "episodes_done": 0, "n_episodes": None, "greedy_from": None, "n_clutter": None,
                  "wall_s": None, "load_1min": None, "device": None, "torch_threads": None, "fit_threads": None,
                  "timers_s": {}, "fractions": {}, "greedy": None}
-    config = None
-    if (d / "task.json").exists():
-        config = read_json(d / "task.json")["config"]
-        where = d / "task.json"
-    elif rec["finished"]:
-        config = read_json(d / FINISHED)["config"]["train"]
+    if rec is not None:
         where = d / FINISHED
+        config = _train_config(rec["config"].get("train") if isinstance(rec["config"], dict) else None, where)
+        read_checked(d, rec, "task.json")
+        summary = _summary(read_checked(d, rec, "summary.json"), d / "summary.json") \
+            if (d / "summary.json").exists() or "summary.json" in (rec.get("files") or {}) else None
+    else:
+        config, where, summary = None, d / "task.json", None
+        if (d / "task.json").exists():
+            task = results.read_json(d / "task.json", ("config",))
+            config = _train_config(task["config"], where)
+        if (d / "summary.json").exists():
+            summary = _summary((d / "summary.json").read_bytes(), d / "summary.json")
     if config is not None:
-        rec.update(n_episodes=int(config["n_episodes"]), greedy_from=int(config["greedy_from"]),
-                   n_clutter=_clutter(config, where))
-    if (d / "summary.json").exists():
-        s = read_json(d / "summary.json")
+        out.update(n_episodes=config["n_episodes"], greedy_from=config["greedy_from"], n_clutter=_clutter(config, where))
+    if summary is not None:
+        s = summary
         t = {k: float(v) for k, v in s.get("timers_s", {}).items()}
         wall = t.get("wall", s.get("wall_s"))
         load = s.get("load_average_1min") or []
-        rec.update(episodes_done=int(s.get("episodes_done", 0)), wall_s=s.get("wall_s"), device=s.get("device"),
+        out.update(episodes_done=int(s.get("episodes_done", 0)), wall_s=s.get("wall_s"), device=s.get("device"),
                    torch_threads=s.get("torch_threads"), fit_threads=s.get("fit_threads"), timers_s=t,
                    load_1min=[float(min(load)), float(max(load)), float(np.mean(load))] if load else None)
         if wall:
             fr = {k: t.get(k, 0.0) / wall for k in TIMERS}
             fr["other"] = 1.0 - sum(fr.values())
-            rec["fractions"] = fr
-    if not rec["finished"]:
-        return rec, None
-    if config is None:
-        raise ValueError(f"{d} is finished but holds no task.json")
-    ep = read_episodes(d / "episodes.parquet")
-    rec["episodes_done"] = len(ep)
-    g = ep[ep["episode"] >= rec["greedy_from"]]
-    rec["greedy"] = {"episodes": len(g), "first": rec["greedy_from"],
+            out["fractions"] = fr
+    if rec is None:
+        return out, None
+    ep = read_table(d, rec, "episodes.parquet")
+    lacking = [c for c in ("episode", *METRICS) if c not in ep.columns]
+    if lacking:
+        raise ValueError(f"{d / 'episodes.parquet'} lacks the column(s) {', '.join(lacking)}; is it a bottles or 6-DoF run?")
+    check_units(d, rec, "episodes.parquet", len(ep))
+    out["episodes_done"] = len(ep)
+    g = ep[ep["episode"] >= out["greedy_from"]]
+    out["greedy"] = {"episodes": len(g), "first": out["greedy_from"],
                      **{m: float(g[m].astype(np.float64).mean()) if len(g) else None for m in METRICS}}
-    return rec, ep
+    return out, ep
 
 
 def configuration(runs: Path, name: str, variant: str) -> dict:
     """Every realization of ``variant`` in ``runs``: ``runs`` (records), ``episodes`` (frames of the
-    finished ones, by run), ``missing`` (why nothing can be drawn, or None)."""
+    finished ones, by run), ``missing`` (why nothing can be drawn, or None).  The finished ones are those
+    :func:`analysis.curves.pooled` pools (one protocol, each its own realization): realizations of another
+    config are refused, never pooled."""
     d = Path(runs) / variant
     out = {"configuration": name, "variant": variant, "runs": [], "episodes": {}, "missing": None}
     if not d.is_dir():
         out["missing"] = f"no realizations of {variant} in {runs}"
         return out
+    try:
+        markers = {p.name: rec for p, rec in pooled(runs, variant)}
+    except FileNotFoundError:
+        markers = {}
     for r in sorted(p for p in d.iterdir() if p.is_dir() and _RUN.match(p.name)):
-        rec, ep = realization(r)
+        rec, ep = realization(r, markers.get(r.name))   # every finished one is in markers
         out["runs"].append(rec)
         if ep is not None:
             out["episodes"][rec["run"]] = ep
@@ -130,7 +181,8 @@ def configuration(runs: Path, name: str, variant: str) -> dict:
 
 
 def configurations(runs: Path, preset: str) -> list[dict]:
-    return [configuration(runs, name, v.format(preset=preset)) for name, v in CONFIGURATIONS]
+    """Both bottles configurations of ``preset`` in ``runs`` (:func:`configuration`)."""
+    return [configuration(runs, name, v) for name, v in variant_folders(preset)]
 
 
 def finished(cfg: dict) -> list[dict]:
