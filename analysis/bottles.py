@@ -297,6 +297,22 @@ def read_cross(path: Path) -> list[dict]:
     return out
 
 
+def read_topn(path: Path) -> dict:
+    """The top-n study of ``path`` (``investigations.bottles_topn``'s JSON), checked for what its readers use:
+    ``episodes`` and ``configurations``, each with a ``rank`` (p or q), ``n`` and ``placed.mean``; ``ValueError``
+    naming the file and configuration otherwise."""
+    res = read_json(path)
+    if not (isinstance(res, dict) and isinstance(res.get("episodes"), int) and isinstance(res.get("configurations"), list)):
+        raise ValueError(f"{path} is damaged: expected a JSON object with episodes and a list of configurations")
+    for i, c in enumerate(res["configurations"]):
+        placed = c.get("placed") if isinstance(c, dict) else None
+        if not (isinstance(c, dict) and c.get("rank") in ("p", "q") and isinstance(c.get("n"), int)
+                and not isinstance(c.get("n"), bool) and isinstance(placed, dict)
+                and isinstance(placed.get("mean"), (int, float)) and not isinstance(placed.get("mean"), bool)):
+            raise ValueError(f"{path} is damaged: configuration {i} needs rank p or q, an integer n and placed.mean")
+    return res
+
+
 def cross_groups(recs: list[dict]) -> dict:
     """Per (trained, tested): realizations, episodes and the mean +- std across realizations of each metric."""
     groups: dict = {}

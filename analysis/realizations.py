@@ -58,6 +58,8 @@ def read_json(path: Path):
         return json.loads(path.read_text())
     except json.JSONDecodeError as e:
         raise ValueError(f"{path} is not JSON ({e.msg} at line {e.lineno})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is not JSON (not text)") from None
 
 
 def _clutter(config: dict, path: Path) -> int | None:
@@ -102,6 +104,20 @@ def _train_config(config, path: Path) -> dict:
     return config
 
 
+def summary(d: Path, rec: dict | None = None) -> dict:
+    """The ``summary.json`` of the finished realization ``d`` (marker ``rec``, read when None), checked against the
+    marker and for the types the readers use."""
+    rec = read_record(d) if rec is None else rec
+    return _summary(read_checked(d, rec, "summary.json"), Path(d) / "summary.json")
+
+
+def train_config(d: Path, rec: dict | None = None) -> dict:
+    """The training config a finished CNN realization ``d`` was run with (its marker's, which the readers pool by),
+    checked for ``n_episodes`` and ``greedy_from``."""
+    rec = read_record(d) if rec is None else rec
+    return _train_config(rec["config"].get("train") if isinstance(rec["config"], dict) else None, Path(d) / FINISHED)
+
+
 def realization(d: Path, rec: dict | None = None) -> tuple[dict, pd.DataFrame | None]:
     """What one realization folder holds: a JSON-able record and, when finished, its episodes.  A finished one is
     read through its marker ``rec`` (read here when None): every file read must hold what the marker records
@@ -115,22 +131,18 @@ def realization(d: Path, rec: dict | None = None) -> tuple[dict, pd.DataFrame | 
                  "wall_s": None, "load_1min": None, "device": None, "torch_threads": None, "fit_threads": None,
                  "timers_s": {}, "fractions": {}, "greedy": None}
     if rec is not None:
-        where = d / FINISHED
-        config = _train_config(rec["config"].get("train") if isinstance(rec["config"], dict) else None, where)
+        where, config = d / FINISHED, train_config(d, rec)
         read_checked(d, rec, "task.json")
-        summary = _summary(read_checked(d, rec, "summary.json"), d / "summary.json") \
-            if (d / "summary.json").exists() or "summary.json" in (rec.get("files") or {}) else None
+        s = summary(d, rec) if (d / "summary.json").exists() or "summary.json" in (rec.get("files") or {}) else None
     else:
-        config, where, summary = None, d / "task.json", None
+        config, where, s = None, d / "task.json", None
         if (d / "task.json").exists():
-            task = results.read_json(d / "task.json", ("config",))
-            config = _train_config(task["config"], where)
+            config = _train_config(results.read_json(d / "task.json", ("config",))["config"], where)
         if (d / "summary.json").exists():
-            summary = _summary((d / "summary.json").read_bytes(), d / "summary.json")
+            s = _summary((d / "summary.json").read_bytes(), d / "summary.json")
     if config is not None:
         out.update(n_episodes=config["n_episodes"], greedy_from=config["greedy_from"], n_clutter=_clutter(config, where))
-    if summary is not None:
-        s = summary
+    if s is not None:
         t = {k: float(v) for k, v in s.get("timers_s", {}).items()}
         wall = t.get("wall", s.get("wall_s"))
         load = s.get("load_average_1min") or []
@@ -153,6 +165,16 @@ def realization(d: Path, rec: dict | None = None) -> tuple[dict, pd.DataFrame | 
     out["greedy"] = {"episodes": len(g), "first": out["greedy_from"],
                      **{m: float(g[m].astype(np.float64).mean()) if len(g) else None for m in METRICS}}
     return out, ep
+
+
+def table(d: Path, name: str, columns: list[str] | None = None) -> pd.DataFrame:
+    """The parquet file ``name`` of the finished realization ``d``, read through its marker
+    (:func:`analysis.curves.read_table`); ``FileNotFoundError`` where the realization neither holds nor records it."""
+    d = Path(d)
+    rec = read_record(d)
+    if not (d / name).exists() and name not in (rec.get("files") or {}):
+        raise FileNotFoundError(f"{d / name} does not exist")
+    return read_table(d, rec, name, columns)
 
 
 def configuration(runs: Path, name: str, variant: str) -> dict:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from . import results
 from .realizations import across, configuration, finished, read_json
 
 
@@ -31,7 +32,9 @@ def variants(runs: Path, preset: str = "cpu", world=WORLD) -> dict[str, str]:
         first = next((r / "task.json" for r in sorted(d.iterdir()) if (r / "task.json").exists()), None)
         if first is None:
             continue
-        config = read_json(first)["config"]
+        config = results.read_json(first, ("config",))["config"]
+        if not isinstance(config, dict):
+            raise ValueError(f"{first} is damaged (its config is not a JSON object)")
         if config.get("domain") != "sixdof":
             continue
         try:

@@ -559,10 +559,14 @@ def curve(runs: Path, variant: str, segment: int, last: int = 1000) -> tuple:
     last = min(last, len(wide))
     tail = wide.iloc[-last:].to_numpy(np.float64)
     done = finished_realizations(runs, variant)
-    hours = [read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run that realization again")["wall_s"]
-             / 3600 for d in done]
-    greedy_from = read_json(done[0] / "task.json", ("config",),
-                            recover=f"delete {done[0]} to run that realization again")["config"]["greedy_from"]
+    from .realizations import summary, train_config
+    hours = []
+    for d in done:
+        wall = summary(d).get("wall_s")
+        if wall is None:
+            raise ValueError(f"{d / 'summary.json'} is damaged (no wall_s); delete {d} to run that realization again")
+        hours.append(wall / 3600)
+    greedy_from = train_config(done[0])["greedy_from"]
     row = {"variant": variant, "realizations": wide.shape[1], "episodes": len(wide),
            "final": final_performance(wide, last), "pooled_std": float(tail.std(ddof=1)),
            "greedy_from": int(greedy_from), "hours_mean": float(np.mean(hours)), "hours_std": float(np.std(hours, ddof=1)) if len(hours) > 1 else 0.0}

@@ -108,16 +108,34 @@ def render_html(rep: dict, markdown_intro: str) -> str:
 
 
 def write_report(out: Path, claims: Path = CLAIMS, data: Path = DATA, sources: dict | None = None) -> dict:
-    """Build the report and write :data:`FILES` into the results folder ``out`` (atomically)."""
-    from analysis.results import prepare_results_dir, write_json, write_text
+    """Build the report and write :data:`FILES` into the results folder ``out`` (atomically), holding its lock
+    (:func:`analysis.results.folder_lock`) from the first read to the last write, so that a second report into the
+    same folder meanwhile is refused.  Bad input (``out`` not a results folder, ``data`` not a folder, a damaged
+    record) is a ``ValueError`` or ``FileNotFoundError`` before anything is written; a folder made for the lock is
+    removed again then."""
+    from analysis.results import MARKER, check_results_dir, folder_lock, prepare_results_dir, write_json, write_text
     t0 = time.perf_counter()
-    rep = build(claims, data, sources)
-    out = prepare_results_dir(Path(out))
-    md = render_markdown(rep, out)
-    intro = md.split("\n\n")[1]
-    write_text(out / "REPORT.md", md)
-    write_text(out / "report.html", render_html(rep, intro))
-    write_json(out / "report.json", {k: v for k, v in rep.items() if k != "figures"} |
-               {"figures": [{k: v for k, v in f.items() if k != "path"} for f in rep["figures"]]})
+    out, data = check_results_dir(Path(out)), Path(data)
+    if not data.is_dir():
+        raise ValueError(f"--data {data} is {'a file, not' if data.exists() else 'not'} a folder of saved records "
+                         f"(default {os.path.relpath(DATA, ROOT)})")
+    made = [d for d in (out, *out.parents) if not d.exists()]   # folders made here, innermost first
+    marked = (out / MARKER).exists()
+    try:
+        with folder_lock(prepare_results_dir(out)):
+            rep = build(claims, data, sources)
+            md = render_markdown(rep, out)
+            intro = md.split("\n\n")[1]
+            write_text(out / "REPORT.md", md)
+            write_text(out / "report.html", render_html(rep, intro))
+            write_json(out / "report.json", {k: v for k, v in rep.items() if k != "figures"} |
+                       {"figures": [{k: v for k, v in f.items() if k != "path"} for f in rep["figures"]]})
+    except BaseException:   # a refusal (or an interruption) before the first file: leave the folder as it was
+        if not marked and not any((out / f).exists() for f in FILES):
+            (out / MARKER).unlink(missing_ok=True)
+        for d in made:
+            if d.is_dir() and not any(d.iterdir()):
+                d.rmdir()
+        raise
     return {"out": str(out), "files": list(FILES), "counts": rep["counts"], "claims": len(rep["rows"]),
             "seconds": round(time.perf_counter() - t0, 1)}

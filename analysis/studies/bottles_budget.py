@@ -13,8 +13,7 @@ import pandas as pd
 from analysis.bottles import read_cross
 from analysis.curves import finished_realizations
 from analysis.realizations import realization as bottles_realization
-from analysis.realizations import run_config
-from analysis.results import read_json
+from analysis.realizations import run_config, table
 from hsa_full.agents.config import preset
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.core.levels import level_preset
@@ -36,7 +35,9 @@ def clock(realization: Path) -> tuple[dict, pd.DataFrame]:
     rec, e = bottles_realization(realization)
     if e is None or not rec["wall_s"]:
         raise ValueError(f"{realization} is not a finished realization with a wall time")
-    r = pd.read_parquet(realization / "rounds.parquet")
+    if "seconds" not in e.columns:
+        raise ValueError(f"{realization / 'episodes.parquet'} lacks the column seconds")
+    r = table(realization, "rounds.parquet", ["episode", "seconds"])
     done = e["episode"].to_numpy() + 1                                    # episodes done at the end of each
     trained = np.concatenate([[0.0], np.cumsum(r["seconds"].to_numpy())])
     seconds = np.cumsum(e["seconds"].to_numpy()) + trained[np.searchsorted(r["episode"].to_numpy(), done, "right")]
@@ -99,8 +100,11 @@ def paper_price(kept: list[Path]) -> dict:
     minibatches = networks * sum(math.ceil(n / p.batch_size) for n in lists if n >= p.min_experiences)
     train = batches = 0.0
     for r in kept:
-        rounds = pd.read_parquet(r / "rounds.parquet")
-        train += float(read_json(r / "summary.json", ("timers_s",))["timers_s"]["train"])
+        rounds = table(r, "rounds.parquet")
+        seconds = bottles_realization(r)[0]["timers_s"].get("train")
+        if seconds is None:
+            raise ValueError(f"{r / 'summary.json'} is damaged (no train seconds in timers_s)")
+        train += seconds
         batches += float(rounds[[c for c in rounds.columns if c.startswith("batches_")]].to_numpy().sum())
     if not batches:
         raise ValueError("the kept runs recorded no minibatch")

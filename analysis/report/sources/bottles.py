@@ -2,8 +2,6 @@
 budget study of :mod:`analysis.studies.bottles_budget`."""
 from __future__ import annotations
 
-import json
-
 from ..context import Context, Missing, Ours, _files, fmt, source
 from .upright import greedy_return, upright_records
 
@@ -111,7 +109,8 @@ def bottles_topn(ctx: Context) -> Ours:
            f"--out {ctx.rel(path.parent)}")
     if not path.exists():
         raise Missing(f"no top-n records ({ctx.rel(path)}) yet: the bottles runs are in progress", cmd)
-    res = json.loads(path.read_text())
+    from analysis.bottles import read_topn
+    res = read_topn(path)
     by = {(c["rank"], c["n"]): c["placed"]["mean"] for c in res["configurations"]}
     common = sorted({n for r, n in by if r == "p"} & {n for r, n in by if r == "q"})
     if not common:

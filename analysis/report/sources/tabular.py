@@ -1,8 +1,6 @@
 """The report's sources of numbers from the tabular learning records (``paper_figs/data/tabular``)."""
 from __future__ import annotations
 
-import json
-
 from ..context import Context, Missing, Ours, _files, fmt, source
 
 
@@ -81,7 +79,13 @@ def tabular_realizations(ctx: Context, variants: list[str]) -> Ours:
 def tabular_hours(ctx: Context, variant: str) -> Ours:
     import numpy as np
     _, done, _ = _tabular(ctx, variant)
-    secs = [json.loads((d / "config.json").read_text())["wall_seconds"] for d in done]
+    from analysis.runner import read_record
+    secs = []
+    for d in done:
+        s = read_record(d).get("wall_seconds")
+        if not isinstance(s, (int, float)) or isinstance(s, bool):
+            raise ValueError(f"{d / 'config.json'} is damaged (wall_seconds is not a number)")
+        secs.append(s)
     h = float(np.mean(secs)) / 3600
     return Ours(h, f"{h:.4f} h ({np.mean(secs):.1f} s)", _tab_cmd(ctx), _files(ctx, done, ("config.json",)),
                 f"mean over {len(done)} realizations on this machine")

@@ -101,9 +101,10 @@ def _more_sessions(ctx: Context, variant: str, sessions: str) -> dict:
 
 @source
 def upright_hours(ctx: Context, variant: str) -> Ours:
+    from analysis.realizations import summary
     from analysis.upright import threads_text
     row, _, done = upright_records(ctx, variant)
-    s = json.loads((done[0] / "summary.json").read_text())
+    s = summary(done[0])
     return Ours(row["hours_mean"], f"{row['hours_mean']:.2f} h", _up_cmd(ctx, "paper_figs.extra.upright_runs"), _files(ctx, done),
                 f"{row['realizations']} realizations of {row['episodes']:,} episodes ({variant}) on {s.get('device')} with "
                 f"{threads_text(s)} each, std {row['hours_std']:.2f} h")
