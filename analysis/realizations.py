@@ -82,7 +82,7 @@ def _summary(data: bytes, path: Path) -> dict:
     try:
         s = json.loads(data)
     except (json.JSONDecodeError, UnicodeDecodeError):
-        raise ValueError(f"{path} is damaged (not JSON)") from None
+        raise ValueError(f"{path} is not JSON (damaged)") from None
     bad = None
     if not isinstance(s, dict):
         bad = "not a JSON object"

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from . import results
-from .realizations import across, configuration, finished, read_json
+from .realizations import across, configuration, finished, read_json, run_config
 
 
 TASKS = ("blocks", "mugs", "bottles")
@@ -128,7 +128,7 @@ def evaluate_runs(runs: Path, preset: str = "cpu", world=WORLD, scenes: int = 50
         task = cfg["configuration"]
         for r in finished(cfg):
             folder = Path(runs) / cfg["variant"] / r["run"]
-            trained = list(read_json(folder / "task.json")["config"]["world_settings"])
+            trained = list(run_config(folder)["world_settings"])
             for tested, ws in worlds_tested(task, trained).items():
                 e = evaluate(folder, scenes=scenes, seed=seed, world_settings=ws)
                 n = int(e["scenes"])

@@ -16,11 +16,10 @@ record names the weights it played (``weights``, ``trained_episodes``), so write
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-from analysis.realizations import configurations
+from analysis.realizations import configurations, run_config
 from analysis.results import write_json
 from analysis.scripts import exit_code, parser
 
@@ -53,8 +52,7 @@ def cross(runs: Path, preset: str = "cpu", scenes: int = 500, seed: int = 12345,
             folder = Path(runs) / cfg["variant"] / r["run"]
             if not (r["finished"] or checkpoints and (folder / "checkpoint.npz").exists()):
                 continue
-            task = json.loads((folder / "task.json").read_text())
-            for tested, ws in tests_for(list(task["config"]["world_settings"])).items():
+            for tested, ws in tests_for(list(run_config(folder)["world_settings"])).items():
                 e = evaluate(folder, scenes=scenes, seed=seed, world_settings=ws)
                 recs.append({"trained": label, "tested": tested, "realization": int(folder.name[1:]),
                              "placed_mean": e["placed_mean"], "grasped_mean": e["grasped_mean"],

@@ -34,6 +34,16 @@ def upright_runs(out: Path, variants=tuple(UPRIGHT), realizations=range(3), epis
     return Path(out)
 
 
+def finish(d: Path, train: dict, units: int | None = None) -> None:
+    """Mark the CNN realization folder ``d`` (``.../<variant>/r0000``) finished as the runner does, for a folder a
+    test wrote by hand: the task, the config ``train`` (cpu, one thread) and a root seed; no files recorded."""
+    d = Path(d)
+    task = {"fn": "analysis.upright:realization", "variant": d.parent.name, "realization": int(d.name[1:]),
+            **({"units": units} if units is not None else {})}
+    (d / FINISHED).write_text(json.dumps({"task": task, "config": {"train": train, "device": "cpu", "threads": 1},
+                                          "seed": {"entropy": 0}}))
+
+
 def rewrite_file(d: Path, name: str, data: bytes) -> None:
     """Write ``d / name`` and record its new size and SHA-256 in the realization's marker."""
     d = Path(d)

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import failure_mixtures, finished_realizations, load_episodes
-from analysis.realizations import run_config
-from analysis.results import read_json
+from analysis.realizations import run_config, table
+from analysis.realizations import summary as realization_summary
 from analysis.upright import LOWEST_RETURN, PAPER_SESSIONS, PAPER_ZD
 
 THRESHOLD = 3.0
@@ -40,7 +40,9 @@ def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
             ret = wide[r].to_numpy(np.float64)
             cfg = run_config(d)
             g = int(cfg["greedy_from"])
-            summary = read_json(d / "summary.json", ("wall_s",), recover=f"delete {d} to run it again")
+            summary = realization_summary(d)
+            if summary.get("wall_s") is None:
+                raise ValueError(f"{d / 'summary.json'} is damaged (no wall_s); delete {d} to run it again")
             out.append({"folder": str(folder), "realization": r, "precision": cfg["precision"],
                         "final": float(ret[-last:].mean()), "second_misses": second_grasp_misses(d, g),
                         "epsilon": float(ret[g - last:g].mean()) if last <= g <= len(ret) else None,
@@ -52,10 +54,8 @@ def sessions(folders: list[Path], variant: str, last: int = 1000) -> list[dict]:
 def second_grasp_misses(d: Path, greedy_from: int) -> float | None:
     """Grasps per greedy episode that took nothing with one peg already on a disk, from a realization's per-stage
     records (``reward_t*``, ``holding_t*`` of ``episodes.parquet``); ``None`` for runs recorded without them."""
-    import pandas as pd
-
     from analysis.upright import misses_by_placed
-    ep = pd.read_parquet(d / "episodes.parquet")
+    ep = table(d, "episodes.parquet")
     tmax = sum(c.startswith("reward_t") for c in ep.columns)
     greedy = ep.iloc[greedy_from:]
     if not tmax or greedy.empty:

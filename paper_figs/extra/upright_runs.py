@@ -15,6 +15,7 @@ from pathlib import Path
 
 from analysis.figures import main as figure_main
 from analysis.results import markdown_table, read_json, write_text
+from analysis.realizations import summary
 from analysis.runner import FINISHED
 from paper_figs import OUT
 
@@ -23,8 +24,12 @@ def rows(runs: Path) -> list[dict]:
     out = []
     for s in sorted(Path(runs).glob("*/r*/summary.json")):
         d = s.parent
-        sm = read_json(s, ("timers_s", "episodes_done", "final_return_mean", "final_return_std", "wall_s",
-                           "load_average_1min"), recover=f"delete {d} to restart that realization")
+        keys = ("timers_s", "episodes_done", "final_return_mean", "final_return_std", "wall_s", "load_average_1min")
+        sm = read_json(s, keys, recover=f"delete {d} to restart that realization")
+        if (d / FINISHED).exists():   # a finished one through the reader: the summary its marker records
+            sm = summary(d)
+        if not (all(isinstance(sm.get(k), (int, float)) for k in keys[1:5]) and sm["load_average_1min"]):
+            raise ValueError(f"{s} is damaged (its returns, wall time or load are not numbers)")
         t = sm["timers_s"]
         out.append({"variant": d.parent.name, "run": d.name,
                     "finished": "yes" if (d / FINISHED).exists() else f"no ({sm['episodes_done']:,} episodes)",

@@ -13,7 +13,7 @@ import tomllib
 import numpy as np
 import pandas as pd
 import pytest
-from records import realizations, rewrite_file, set_returns, upright_runs
+from records import finish, realizations, rewrite_file, set_returns, upright_runs
 
 from analysis.report.claims import load_claims
 from analysis.report.context import CLAIMS, DATA, ROOT, SOURCES, Context, Missing
@@ -238,7 +238,7 @@ def _bottles_run(d, clutter: int, placed: float, hours: float):
         config["world_settings"] = config["world_settings"] + [f"n_clutter={clutter}"]
     d.mkdir(parents=True)
     (d / "task.json").write_text(json.dumps({"config": config}))
-    (d / "config.json").write_text(json.dumps({"config": {"train": config}}))
+    finish(d, config)
     (d / "summary.json").write_text(json.dumps({"episodes_done": cfg.n_episodes, "wall_s": hours * 3600,
                                                 "timers_s": {"wall": hours * 3600}}))
     n = cfg.n_episodes

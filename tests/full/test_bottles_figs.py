@@ -6,6 +6,7 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
+from records import finish
 
 import analysis.results as results
 from analysis.results import prepare_results_dir, write_json, write_parquet
@@ -40,7 +41,7 @@ def _realization(runs, variant, r, clutter, episodes, finished, rng):
                                     "wall_s": round(wall, 1), "device": "cpu", "torch_threads": 1,
                                     "load_average_1min": [float(x) for x in rng.uniform(1, 3, 4).round(2)]})
     if finished:
-        write_json(d / FINISHED, {"task": {"variant": variant, "realization": r}, "config": {"train": cfg.to_dict()}})
+        finish(d, cfg.to_dict(), episodes)
 
 
 @pytest.fixture(scope="module")
@@ -172,14 +173,15 @@ def test_cross_test_records_feed_the_table(tmp_path):
     from paper_figs import bottles_table
     torch.set_num_threads(1)
     cfg = preset("tiny", domain="bottles", n_episodes=8, greedy_from=8)
-    train_realization(cfg, 0, tmp_path / "runs" / "standard-bottles-t" / "r0000")
-    (tmp_path / "runs" / "standard-bottles-t" / "r0000" / "config.json").write_text("{}")   # the runner's marker
+    runs = tmp_path / "runs" / "standard-bottles-set_size8-tiny"   # as hsa train bottles --preset tiny names it
+    train_realization(cfg, 0, runs / "r0000")
+    finish(runs / "r0000", cfg.to_dict(), 8)   # the runner's marker
     longer = preset("tiny", domain="bottles", n_episodes=3 * cfg.train_every, greedy_from=3 * cfg.train_every)
-    train_realization(longer, 1, tmp_path / "runs" / "standard-bottles-t" / "r0001", max_rounds=1)   # unfinished
-    recs = bottles_cross.cross(tmp_path / "runs", preset="t", scenes=4)
+    train_realization(longer, 1, runs / "r0001", max_rounds=1)   # unfinished
+    recs = bottles_cross.cross(tmp_path / "runs", preset="tiny", scenes=4)
     assert [r["tested"] for r in recs] == ["no clutter", "clutter", "novel family"]
     assert {(r["realization"], r["weights"], r["trained_episodes"]) for r in recs} == {(0, "weights.npz", 8)}
-    mid = bottles_cross.cross(tmp_path / "runs", preset="t", scenes=4, checkpoints=True)
+    mid = bottles_cross.cross(tmp_path / "runs", preset="tiny", scenes=4, checkpoints=True)
     assert mid[:3] == recs   # the finished realization's records do not change
     assert {(r["realization"], r["weights"], r["trained_episodes"]) for r in mid[3:]} == {
         (1, "checkpoint.npz", longer.train_every)}
@@ -199,7 +201,7 @@ def test_cross_test_records_feed_the_table(tmp_path):
         for split in ("second", "lying"):
             assert pl[f"{split}_placed"] <= pl[f"{split}_attempts"] <= pl["attempts"]
             assert pl[f"{split}_placed"] <= pl["placed"]
-    bottles_table.make(tmp_path / "runs", tmp_path, preset="t", cross=path)
+    bottles_table.make(tmp_path / "runs", tmp_path, preset="tiny", cross=path)
     md = (tmp_path / "bottles_table.md").read_text()
     assert "## What the greedy tests' grasps and places ran into" in md
     assert f"| no clutter | novel family | r0000 | {recs[2]['tally']['grasp']['attempts']} |" in md

@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from records import finish
 
 from analysis.results import prepare_results_dir, write_json, write_parquet
-from analysis.runner import FINISHED
 from hsa_full.agents.config import TrainConfig, preset
 from analysis.sixdof import WORLD, evaluate_runs, variants, worlds_tested
 from paper_figs.extra import sixdof_curves
@@ -33,7 +33,7 @@ def _realization(runs, task, r, rng, rewards="shaped", finished=True, masked=Fal
                                     "timers_s": {"train": 3000.0, "wall": 3600.0 * (1 + r)},
                                     "load_average_1min": [1.0, 2.0]})
     if finished:
-        write_json(d / FINISHED, {"task": {"variant": variant, "realization": r}, "config": {"train": cfg.to_dict()}})
+        finish(d, cfg.to_dict())
     return d
 
 
@@ -139,7 +139,7 @@ def test_one_tiny_realization_through_the_greedy_tests(tmp_path):
                  world_settings=("rewards=shaped", "task=mugs", "set_size=12"))
     d = runs / "standard-sixdof-rewardsshaped-taskmugs-set_size12-tiny" / "r0000"
     train_realization(cfg, 0, d)
-    write_json(d / FINISHED, {"task": {"realization": 0}, "config": {"train": cfg.to_dict()}})
+    finish(d, cfg.to_dict())
     recs = evaluate_runs(runs, preset="tiny", world=["rewards=shaped", "set_size=12"], scenes=cfg.n_scenes)
     assert [(r["task"], r["tested"]) for r in recs] == [("mugs", "training objects"), ("mugs", "held-out objects")]
     assert all(r["grasp_attempts"] == cfg.n_scenes and r["place_attempts"] == r["grasps"] for r in recs)
