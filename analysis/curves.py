@@ -26,9 +26,15 @@ import pandas as pd
 from .runner import _REALIZATION, FINISHED, _mismatch, _protocol, check_files, read_record
 
 
+NOT_READ = (".npz",)
+"""Recorded files the readers of records never read (weights and checkpoints: large, and absent from the saved records
+in ``paper_figs/data``); every other file a finished marker records is checked by :func:`pooled`."""
+
+
 def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
     """``(folder, finished marker)`` of every finished realization of ``variant`` under ``runs``, in order,
-    after checking that they share one task, config and root seed (``ValueError`` names one that does not)."""
+    after checking that each is its own realization, that its record files hold what its marker records (all but
+    :data:`NOT_READ`), and that they share one task, config and root seed (``ValueError`` names one that does not)."""
     d = Path(runs) / variant
     if not d.is_dir():
         raise FileNotFoundError(f"no realizations of {variant} in {runs}")
@@ -39,6 +45,9 @@ def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
         if rec["task"]["realization"] != int(p.name[1:]) or rec["task"].get("variant", variant) != variant:
             raise ValueError(f"{p} holds realization {rec['task']['realization']} of {rec['task'].get('variant')}, "
                              f"not its own; delete {p} to run that realization again")
+        if not isinstance(rec.get("files") or {}, dict):
+            raise ValueError(f"{p / FINISHED} is damaged (its files entry is not a mapping); delete {p} to run that "
+                             f"realization again")
     first, rec0 = out[0]
     want = _protocol(rec0["task"]["fn"], rec0["config"], rec0["seed"]["entropy"])
     for p, rec in out[1:]:
@@ -46,6 +55,8 @@ def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
         if got != want:
             raise ValueError(f"{d} pools unlike realizations: {p.name} was run with a different "
                              f"{_mismatch(want, got)} than {first.name}; keep one protocol per folder")
+    for p, rec in out:
+        check_files(p, rec, [n for n in rec.get("files") or {} if not n.endswith(NOT_READ)])
     return out
 
 
