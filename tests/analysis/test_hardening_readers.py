@@ -344,8 +344,9 @@ def _damage(d: Path, name: str, how: str) -> None:
 
 
 QUICK = {("tabular", "episodes.parquet", "swap"), ("upright", "summary.json", "swap"),
-         ("bottles", "summary.json", "zero"), ("bottles", "task.json", "truncate"),
-         ("sixdof", "rounds.parquet", "delete"), ("upright", "config.json", "delete")}
+         ("upright", "rounds.parquet", "truncate"), ("bottles", "summary.json", "swap"), ("bottles", "config.json", "zero"),
+         ("sixdof", "task.json", "swap"), ("sixdof", "episodes.parquet", "swap"), ("bottles", "config.json", "delete")}
+"""The quick tier's damages: one per domain that start commit 9c8b09d let through, and two it already refused."""
 FUZZ = [pytest.param(dom, name, how, marks=() if (dom, name, how) in QUICK else pytest.mark.slow,
                      id=f"{dom}-{name}-{how}")
         for dom in DOMAINS for name in FILES[dom] for how in DAMAGES]
