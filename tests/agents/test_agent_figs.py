@@ -285,17 +285,22 @@ def test_height_summary_compares_the_modes_lone_short_pegs(tmp_path):
 
 def test_second_grasp_misses_read_only_fully_recorded_greedy_phases(tmp_path):
     import pandas as pd
+    from records import finish
+
     from analysis.studies.upright_large_sessions import second_grasp_misses
+    d = tmp_path / "standard-large-cpu" / "r0000"   # a finished realization (its files unrecorded, as in old runs)
+    d.mkdir(parents=True)
+    finish(d, {})
     rows = {"return": [2.0, 2.0, 4.0], **{f"reward_t{t}": [1.0, 1.0, 1.0] if t < 2 else [0.0, 0.0, 1.0] for t in range(4)},
             **{f"holding_t{t}": [0, 1, 0, 0][t:t + 1] * 2 + [t % 2] for t in range(4)}}
-    pd.DataFrame(rows).to_parquet(tmp_path / "episodes.parquet")
-    assert second_grasp_misses(tmp_path, 0) == pytest.approx(4 / 3)   # two episodes miss the second grasp twice
-    assert second_grasp_misses(tmp_path, 2) == 0.0
+    pd.DataFrame(rows).to_parquet(d / "episodes.parquet")
+    assert second_grasp_misses(d, 0) == pytest.approx(4 / 3)   # two episodes miss the second grasp twice
+    assert second_grasp_misses(d, 2) == 0.0
     rows["holding_t0"][0] = -1                                          # played before the records existed
-    pd.DataFrame(rows).to_parquet(tmp_path / "episodes.parquet")
-    assert second_grasp_misses(tmp_path, 0) is None and second_grasp_misses(tmp_path, 1) == 1.0
-    pd.DataFrame({"return": rows["return"]}).to_parquet(tmp_path / "episodes.parquet")
-    assert second_grasp_misses(tmp_path, 0) is None
+    pd.DataFrame(rows).to_parquet(d / "episodes.parquet")
+    assert second_grasp_misses(d, 0) is None and second_grasp_misses(d, 1) == 1.0
+    pd.DataFrame({"return": rows["return"]}).to_parquet(d / "episodes.parquet")
+    assert second_grasp_misses(d, 0) is None
 
 
 def test_large_sessions_on_runs_like_the_kept_ones_weighs_the_papers_failure_mixture(tmp_path):
