@@ -5,6 +5,11 @@ Bottles and 6-DoF runs (``RUNS/<variant>/r0000/``) whose ``episodes.parquet`` ho
 (:func:`configuration`), finished or not (:func:`status`); and for any domain a realization's protocol
 (:func:`run_config`), the return over the first episodes (:func:`first_returns`), and the protocol difference of a
 trial run from a kept one (:func:`change`).
+
+There is one reader of result folders: every figure script, study and the report reads finished realizations
+through :func:`analysis.curves.pooled` (one protocol per folder, each file checked against the marker) and the
+checked readers built on it here (:func:`summary`, :func:`train_config`, :func:`table`, :func:`realization`), so a
+folder mixing configs, or a damaged record, is refused with one line naming it instead of pooled.
 """
 from __future__ import annotations
 
@@ -17,7 +22,7 @@ import pandas as pd
 
 from .curves import check_units, finished_realizations, load_episodes, pooled, read_checked, read_table
 from . import results
-from .runner import FINISHED, read_record
+from .runner import FINISHED, check_files, read_record
 
 
 CONFIGURATIONS = (("no clutter", ()), ("clutter", ("n_clutter=3",)))
@@ -132,7 +137,7 @@ def realization(d: Path, rec: dict | None = None) -> tuple[dict, pd.DataFrame | 
                  "timers_s": {}, "fractions": {}, "greedy": None}
     if rec is not None:
         where, config = d / FINISHED, train_config(d, rec)
-        read_checked(d, rec, "task.json")
+        check_files(d, rec, ["task.json"])   # where the marker records it
         s = summary(d, rec) if (d / "summary.json").exists() or "summary.json" in (rec.get("files") or {}) else None
     else:
         config, where, s = None, d / "task.json", None
