@@ -14,7 +14,9 @@ this module draws them, and lends its panels to :mod:`paper_figs.extra.sixdof_cu
 
 Run: ``python -m paper_figs.bottles_curves RUNS [--out DIR] [--preset cpu] [--segment 1000]`` where
 RUNS holds ``standard-bottles-cpu`` (``hsa train bottles``) and ``standard-bottles-n_clutter3-cpu``
-(``hsa train bottles --clutter 3``).  Writes ``bottles_curves.png`` and ``.pdf``.
+(``hsa train bottles --clutter 3``), or the folders another ``--preset`` names (tiny:
+``standard-bottles-set_size8-tiny``, :func:`analysis.realizations.variant_folders`).  Writes ``bottles_curves.png``
+and ``.pdf``.
 """
 from __future__ import annotations
 
