@@ -26,9 +26,15 @@ import pandas as pd
 from .runner import _REALIZATION, FINISHED, _mismatch, _protocol, check_files, read_record
 
 
+NOT_READ = (".npz",)
+"""Recorded files the readers of records never read (weights and checkpoints: large, and absent from the saved records
+in ``paper_figs/data``); every other file a finished marker records is checked by :func:`pooled`."""
+
+
 def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
     """``(folder, finished marker)`` of every finished realization of ``variant`` under ``runs``, in order,
-    after checking that they share one task, config and root seed (``ValueError`` names one that does not)."""
+    after checking that each is its own realization, that its record files hold what its marker records (all but
+    :data:`NOT_READ`), and that they share one task, config and root seed (``ValueError`` names one that does not)."""
     d = Path(runs) / variant
     if not d.is_dir():
         raise FileNotFoundError(f"no realizations of {variant} in {runs}")
@@ -39,6 +45,9 @@ def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
         if rec["task"]["realization"] != int(p.name[1:]) or rec["task"].get("variant", variant) != variant:
             raise ValueError(f"{p} holds realization {rec['task']['realization']} of {rec['task'].get('variant')}, "
                              f"not its own; delete {p} to run that realization again")
+        if not isinstance(rec.get("files") or {}, dict):
+            raise ValueError(f"{p / FINISHED} is damaged (its files entry is not a mapping); delete {p} to run that "
+                             f"realization again")
     first, rec0 = out[0]
     want = _protocol(rec0["task"]["fn"], rec0["config"], rec0["seed"]["entropy"])
     for p, rec in out[1:]:
@@ -46,6 +55,8 @@ def pooled(runs: Path, variant: str) -> list[tuple[Path, dict]]:
         if got != want:
             raise ValueError(f"{d} pools unlike realizations: {p.name} was run with a different "
                              f"{_mismatch(want, got)} than {first.name}; keep one protocol per folder")
+    for p, rec in out:
+        check_files(p, rec, [n for n in rec.get("files") or {} if not n.endswith(NOT_READ)])
     return out
 
 
@@ -53,6 +64,30 @@ def finished_realizations(runs: Path, variant: str) -> list[Path]:
     """Folders of the finished realizations of ``variant`` under the results folder ``runs``, in order
     (checked by :func:`pooled`)."""
     return [p for p, _ in pooled(runs, variant)]
+
+
+def read_checked(d: Path, rec: dict, name: str) -> bytes:
+    """The bytes of the file ``name`` of the finished realization ``d`` (marker ``rec``), checked against what the
+    marker records of it (size and SHA-256, where recorded); a missing or altered file raises ``ValueError``."""
+    data = check_files(d, rec, [name]).get(name)
+    if data is None:
+        raise ValueError(f"{Path(d) / name} is missing; delete {d} to run that realization again")
+    return data
+
+
+def read_table(d: Path, rec: dict, name: str, columns: list[str] | None = None) -> pd.DataFrame:
+    """The parquet file ``name`` of a finished realization (:func:`read_checked`), with ``columns`` (all when None);
+    an unreadable file or one lacking a column raises ``ValueError`` naming it."""
+    path, again = Path(d) / name, f"delete {d} to run that realization again"
+    data = read_checked(d, rec, name)
+    try:
+        frame = pd.read_parquet(io.BytesIO(data))
+    except Exception as e:  # pyarrow's errors differ by cause; all mean an unreadable file
+        raise ValueError(f"{path} cannot be read ({type(e).__name__}: {' '.join(str(e).split())[:100]}); {again}") from None
+    lacking = [c for c in columns or [] if c not in frame.columns]
+    if lacking:
+        raise ValueError(f"{path} lacks the column(s) {', '.join(lacking)}; {again}")
+    return frame if columns is None else frame[columns]
 
 
 def load_episodes(runs: Path, variant: str, column: str = "placed", file: str = "episodes.parquet") -> pd.DataFrame:
@@ -63,24 +98,22 @@ def load_episodes(runs: Path, variant: str, column: str = "placed", file: str = 
     (``task.units``); files of other names must all have one length."""
     cols = {}
     for d, rec in pooled(runs, variant):
-        path = d / file
-        again = f"delete {d} to run that realization again"
-        data = check_files(d, rec, [file]).get(file)
-        if data is None:
-            raise ValueError(f"{path} is missing; {again}")
-        try:
-            v = pd.read_parquet(io.BytesIO(data), columns=[column])[column].to_numpy()
-        except (OSError, ValueError, KeyError) as e:
-            raise ValueError(f"{path} cannot be read ({' '.join(str(e).split())[:120]}); {again}") from None
-        want = rec["task"].get("units") if file == "episodes.parquet" else None
-        if want is not None and len(v) != want:
-            raise ValueError(f"{path} holds {len(v):,} episodes, not the {want:,} of its config; {again}")
+        v = read_table(d, rec, file, [column])[column].to_numpy()
+        check_units(d, rec, file, len(v))
         cols[rec["task"]["realization"]] = v
     lengths = {len(v) for v in cols.values()}
     if len(lengths) > 1:
         raise ValueError(f"the {file} files of {Path(runs) / variant} have different lengths "
                          f"({', '.join(f'{n:,}' for n in sorted(lengths))}); keep one protocol per folder")
     return pd.DataFrame(cols)
+
+
+def check_units(d: Path, rec: dict, file: str, rows: int) -> None:
+    """Refuse (``ValueError``) an ``episodes.parquet`` of ``rows`` episodes where the task asks for another number."""
+    want = rec["task"].get("units") if file == "episodes.parquet" else None
+    if want is not None and rows != want:
+        raise ValueError(f"{Path(d) / file} holds {rows:,} episodes, not the {want:,} of its config; "
+                         f"delete {d} to run that realization again")
 
 
 def episode_stats(wide: pd.DataFrame) -> pd.DataFrame:

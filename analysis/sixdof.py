@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .realizations import across, configuration, finished, read_json
+from . import results
+from .realizations import across, configuration, finished, read_json, run_config
 
 
 TASKS = ("blocks", "mugs", "bottles")
@@ -31,7 +32,9 @@ def variants(runs: Path, preset: str = "cpu", world=WORLD) -> dict[str, str]:
         first = next((r / "task.json" for r in sorted(d.iterdir()) if (r / "task.json").exists()), None)
         if first is None:
             continue
-        config = read_json(first)["config"]
+        config = results.read_json(first, ("config",))["config"]
+        if not isinstance(config, dict):
+            raise ValueError(f"{first} is damaged (its config is not a JSON object)")
         if config.get("domain") != "sixdof":
             continue
         try:
@@ -125,7 +128,7 @@ def evaluate_runs(runs: Path, preset: str = "cpu", world=WORLD, scenes: int = 50
         task = cfg["configuration"]
         for r in finished(cfg):
             folder = Path(runs) / cfg["variant"] / r["run"]
-            trained = list(read_json(folder / "task.json")["config"]["world_settings"])
+            trained = list(run_config(folder)["world_settings"])
             for tested, ws in worlds_tested(task, trained).items():
                 e = evaluate(folder, scenes=scenes, seed=seed, world_settings=ws)
                 n = int(e["scenes"])
