@@ -335,11 +335,9 @@ def _cmd_train_upright(a) -> None:
         raise ValueError("--out is required: the results folder (new, empty, or one of ours)")
     if a.threads < 0 or a.jobs < 1:
         raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
-    from hsa_theory.memory import require_memory
+    from analysis.upright import check_config
     device = resolve_device(a.device).type
-    # the per-episode records (returns, placed, epsilons, ...) are preallocated for the whole run
-    require_memory(cfg.n_episodes * 64.0 * (1 if a.scheduler else min(a.jobs, len(a.realizations))),
-                   f"the episode records of {cfg.n_episodes:,} episodes")
+    check_config(cfg, 1 if a.scheduler else min(a.jobs, len(a.realizations)))   # memory and world, before any write
     todo = tasks(cfg, a.preset, a.realizations, device=device, threads=a.threads)
     from analysis.runner import plan, run_tasks
     if a.dry_run:   # every check of a real run, the results folder's included; nothing written
@@ -567,11 +565,13 @@ def main(argv: list[str] | None = None) -> int:
     prog = " ".join(["hsa"] + [x for x in (args.command, getattr(args, "what", None)) if x])
     try:
         args.func(args)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:   # Ctrl-C, or SIGTERM during a run (analysis.runner.Terminated)
         import signal
-        signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C during the shutdown keeps the exit status 130
-        print(f"{prog}: interrupted; finished results are kept", file=sys.stderr)
-        return 130
+        signal.signal(signal.SIGINT, signal.SIG_IGN)   # a second Ctrl-C during the shutdown keeps the exit status
+        signum = getattr(e, "signum", signal.SIGINT)
+        print(f"{prog}: {'terminated' if signum == signal.SIGTERM else 'interrupted'}; finished results are kept",
+              file=sys.stderr)
+        return 128 + int(signum)
     except BrokenPipeError:   # the reader of our output went away (| head): stop quietly
         try:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

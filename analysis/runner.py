@@ -19,8 +19,10 @@ The interface knows nothing of what a task learns (tabular tables here; the CNN 
   wall time, summary, and the size and SHA-256 of every file the task left in ``ctx.dir``.  It is
   the *finished marker*: a realization is done iff it exists.
 * ``check`` (optional, ``"package.module:function"``) is called as ``check(config, seed, folder)``
-  before anything is written, for a realization folder that exists but is unfinished: it raises
-  ``ValueError`` when the folder's checkpoint belongs to another task or cannot be continued.
+  before anything is written, for every realization to run (its folder may not exist yet): it raises
+  ``ValueError`` for a config that cannot run (too large for memory, a world that cannot be built) and
+  for a folder whose files belong to another task or cannot be continued.  It is the one place where a
+  trainer refuses a task, so that a refusal never leaves a folder behind.
 
 Layout: ``OUT/.hsa-toolkit`` (the ownership marker of :mod:`analysis.results`) and
 ``OUT/<variant>/r0000/``, ``r0001/``, ...  A variant folder holds **one protocol**: one function,
@@ -29,11 +31,12 @@ like.  Before anything is written, a folder that is not ours is refused, and so 
 folder exists already unless ``resume`` is set, a task whose config or seed differs from a finished
 realization of its folder (whichever realization), and a finished realization whose files no
 longer hold what its marker records; resuming skips finished realizations and runs unfinished ones
-again in their folder.  A run holds a lock on each variant folder it writes (``.lock``), so a
+again in their folder, after removing the temporary files an interrupted write left there.  A run holds a lock on each variant folder it writes (``.lock``), so a
 second run into the same folder is refused while the first is going.
 
 ``jobs`` local worker processes run the tasks (``jobs=1``: this process); they exit when the
-process that started them dies, however it dies.
+process that started them dies, however it dies.  SIGTERM during a run raises :class:`Terminated` (a
+``KeyboardInterrupt``) in the driver, which stops the workers and closes the pool as Ctrl-C does.
 ``scheduler="tcp://host:port"`` sends the same tasks to a running ``dask.distributed`` cluster
 instead, whose workers must import this package and see ``OUT`` at the same path.  A task's
 result depends only on its config and seed, so both give the same bits.
@@ -95,7 +98,7 @@ class Task:
     """Progress units the task reports in total (e.g. episodes)."""
     check: str | None = None
     """Optional ``"package.module:function"`` called as ``check(config, seed, folder)`` on an existing,
-    unfinished realization folder before anything is written; raises ``ValueError`` to refuse it."""
+    realization before anything is written (its folder may not exist); raises ``ValueError`` to refuse it."""
 
     def folder(self, out: Path) -> Path:
         return Path(out) / self.variant / f"r{self.realization:04d}"
@@ -130,6 +133,31 @@ def seed_for(root_seed: int, variant: str, realization: int) -> np.random.SeedSe
 
 def _seed_record(ss: np.random.SeedSequence) -> dict:
     return {"entropy": int(ss.entropy), "spawn_key": [int(k) for k in ss.spawn_key]}
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived during :func:`run_tasks`; it ends the run as Ctrl-C does (finished realizations stay)."""
+
+    signum = 15
+
+
+@contextmanager
+def _sigterm_interrupts():
+    """While the block runs in the main thread, SIGTERM raises :class:`Terminated` there instead of ending the
+    process at once, so the worker pool is closed and its semaphores released."""
+    import signal
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class TaskError(RuntimeError):
@@ -263,6 +291,8 @@ def execute(task: Task, out: str, root_seed: int, report: Callable[[int], None] 
     """Run one task into its folder and write its finished marker; returns the marker's content."""
     d = task.folder(Path(out))
     d.mkdir(parents=True, exist_ok=True)
+    for stale in d.glob(".*.tmp"):   # left by a write that was killed (the run's folder lock is held)
+        stale.unlink(missing_ok=True)
     seed = seed_for(root_seed, task.variant, task.realization)
     ctx = Context(config=task.config, seed=seed, dir=d, report=report or _FileReport(d))
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
@@ -313,10 +343,7 @@ def _check(tasks: list[Task], out: Path, root_seed: int, resume: bool) -> list[T
     todo = []
     for t in tasks:
         d = t.folder(out)
-        if not d.exists():
-            todo.append(t)
-            continue
-        if not resume:
+        if d.exists() and not resume:
             raise ValueError(f"{d} exists already; pass --resume to keep finished realizations, or choose "
                              f"another results folder")
         if not (d / FINISHED).exists():
@@ -369,17 +396,23 @@ def run_tasks(tasks: list[Task], out: Path, *, jobs: int = 1, scheduler: str | N
     out = Path(out)
     t0 = time.perf_counter()
     _check(tasks, out, seed, resume)            # everything refusable is refused before the first write
-    backend = _Dask(scheduler) if scheduler else _Local(jobs) if jobs > 1 else None
-    try:
-        with ExitStack() as locks:
-            prepare_results_dir(out)
-            for variant in dict.fromkeys(t.variant for t in tasks):
-                locks.enter_context(folder_lock(out / variant))
-            todo = _check(tasks, out, seed, resume)   # again, under the locks: another run may have finished some
-            _run(todo, out, seed, backend, progress, unit)
-    finally:
-        if backend is not None:
-            backend.close()
+    with _sigterm_interrupts():
+        backend = _Dask(scheduler) if scheduler else _Local(jobs) if jobs > 1 else None
+        try:
+            with ExitStack() as locks:
+                prepare_results_dir(out)
+                for variant in dict.fromkeys(t.variant for t in tasks):
+                    locks.enter_context(folder_lock(out / variant))
+                todo = _check(tasks, out, seed, resume)   # again, under the locks: another run may have finished some
+                _run(todo, out, seed, backend, progress, unit)
+        except BaseException:
+            if backend is not None:
+                backend.close(abort=True)
+                backend = None
+            raise
+        finally:
+            if backend is not None:
+                backend.close()
     return {"ran": len(todo), "skipped": len(tasks) - len(todo), "seconds": round(time.perf_counter() - t0, 3)}
 
 
@@ -486,7 +519,11 @@ class _Local:
         done, pending = cf.wait(pending, timeout=0.25, return_when=cf.FIRST_COMPLETED)
         return set(done), set(pending)
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
+        """Wait for the workers to end; ``abort``: stop the running tasks first (their writes are atomic)."""
+        if abort:
+            for p in list((getattr(self.pool, "_processes", None) or {}).values()):   # no public API before 3.14
+                p.terminate()
         self.pool.shutdown(cancel_futures=True)
 
 
@@ -512,7 +549,7 @@ class _Dask:
             return set(), pending
         return set(done), set(pending)
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
         self.client.close()
 
 

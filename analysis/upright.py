@@ -11,8 +11,9 @@ Files of a realization folder:
 ``task.json``       config (protocol, device, threads) and seed; a folder holding another
                     task is refused
 ``checkpoint.npz``  everything to continue bit for bit (weights, Adam moments, experience lists,
-                    generator states, records), written every ``checkpoint_every`` rounds; removed
-                    when the run is complete
+                    generator states, records) and the task it belongs to (``task``: as in
+                    ``task.json``), written every ``checkpoint_every`` rounds; removed when the run is
+                    complete
 ``episodes.parquet`` one row per episode done: ``episode, return, placed, seconds, database_size,
                     epsilon_t0 .. epsilon_t3, reward_t0 .., holding_t0 ..`` (:mod:`hsa_full.agents.train`;
                     reward and holding per overt stage, NaN and -1 for episodes played before a resume
@@ -22,6 +23,11 @@ Files of a realization folder:
 ``summary.json``    progress, final returns, wall time and where it went; ``complete`` at the end
 ``weights.npz``     the final network weights
 =================== =====================================================================
+
+Before anything is written (:func:`check_folder`, the runner's check of every task, and
+:func:`train_realization` itself): the config must fit the memory budget and build its world, a folder's
+``task.json`` and checkpoint must hold the asked task, and a folder whose summary says complete must have
+result files that read back and agree with it; otherwise ``ValueError`` with one line.
 
 >>> import tempfile, pathlib
 >>> from hsa_full.agents.config import preset
@@ -34,6 +40,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import io
 import json
 import os
@@ -114,13 +121,13 @@ def _task_record(cfg, device: str, threads: int, seed) -> dict:
     return {"config": cfg.to_dict(), "device": device, "threads": int(threads), "seed": _seed_record(seed)}
 
 
-def _same_task(d: Path, task: dict, config_type) -> None:
-    """Refuse (``ValueError``) a folder whose ``task.json`` records another task than ``task``; say which fields differ.
+def _same_task(old: dict, task: dict, config_type, where: Path) -> None:
+    """Refuse (``ValueError``) a recorded task ``old`` (of ``task.json`` or a checkpoint, ``where``) other than
+    ``task``; say which fields differ.
 
     A thread count of 1 or more resumes on any other count of 1 or more (they give the same numbers), not on 0
     (torch's own threading), nor 0 on them."""
     from .runner import describe_diff
-    old = read_json(d / "task.json", ("config",), recover=f"delete {d} to restart that realization")
     old = {k: old.get(k) for k in task}
     if old.get("threads") and task.get("threads"):   # N >= 1: N networks fitted at once, the same numbers for every N
         old["threads"] = task["threads"]
@@ -129,34 +136,132 @@ def _same_task(d: Path, task: dict, config_type) -> None:
     except (TypeError, ValueError, AttributeError):
         pass
     if old != task:
-        raise ValueError(f"{d} holds a run with a different {', '.join(describe_diff(old, task))}; resume it with the "
-                         f"options it was started with, or choose another results folder")
+        raise ValueError(f"{where} holds a run with a different {', '.join(describe_diff(old, task))}; resume it "
+                         f"with the options it was started with, or choose another results folder")
 
 
-def _check_checkpoint(ck: Path, d: Path) -> None:
-    """Refuse a checkpoint that cannot be opened (truncated, overwritten), saying how to recover."""
+_BAD_FILE = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error)
+"""What reading a truncated, zeroed or overwritten npz or parquet file raises (pyarrow's errors are among them)."""
+RESULTS = ("summary.json", "episodes.parquet", "rounds.parquet", "weights.npz")
+"""The files a realization's run leaves beside ``task.json``."""
+
+
+def _checkpoint_task(ck: Path, d: Path) -> dict | None:
+    """The task a checkpoint records (None for one written before checkpoints recorded it); a checkpoint that
+    cannot be opened (truncated, overwritten) raises ``ValueError`` saying how to recover."""
     try:
         with np.load(ck, allow_pickle=False) as z:
             if "meta" not in z.files:
                 raise ValueError("no meta entry")
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as e:
+            task = json.loads(str(z["task"])) if "task" in z.files else None
+        if task is not None and not isinstance(task, dict):
+            raise ValueError("its task entry is not a JSON object")
+        return task
+    except (*_BAD_FILE, json.JSONDecodeError) as e:
         raise ValueError(f"{ck} is damaged ({e}); delete it to restart realization {d.name} from its first "
                          f"episode") from None
 
 
+def _check_complete(d: Path, cfg, summary: dict) -> None:
+    """Refuse (``ValueError``) a realization whose summary says complete but whose result files do not read
+    back in full or disagree with the summary (deleted, truncated, zeroed, another realization's)."""
+    import pandas as pd
+
+    from hsa_full.agents.train import return_summary
+    again = f"delete {d} to run that realization again"
+    try:
+        ep = pd.read_parquet(d / "episodes.parquet")
+        rounds = len(pd.read_parquet(d / "rounds.parquet"))
+        with np.load(d / "weights.npz", allow_pickle=False) as z:
+            weights = {k: z[k] for k in z.files}
+    except FileNotFoundError as e:
+        raise ValueError(f"{e.filename} is missing though {d / 'summary.json'} says the run is complete; "
+                         f"{again}") from None
+    except _BAD_FILE as e:
+        raise ValueError(f"a result file of {d} does not read back ({type(e).__name__}: {_first_line(e)}); "
+                         f"{again}") from None
+    n = cfg.n_episodes
+    why = None
+    if len(ep) != n or "return" not in ep or not np.array_equal(ep.get("episode"), np.arange(n)):
+        why = f"{d / 'episodes.parquet'} holds {len(ep):,} episodes, the config {n:,}"
+    elif rounds != cfg.rounds:
+        why = f"{d / 'rounds.parquet'} holds {rounds:,} rounds, the config {cfg.rounds:,}"
+    elif not weights or not all(k.startswith("net/") for k in weights):
+        why = f"{d / 'weights.npz'} holds no network weights"
+    else:
+        mine = {"episodes_done": n, "rounds_done": rounds,
+                **return_summary(ep["return"].to_numpy(np.float32), cfg.greedy_from)}
+        if any(summary.get(k) != v for k, v in mine.items()):
+            why = f"{d / 'summary.json'} does not describe {d / 'episodes.parquet'}"
+    if why:
+        raise ValueError(f"{why}; {again}")
+
+
+def _first_line(e: BaseException) -> str:
+    return (str(e).strip().splitlines() or [type(e).__name__])[0]
+
+
+def _check_existing(d: Path, task: dict, cfg) -> dict | None:
+    """Check an existing realization folder against ``task`` before anything is written (``ValueError`` with
+    what differs or what to delete); returns its summary when the run in it is complete and reads back."""
+    ck, recorded = d / "checkpoint.npz", d / "task.json"
+    if recorded.exists():
+        old = read_json(recorded, ("config",), recover=f"delete {d} to restart that realization")
+        _same_task(old, task, type(cfg), recorded)
+    if ck.exists():
+        old = _checkpoint_task(ck, d)
+        if old is not None:
+            _same_task(old, task, type(cfg), ck)
+        elif not recorded.exists():
+            raise ValueError(f"{d} has no task.json and its checkpoint does not record its task, so whose run it "
+                             f"continues cannot be told; delete {d} to restart that realization")
+    elif not recorded.exists() and any((d / n).exists() for n in RESULTS):
+        raise ValueError(f"{d} holds results but no task.json, so which task made them cannot be told; delete {d} "
+                         f"to run that realization again")
+    done = _load_summary(d)
+    if done and done.get("complete"):
+        _check_complete(d, cfg, done)
+        return done
+    return None
+
+
+@functools.lru_cache(maxsize=8)
+def _world_builds(config_json: str) -> None:
+    from hsa_full.agents.config import TrainConfig
+    TrainConfig.from_dict(json.loads(config_json)).make_world(n_scenes=1)
+
+
+def check_config(cfg, parallel: int = 1) -> None:
+    """Refuse (``ValueError``, one line) a config that cannot run, before anything is written or allocated: one
+    whose realizations, ``parallel`` at a time, would need more memory than the budget
+    (:func:`hsa_full.agents.train.memory_needed`, :func:`hsa_theory.memory.require_memory`), or whose world
+    cannot be built (a scene needing more objects than its set holds, ...).
+
+    >>> from hsa_full.agents.config import preset
+    >>> cfg = preset("tiny", domain="bottles")
+    >>> check_config(dataclasses.replace(cfg, world_settings=cfg.world_settings + ("n_bottles=9",)))
+    Traceback (most recent call last):
+    ValueError: the object set holds 4 bottles of the chosen kind, a scene needs 9; raise set_size
+    """
+    from hsa_full.agents.train import memory_needed
+    from hsa_theory.memory import require_memory
+    need, what = memory_needed(cfg)
+    require_memory(need * max(1, parallel), f"{max(1, parallel)} {cfg.domain} realization(s) at a time", what,
+                   at_least=True)
+    _world_builds(json.dumps(cfg.to_dict(), sort_keys=True))
+
+
 def check_folder(config: dict, seed, folder) -> None:
-    """Runner check (:attr:`analysis.runner.Task.check`) of an unfinished realization folder before
-    anything is written: it must hold this task (config, device, threads, seed) and, where it has one,
-    a checkpoint that opens; otherwise ``ValueError`` says which fields differ or what to delete."""
+    """Runner check (:attr:`analysis.runner.Task.check`) of a realization before anything is written: the
+    config must run (:func:`check_config`) and an existing folder must hold this task (config, device,
+    threads, seed: in ``task.json`` and in its checkpoint), a checkpoint that opens, and, where its summary
+    says complete, results that read back; otherwise ``ValueError`` says which fields differ or what to delete."""
     from hsa_full.agents.config import TrainConfig
     d = Path(folder)
     cfg = TrainConfig.from_dict(config["train"])
-    task = _task_record(cfg, config.get("device", "cpu"), int(config.get("threads", 0)), seed)
-    if (d / "task.json").exists():
-        _same_task(d, task, TrainConfig)
-        _load_summary(d)
-    if (d / "checkpoint.npz").exists():
-        _check_checkpoint(d / "checkpoint.npz", d)
+    check_config(cfg)
+    if d.exists():
+        _check_existing(d, _task_record(cfg, config.get("device", "cpu"), int(config.get("threads", 0)), seed), cfg)
 
 
 def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 0,
@@ -177,12 +282,12 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     dev = resolve_device(device)
     if threads < 0:
         raise ValueError(f"threads must be >= 0, got {threads}")
+    check_config(cfg)
     task = _task_record(cfg, dev.type, threads, seed)
     d = Path(folder)
-    if (d / "task.json").exists():
-        _same_task(d, task, type(cfg))
-        done = _load_summary(d)
-        if done and done.get("complete"):
+    if d.exists():
+        done = _check_existing(d, task, cfg)
+        if done:
             return done
     d = prepare_results_dir(d)
     write_json(d / "task.json", {**task, "versions": versions()})
@@ -214,8 +319,8 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
         ep, rd = tables(t.records, t.episode, t.round, cfg.train_every)
         write_parquet(d / "episodes.parquet", ep)
         write_parquet(d / "rounds.parquet", rd)
-        if not t.done:
-            write_bytes(ck, _npz(t.state()))
+        if not t.done:   # the checkpoint carries its task, so that a resume can tell whose run it continues
+            write_bytes(ck, _npz({**t.state(), "task": np.array(json.dumps(task))}))
         s = {"complete": t.done, **t.summary(), "wall_s": round(t.timers["wall"], 1),
              "levels": cfg.levels, "variant": cfg.variant, "device": dev.type,
              "torch_threads": torch.get_num_threads(), "fit_threads": t.workers, "load_average_1min": [round(x, 2) for x in load]}

@@ -27,8 +27,8 @@ import torch
 
 from ..core.levels import HSALevels
 from .config import TrainConfig
-from .nets import adam, bottles_network, critic, l2_penalty, q_network
-from .replay import Replay
+from .nets import adam, bottles_network, critic, l2_penalty, parameter_count, q_network
+from .replay import Replay, replay_capacity
 
 GRASP, PLACE = 0, 1
 Q_RANGE = ((-1.0, 1.0), (0.0, 1.0))
@@ -72,8 +72,26 @@ def make_agent(cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.dev
     >>> type(make_agent(cfg, cfg.hsa_levels(), 4, torch.device("cpu"), torch.Generator())).__name__
     'LookaheadAgent'
     """
-    kind = StandardAgent if cfg.variant == "standard" else LookaheadAgent
-    return kind(cfg, levels, tmax, device, generator, channels)
+    return _agent_class(cfg)(cfg, levels, tmax, device, generator, channels)
+
+
+def _agent_class(cfg: TrainConfig) -> type:
+    return StandardAgent if cfg.variant == "standard" else LookaheadAgent
+
+
+def network_parameters(cfg: TrainConfig, levels: HSALevels, channels=((0,), (0, 1))) -> int:
+    """Parameters of all the networks ``make_agent`` would build, counted on torch's meta device (nothing
+    allocated), for memory estimates before a run starts.
+
+    >>> from hsa_full.agents.config import preset
+    >>> cfg = preset("tiny")
+    >>> network_parameters(cfg, cfg.hsa_levels()) > 0
+    True
+    """
+    shell = _agent_class(cfg).__new__(_agent_class(cfg))   # only what _network reads
+    shell.cfg, shell.levels, shell.channels = cfg, levels, tuple(tuple(c) for c in channels)
+    with torch.device("meta"):
+        return sum(parameter_count(shell._network(lv, h, None)) for lv in range(levels.n_levels) for h in (GRASP, PLACE))
 
 
 class Agent:
@@ -98,8 +116,7 @@ class Agent:
                           "--set precision=float32", RuntimeWarning, stacklevel=2)
         self.channels = tuple(tuple(c) for c in channels)
         P = levels.image_px
-        # the most a list can grow between prunes: every stage of every episode of a round
-        capacity = cfg.max_experiences + cfg.train_every * tmax
+        capacity = replay_capacity(cfg.max_experiences, cfg.train_every, tmax)
         self.nets, self.opts, self.replay = [], [], []
         for lv in range(levels.n_levels):
             nets = [self._network(lv, h, generator) for h in (GRASP, PLACE)]

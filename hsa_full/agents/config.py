@@ -180,15 +180,20 @@ class TrainConfig:
         base = W.original() if self.world == "original" else W()
         return base.with_settings(self.world_settings)
 
-    def make_world(self):
-        """A batch of ``n_scenes`` scenes of the domain (the trainer's world)."""
+    def world_class(self) -> type:
+        """The domain's batch class (``Batch``, ``BottlesBatch`` or ``SixdofBatch``)."""
         if self.domain == "bottles":
             from ..bottles.world import BottlesBatch as B
         elif self.domain == "sixdof":
             from ..sixdof.world import SixdofBatch as B
         else:
             from ..upright.world import Batch as B
-        return B(self.n_scenes, self.hsa_levels(), self.world_config())
+        return B
+
+    def make_world(self, n_scenes: int | None = None):
+        """A batch of ``n_scenes`` (default the config's) scenes of the domain (the trainer's world)."""
+        return self.world_class()(self.n_scenes if n_scenes is None else n_scenes, self.hsa_levels(),
+                                  self.world_config())
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)

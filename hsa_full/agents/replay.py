@@ -17,6 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 
+def replay_capacity(max_experiences: int, train_every: int, tmax: int) -> int:
+    """Ring slots of one list: the kept ``max_experiences`` plus the most a list can grow between prunes
+    (every stage of every episode of a round)."""
+    return int(max_experiences) + int(train_every) * int(tmax)
+
+
 class Replay:
     """A FIFO experience list in a ring buffer (see the module doc)."""
 

@@ -35,13 +35,41 @@ from typing import Callable
 import numpy as np
 import torch
 
-from .agent import GRASP, PLACE, Agent, Timers, make_agent
+from .agent import GRASP, PLACE, Agent, Timers, make_agent, network_parameters
 from .config import TrainConfig
 from .nets import resolve_device
+from .replay import replay_capacity
 
 SEED_STREAMS = ("scenes", "explore", "shuffle", "init")
 LATER_RECORDS = {"step_reward": np.nan, "step_holding": -1}
 """Records added after runs were checkpointed, and what marks their episodes from before a resume as unknown."""
+
+
+def memory_needed(cfg: TrainConfig) -> tuple[float, str]:
+    """Bytes one realization of ``cfg`` holds for the whole run, from the config alone (nothing allocated), and
+    what they are: the experience lists at their ring capacity (float16 images), the networks with their
+    gradients and Adam moments (float32), the batch's world images and observations, one minibatch and the
+    episode records.  A lower
+    bound: a checkpoint adds transient copies of the kept experiences.
+
+    >>> from hsa_full.agents.config import preset
+    >>> small, _ = memory_needed(preset("tiny", domain="bottles"))
+    >>> big, what = memory_needed(preset("tiny", domain="bottles", image_px=1024))
+    >>> small < 1e8 < 5e9 < big, what.split(",")[0]
+    (True, 'experience lists 3.2 GB')
+    """
+    from hsa_theory.memory import human_bytes
+    levels, world = cfg.hsa_levels(), cfg.world_class()
+    P, L = levels.image_px, levels.n_levels
+    cap = replay_capacity(cfg.max_experiences, cfg.train_every, cfg.world_config().tmax)
+    inputs = [len(c) for c in world.channels]
+    lists = L * sum(cap * (c * P * P * 2 + 12) for c in inputs)
+    nets = 16.0 * network_parameters(cfg, levels, world.channels)
+    planes = max(max(c) for c in world.channels) + 1
+    images = 4.0 * P * P * (2 * cfg.n_scenes * planes + cfg.batch_size * max(inputs))
+    records = 64.0 * cfg.n_episodes   # preallocated for the whole run: returns, epsilons, rewards, ... per episode
+    return lists + nets + images + records, (f"experience lists {human_bytes(lists)}, networks {human_bytes(nets)}, "
+                                             f"images {human_bytes(images)}, episode records {human_bytes(records)}")
 
 
 class Trainer:
@@ -197,14 +225,21 @@ class Trainer:
 
     def summary(self, last: int = 1000) -> dict:
         """Return statistics over the final ``last`` episodes done (greedy ones when the run has them)."""
-        e = self.episode
-        ret = self.records["episode_return"][max(0, e - last):e]
-        greedy = self.records["episode_return"][self.cfg.greedy_from:e]
-        return {
-            "episodes_done": e, "rounds_done": self.round,
-            "final_episodes": int(ret.size),
-            "final_return_mean": float(ret.mean()) if ret.size else None,
-            "final_return_std": float(ret.std(ddof=1)) if ret.size > 1 else None,
-            "greedy_return_mean": float(greedy.mean()) if greedy.size else None,
-            "timers_s": {k: round(v, 3) for k, v in sorted(self.timers.items())},
-        }
+        return {"episodes_done": self.episode, "rounds_done": self.round,
+                **return_summary(self.records["episode_return"][:self.episode], self.cfg.greedy_from, last),
+                "timers_s": {k: round(v, 3) for k, v in sorted(self.timers.items())}}
+
+
+def return_summary(returns: np.ndarray, greedy_from: int, last: int = 1000) -> dict:
+    """Statistics of the returns of the episodes done (float32, as recorded): over the final ``last`` and over
+    the greedy ones (from ``greedy_from``); what :meth:`Trainer.summary` records, so that a saved summary can be
+    checked against its episodes."""
+    e = len(returns)
+    ret = returns[max(0, e - last):e]
+    greedy = returns[greedy_from:e]
+    return {
+        "final_episodes": int(ret.size),
+        "final_return_mean": float(ret.mean()) if ret.size else None,
+        "final_return_std": float(ret.std(ddof=1)) if ret.size > 1 else None,
+        "greedy_return_mean": float(greedy.mean()) if greedy.size else None,
+    }
