@@ -31,7 +31,8 @@ like.  Before anything is written, a folder that is not ours is refused, and so 
 folder exists already unless ``resume`` is set, a task whose config or seed differs from a finished
 realization of its folder (whichever realization), and a finished realization whose files no
 longer hold what its marker records; resuming skips finished realizations and runs unfinished ones
-again in their folder, after removing the temporary files an interrupted write left there.  A run holds a lock on each variant folder it writes (``.lock``), so a
+again in their folder, after removing the temporary files an interrupted write left there.  A run
+holds a lock on each variant folder it writes (``.lock``), so a
 second run into the same folder is refused while the first is going.
 
 ``jobs`` local worker processes run the tasks (``jobs=1``: this process); they exit when the

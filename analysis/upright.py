@@ -142,8 +142,6 @@ def _same_task(old: dict, task: dict, config_type, where: Path) -> None:
 
 _BAD_FILE = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error)
 """What reading a truncated, zeroed or overwritten npz or parquet file raises (pyarrow's errors are among them)."""
-RESULTS = ("summary.json", "episodes.parquet", "rounds.parquet", "weights.npz")
-"""The files a realization's run leaves beside ``task.json``."""
 
 
 def _checkpoint_task(ck: Path, d: Path) -> dict | None:
@@ -215,7 +213,7 @@ def _check_existing(d: Path, task: dict, cfg) -> dict | None:
         elif not recorded.exists():
             raise ValueError(f"{d} has no task.json and its checkpoint does not record its task, so whose run it "
                              f"continues cannot be told; delete {d} to restart that realization")
-    elif not recorded.exists() and any((d / n).exists() for n in RESULTS):
+    elif not recorded.exists() and any((d / n).exists() for n in FILES):
         raise ValueError(f"{d} holds results but no task.json, so which task made them cannot be told; delete {d} "
                          f"to run that realization again")
     done = _load_summary(d)
