@@ -21,8 +21,8 @@ The interface knows nothing of what a task learns (tabular tables here; the CNN 
 * ``check`` (optional, ``"package.module:function"``) is called as ``check(config, seed, folder)``
   before anything is written, for every realization to run (its folder may not exist yet): it raises
   ``ValueError`` for a config that cannot run (too large for memory, a world that cannot be built) and
-  for a folder whose files belong to another task or cannot be continued.  It is the one place where a
-  trainer refuses a task, so that a refusal never leaves a folder behind.
+  for a folder whose files belong to another task or cannot be continued, so that a refusal never
+  leaves a folder behind.
 
 Layout: ``OUT/.hsa-toolkit`` (the ownership marker of :mod:`analysis.results`) and
 ``OUT/<variant>/r0000/``, ``r0001/``, ...  A variant folder holds **one protocol**: one function,

@@ -214,6 +214,8 @@ def test_sigterm_to_the_driver_with_two_jobs_exits_cleanly_in_one_line(tmp_path)
 
 
 # ------------------------------------------------------------------ the corruption fuzzer, --resume part
+# With the runner's marker (config.json) kept, its digests caught every single damage already before issue 46:
+# those cases guard it.  With the marker deleted as well (row 2), the files themselves must read back.
 def _damage(d: Path, other: Path, name: str, how: str) -> None:
     p = d / name
     if how == "truncate":
