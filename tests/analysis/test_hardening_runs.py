@@ -193,6 +193,28 @@ def test_a_resume_removes_the_temporaries_of_a_killed_write(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------ row 13: SIGTERM ends a pool run cleanly
+_SIGTERM_IN_A_TASK = """
+import os, signal, sys, time
+from analysis.runner import Task, Terminated, run_tasks
+def task(ctx):
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(30)
+try:
+    run_tasks([Task("__main__:task", {}, "demo", 0)], sys.argv[1], progress=False)
+except Terminated:
+    print(signal.getsignal(signal.SIGTERM) == signal.SIG_DFL)
+    sys.exit(143)
+"""
+
+
+def test_sigterm_during_a_run_raises_terminated_and_unlocks(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", _SIGTERM_IN_A_TASK, str(tmp_path / "runs")], env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 143 and r.stdout.strip() == "True" and r.stderr == "", (r.returncode, r.stdout, r.stderr)
+    assert not (tmp_path / "runs" / "demo" / ".lock").exists()
+
+
 @pytest.mark.slow
 def test_sigterm_to_the_driver_with_two_jobs_exits_cleanly_in_one_line(tmp_path):
     out = tmp_path / "runs"
