@@ -21,7 +21,7 @@ from analysis.options import add_options, given
 COUNT_METHODS = ("auto", "enumerate", "formula", "closed")
 """`hsa counts --method` choices (hsa_theory.counts.METHODS; a test keeps the two equal, importing it here costs numba)."""
 
-TABULAR_OPTIONS = ("variant", "sensor", "learner", "m", "n", "episodes", "alpha", "gamma", "epsilon")
+TABULAR_OPTIONS = ("variant", "sensor", "learner", "m", "n", "episodes", "alpha", "gamma", "epsilon", "tmax")
 """The ``TabularConfig`` fields ``hsa train tabular`` has options for: all of them (a test keeps it so)."""
 
 MAX_REALIZATIONS = 100_000
@@ -68,19 +68,47 @@ def _cmd_counts(a) -> None:
 
 
 def _cmd_verify(a) -> None:
+    from hsa_theory.views import load_abstraction
+    mine = [load_abstraction(s) for s in a.abstraction or []]   # a bad FILE.py:NAME is refused before any work
+    if len(a.m) > 1 or len(a.n) > 1 or len(a.tmax or []) > 1 or a.out:
+        _verify_sweep(a, mine)
+        return
     from hsa_theory.grid import Grid
     from hsa_theory.verify import choose_method, decision_records, format_verdict, verify, verify_abstraction
-    from hsa_theory.views import load_abstraction
-    if not a.sensor and not a.abstraction:
+    if not a.sensor and not mine:
         raise ValueError("name what to check: --sensor NAME or --abstraction FILE.py:NAME (repeatable)")
-    mine = [load_abstraction(s) for s in a.abstraction or []]   # a bad FILE.py:NAME is refused before any work
-    grid = Grid(a.m, a.n, a.tmax)
-    method = choose_method(grid, a.method)   # refuses grids too large for memory before enumerating
+    m, n, tmax = a.m[0], a.n[0], (a.tmax or [None])[0]
+    grid = Grid(m, n, tmax)
+    method = choose_method(grid, a.method or "auto")   # refuses grids too large for memory before enumerating
     records = decision_records(grid, method)  # shared by every abstraction asked for
-    out = [verify(a.m, a.n, s, method=method, records=records, tmax=a.tmax) for s in dict.fromkeys(a.sensor or [])]
+    out = [verify(m, n, s, method=method, records=records, tmax=tmax) for s in dict.fromkeys(a.sensor or [])]
     out += [verify_abstraction(grid, x, method=method, records=records).to_dict() for x in mine]
     _emit(out[0] if len(out) == 1 else out, a.json,
           lambda r: "\n\n".join(format_verdict(x) for x in (r if isinstance(r, list) else [r])))
+
+
+def _verify_sweep(a, mine: list) -> None:
+    """``hsa verify`` over a sweep of grids: every grid checked (values, memory) and ``--out`` refused before
+    any verdict; the table, figure and JSON into ``--out`` when given."""
+    from analysis import horizon_sweep
+    from hsa_theory.horizon import plan, sweep_horizon
+    method = a.method or "symmetry"
+    plan(a.m, a.n, a.tmax, method)   # refusals first
+    if a.out:
+        from analysis.results import check_results_dir
+        check_results_dir(a.out)   # before any work: nothing is written into a folder we would refuse
+    sensors = a.sensor or ([] if mine else ["full"])
+    t0 = time.perf_counter()
+    rows = sweep_horizon(a.m, a.n, a.tmax, sensors=sensors, abstractions=mine, method=method, progress=not a.json)
+    command = " ".join(["hsa verify", f"--m {','.join(map(str, a.m))}", f"--n {','.join(map(str, a.n))}"]
+                       + ([f"--tmax {','.join(map(str, a.tmax))}"] if a.tmax else [])
+                       + [f"--sensor {s}" for s in a.sensor or []] + [f"--abstraction {x}" for x in a.abstraction or []]
+                       + ([f"--method {a.method}"] if a.method else []) + ([f"--out {a.out}"] if a.out else []))
+    if a.out:
+        horizon_sweep.write(rows, a.out, {"command": command, "m": a.m, "n": a.n, "tmax": a.tmax, "sensors": sensors,
+                                          "abstractions": a.abstraction or [], "method": method,
+                                          "seconds": round(time.perf_counter() - t0, 3)})
+    _emit(horizon_sweep.document(rows, command), a.json, lambda d: horizon_sweep.summary(rows))
 
 
 _DESIGN_DEFAULTS = {"workspace": [0.36, 0.36, 0.36], "precision": [0.005625], "samples": [4], "orientations": [],
@@ -213,7 +241,7 @@ def _add_train(sub, named: set[str] | None):
 
 def _tabular_options(p) -> None:
     from hsa_theory.learners import TabularConfig   # (imports numba; only for the options' texts)
-    add_options(p, TabularConfig, TABULAR_OPTIONS, defaults={"sensor": "reduced for standard"})
+    add_options(p, TabularConfig, TABULAR_OPTIONS, defaults={"sensor": "reduced for standard", "tmax": "2n, the paper's"})
     p.add_argument("--realizations", type=_realizations, default=[0], help="e.g. 0-29 (default 0)")
     p.add_argument("--seed", type=_nonnegative, default=0, help="root seed, an integer >= 0 (default 0)")
     p.add_argument("--out", type=Path, required=True, help="results folder (new, empty, or one of ours)")
@@ -463,18 +491,24 @@ def _counts_options(c) -> None:
 
 def _verify_options(v) -> None:
     from hsa_theory.sensors import ENCODINGS, SENSORS   # (imports numba)
-    v.add_argument("--m", type=int, default=4, help="grid side, a power of two (default 4)")
-    v.add_argument("--n", type=int, default=2, help="number of pegs and of disks (default 2)")
+    v.add_argument("--m", type=_sweep("grid sides"), default=[4],
+                   help="grid side, a power of two, or a sweep like 4,8,16 (default 4)")
+    v.add_argument("--n", type=_sweep("peg counts"), default=[2],
+                   help="number of pegs and of disks, or a sweep like 1-3 (default 2)")
     v.add_argument("--sensor", action="append", default=None,
                    choices=[*SENSORS, *ENCODINGS],
                    help="built-in abstraction to check; repeat to check several from one solve")
     v.add_argument("--abstraction", action="append", default=None, metavar="FILE.py:NAME",
                    help="your own abstraction (or module:NAME): a function of hsa_theory.views.DecisionView, or an "
                         "hsa_theory.views.Abstraction; repeatable, and combines with --sensor")
-    v.add_argument("--tmax", type=int, default=None,
-                   help="overt stages per episode, 1..63 (default 2n, the paper's horizon)")
-    v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default="auto",
-                   help="enumerate every reachable state, reduce by symmetry, or auto (default)")
+    v.add_argument("--tmax", type=_sweep("tmax values"), default=None,
+                   help="overt stages per episode, 1..63, or a sweep like 1-9 (default 2n, the paper's horizon)")
+    v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default=None,
+                   help="enumerate every reachable state, reduce by symmetry, or auto (the default for one grid; "
+                        "a sweep's default is symmetry, exact and the fastest on every grid of 4,8,16 x 1-3 x 1-9)")
+    v.add_argument("--out", type=Path, default=None,
+                   help="a sweep (several --m, --n or --tmax; the full sensor unless --sensor or --abstraction "
+                        "says): write horizon.md, horizon.json, horizon.png and config.json into this folder")
     v.add_argument("--json", action="store_true", help="machine-readable output")
     v.set_defaults(func=_cmd_verify)
 

@@ -83,6 +83,8 @@ def _parser_of(f: dataclasses.Field, default):
             except ValueError:
                 raise argparse.ArgumentTypeError(f"expected comma-separated {_KIND[item]}, got {s!r}") from None
         return parse
+    if default is None and str(f.type).replace(" ", "") in ("int|None", "Optional[int]"):
+        return int   # an optional integer (tmax: None is the paper's)
     return type(default) if isinstance(default, (int, float)) else str
 
 

@@ -52,8 +52,8 @@ class GroundEnv(gym.Env):
 
     metadata = {"render_modes": ["ansi"]}
 
-    def __init__(self, m: int = 16, n: int = 3, render_mode: str | None = None):
-        self.grid = Grid(m, n)
+    def __init__(self, m: int = 16, n: int = 3, render_mode: str | None = None, tmax: int | None = None):
+        self.grid = Grid(m, n, tmax)
         self.render_mode = render_mode
         nc = self.grid.n_cells
         self.action_space = spaces.Discrete(nc)
@@ -127,10 +127,11 @@ class HSAEnv(gym.Env):
 
     metadata = {"render_modes": ["ansi"]}
 
-    def __init__(self, m: int = 16, n: int = 3, sensor: str = "reduced", render_mode: str | None = None):
+    def __init__(self, m: int = 16, n: int = 3, sensor: str = "reduced", render_mode: str | None = None,
+                 tmax: int | None = None):
         if sensor not in SENSORS:
             raise ValueError(f"unknown sensor {sensor!r}; choose one of {', '.join(SENSORS)}")
-        self.grid = Grid(m, n)
+        self.grid = Grid(m, n, tmax)
         self.sensor = sensor
         self.render_mode = render_mode
         self.action_space = spaces.Discrete(8)

@@ -90,6 +90,8 @@ class TabularConfig:
     """Discount per decision (levels included), in [0, 1]."""
     epsilon: float = 0.0
     """Probability of a uniformly random action instead of the greedy one, in [0, 1]."""
+    tmax: int | None = None
+    """Overt stages per episode, 1..1000; ``None`` means the paper's ``2 n`` (and ``2 n`` is kept as ``None``)."""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -103,7 +105,8 @@ class TabularConfig:
             raise ValueError(f"sensor applies to variant 'standard' only, not {self.variant!r}")
         if self.learner not in LEARNERS:
             raise ValueError(f"unknown learner {self.learner!r}; choose one of {', '.join(LEARNERS)}")
-        Grid(self.m, self.n)
+        if Grid(self.m, self.n, self.tmax).tmax == 2 * self.n:
+            object.__setattr__(self, "tmax", None)   # one spelling of the paper's horizon: same name, same records
         if not isinstance(self.episodes, (int, np.integer)) or self.episodes < 1:
             raise ValueError(f"episodes must be an integer >= 1, got {self.episodes!r}")
         if self.episodes > MAX_EPISODES:
@@ -120,14 +123,18 @@ class TabularConfig:
     def name(self) -> str:
         """Short label, e.g. ``standard-reduced-sarsa``; the runner seeds and files realizations by it."""
         parts = [self.variant] + ([self.sensor] if self.sensor else []) + [self.learner]
-        return "-".join(parts)
+        return "-".join(parts + ([f"tmax{self.tmax}"] if self.tmax else []))
 
     @property
     def grid(self) -> Grid:
-        return Grid(self.m, self.n)
+        return Grid(self.m, self.n, self.tmax)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The fields; ``tmax`` only where it is not the paper's (records of the paper's horizon stay as they were)."""
+        d = asdict(self)
+        if d["tmax"] is None:
+            del d["tmax"]
+        return d
 
 
 @dataclass(frozen=True)
@@ -489,7 +496,7 @@ class TabularLearner:
         v = VARIANTS.index(config.variant)
         self._hsa = v in (STANDARD, LOOKAHEAD)
         width = {STANDARD: 8, LOOKAHEAD: 4, DEICTIC: 4, GROUND: 0}[v]
-        bits = int(g.n_cells).bit_length()  # cells and the hand code n_cells
+        bits = max(int(g.n_cells).bit_length(), int(g.tmax).bit_length())  # cells, the hand code n_cells, t
         key_words = 1 if v != GROUND else math.ceil((2 * g.n + 1) / (63 // bits))
         self._params = Params(np.array([v, SENSORS.index(config.sensor) if config.sensor else -1,
                                         LEARNERS.index(config.learner), g.L if self._hsa else 1, g.n_cells, g.tmax,

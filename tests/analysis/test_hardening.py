@@ -164,7 +164,7 @@ CASES = [
     ("counts-enumerate-cost", ["counts", "--m", "8", "--n", "4", "--method", "enumerate"], "use --method formula"),
     ("counts-flag", ["counts", "--bogus"], "unrecognized arguments"),
     # ---------------------------------------------------------------- verify
-    ("verify-no-sensor", ["verify"], "required: --sensor"),
+    ("verify-no-sensor", ["verify"], "name what to check: --sensor"),
     ("verify-sensor", ["verify", "--sensor", "bogus"], "invalid choice"),
     ("verify-m3", ["verify", "--m", "3", "--sensor", "full"], "power of two"),
     ("verify-n0", ["verify", "--m", "4", "--n", "0", "--sensor", "full"], "n must be >= 1"),

@@ -52,13 +52,17 @@ def test_full_masks_match_their_definition(size, seed, moves):
 
 
 @pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: "-".join(kw.values()))
-def test_traced_episodes_replay_in_the_gymnasium_envs(kw):
+@pytest.mark.parametrize("m,n,tmax", [(4, 2, None), (2, 1, 20)])
+def test_traced_episodes_replay_in_the_gymnasium_envs(kw, m, n, tmax):
     """The learners' world is the kernels' world: every traced action, replayed in the
-    environment from the traced initial scene, gives the traced rewards."""
-    cfg = TabularConfig(**kw, m=4, n=2, episodes=300, epsilon=0.3)
+    environment from the traced initial scene, gives the traced rewards (at the paper's horizon
+    and at a longer one, past what the ground keys' cell bits alone could hold)."""
+    cfg = TabularConfig(**kw, m=m, n=n, episodes=300, epsilon=0.3, tmax=tmax)
     lr = TabularLearner(cfg, seed=11)
     log, tr = lr.run(trace=True)
-    env = HSAEnv(m=4, n=2) if cfg.variant in ("standard", "lookahead") else GroundEnv(m=4, n=2)
+    env = HSAEnv(m=m, n=n, tmax=tmax) if cfg.variant in ("standard", "lookahead") else GroundEnv(m=m, n=n, tmax=tmax)
+    per = (tmax or 2 * n) * (Grid(m, n).L if cfg.variant in ("standard", "lookahead") else 1)
+    assert tr.actions.shape[1] == lr.decisions_per_episode == per
     env.reset(seed=0)
     for ep in range(cfg.episodes):
         env.pegs[:], env.disks[:] = tr.pegs[ep], tr.disks[ep]
@@ -218,6 +222,16 @@ def test_config_rejects_bad_values(kw, msg):
 def test_config_names():
     assert TabularConfig().name == "standard-reduced-sarsa"
     assert TabularConfig(variant="deictic", learner="mc").name == "deictic-mc"
+
+
+def test_config_horizon_other_than_the_papers_is_named_and_recorded():
+    paper = TabularConfig(m=4, n=2, tmax=4)   # 2n: the paper's, spelled one way
+    assert paper.tmax is None and paper == TabularConfig(m=4, n=2) and "tmax" not in paper.to_dict()
+    longer = TabularConfig(m=4, n=2, tmax=7)
+    assert longer.name == "standard-reduced-sarsa-tmax7" and longer.to_dict()["tmax"] == 7
+    assert TabularConfig(**longer.to_dict()) == longer and longer.grid.tmax == 7
+    with pytest.raises(ValueError, match="tmax"):
+        TabularConfig(tmax=0)
 
 
 @pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: "-".join(kw.values()))
