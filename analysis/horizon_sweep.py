@@ -41,14 +41,17 @@ def table(rows: list[dict]) -> str:
     return markdown_table(shown, [HEAD.get(c, c) for c in COLUMNS]).replace("|  |", "| |")
 
 
-def _named(ce: dict | None) -> str:
-    """One line naming a Q*-counterexample: the action, its two Q*, and the two states' V*."""
+def _named(b: dict) -> str:
+    """One line naming a first break's Q*-counterexample: the action, its two Q*, the two states' V* and the
+    pegs each has left to grasp."""
+    ce = b["counterexample"]
     if not ce:
         return ""
     s1, s2 = ce["states"]
     at = f"octant {ce['action']}" if "action" in ce else ce["encoding"]
     return (f"{at}: Q* {ce['q_star_at_action'][0]} vs {ce['q_star_at_action'][1]} at t = {s1['t']}, level "
-            f"{s1['level']}, hand {'full' if s1['holding'] else 'empty'}; V* {s1['v_star']} vs {s2['v_star']}")
+            f"{s1['level']}, hand {'full' if s1['holding'] else 'empty'}; V* {s1['v_star']} vs {s2['v_star']}, "
+            f"pegs left {b['pegs_left'][0]} vs {b['pegs_left'][1]}")
 
 
 def summary(rows: list[dict]) -> str:
@@ -95,7 +98,7 @@ def figure(rows: list[dict]):
             if r["paper_horizon"]:
                 ax.add_patch(Rectangle((x - 0.45, y - 0.4), 0.9, 0.8, fill=False, lw=2, ec="k"))
         if b["first_break"] is not None:
-            ax.text(len(ts) - 0.4, y, f"first break tmax = {b['first_break']}: {_named(b['counterexample'])}",
+            ax.text(len(ts) - 0.4, y, f"first break tmax = {b['first_break']}: {_named(b)}",
                     va="center", fontsize=6.5)
     ax.set_xlim(-0.6, len(ts) - 0.5 + (9 if any(b["first_break"] for b in breaks) else 0))
     ax.set_ylim(len(breaks) - 0.5, -0.5)
@@ -110,7 +113,7 @@ def figure(rows: list[dict]):
         tx.axis("off")
         text = "\n\n".join(f"state {k} (V* = {s['v_star']}):\n{s['picture']}" for k, s in enumerate(ce["states"], 1))
         tx.text(0, 1, f"{drawn['sensor']} m={drawn['m']} n={drawn['n']}, tmax = {drawn['first_break']}: one class, "
-                      f"two states\n{_named(ce)}\n(P peg, o disk, @ peg on a disk)\n\n{text}",
+                      f"two states\n{_named(drawn)}\n(P peg, o disk, @ peg on a disk)\n\n{text}",
                 family="monospace", fontsize=7, va="top")
     fig.tight_layout()
     return fig

@@ -97,16 +97,22 @@ def row_of(grid: Grid, v: dict) -> dict:
             "counterexample": v["counterexamples"].get("q_star_irrelevant")}
 
 
+def pegs_left(state: dict) -> int:
+    """Pegs of a counterexample's state (``hsa verify --json``) still to be grasped: neither held nor on a disk."""
+    from .grid import HAND
+    return sum(p != HAND and p not in state["disks"] for p in state["pegs"])
+
+
 def first_breaks(rows: list[dict]) -> list[dict]:
     """Per abstraction and ``(m, n)``, in the rows' order: the ``tmax`` values swept, the largest up to
     which Q*-irrelevance holds at every swept ``tmax`` (``holds_up_to``; None if it fails at the first),
-    the first that breaks it (``first_break``; None if none does) and that grid's smallest
-    counterexample."""
+    the first that breaks it (``first_break``; None if none does), that grid's smallest
+    counterexample and its two states' :func:`pegs_left` (``pegs_left``)."""
     out: dict[tuple, dict] = {}
     for r in rows:
         b = out.setdefault((r["sensor"], r["m"], r["n"]), {
             "sensor": r["sensor"], "m": r["m"], "n": r["n"], "paper_tmax": 2 * r["n"], "tmax": [],
-            "holds_up_to": None, "first_break": None, "counterexample": None})
+            "holds_up_to": None, "first_break": None, "counterexample": None, "pegs_left": None})
         b["tmax"].append(r["tmax"])
     for b in out.values():
         mine = sorted((r for r in rows if (r["sensor"], r["m"], r["n"]) == (b["sensor"], b["m"], b["n"])),
@@ -114,6 +120,7 @@ def first_breaks(rows: list[dict]) -> list[dict]:
         for r in mine:
             if not r["q_star_irrelevant"]:
                 b["first_break"], b["counterexample"] = r["tmax"], r["counterexample"]
+                b["pegs_left"] = [pegs_left(s) for s in r["counterexample"]["states"]]
                 break
             b["holds_up_to"] = r["tmax"]
         b["tmax"] = sorted(b["tmax"])

@@ -327,3 +327,24 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, upr
     assert any("upright_large/standard-large-cpu/r0002/" in e for e in other["evidence"])
     assert "Stage by stage" not in other["reason"]   # no stage records in that folder
     assert "Protocol trials" not in other["reason"]   # nor trials
+
+
+def test_beyond_the_paper_rows_say_where_the_theorem_breaks_and_how_far_each_sensor_is(rep):
+    rows = {r["id"]: r for r in rep["rows"] if r["group"] == "Tabular pegs on disks: beyond the paper"}
+    assert {"beyond-horizon-4-1", "beyond-horizon-16-3", "beyond-distance-reduced"} <= set(rows)
+    assert all(r["status"] == "reproduced" for r in rows.values()), {k: r["reason"] for k, r in rows.items()}
+    h = rows["beyond-horizon-4-1"]
+    assert h["ours_text"].startswith("Q*-irrelevant at t_max = 2..4, not at t_max = 5 (801 classes")
+    assert "1 vs 0 pegs left to grasp" in h["reason"] and h["command"] == "hsa verify --m 4 --n 1 --tmax 1-8"
+    # the report's fixture shrinks ctx.verify to m = 4, n = 1, where reduced is Q*-irrelevant: distance 0 there
+    assert rows["beyond-distance-full"]["ours_text"].startswith("epsilon_q = 0, epsilon_v = 0, epsilon_pi = 0")
+
+
+def test_distance_rows_check_the_distances_against_the_verdicts():
+    from analysis.report.sources.theory import distance
+    ctx = Context()
+    ctx.verify = lambda m, n, s, method="auto": {   # a verdict whose distance contradicts it
+        "q_star_irrelevant": {"class": True}, "pi_star_irrelevant": {"class": True},
+        "distance": {"epsilon_q": 1, "epsilon_v": 1, "epsilon_pi": 0,
+                     "violating_share": {"q_star": 0.1, "a_star": 0.1, "pi_star": 0.0}}}
+    assert distance(ctx, 4, 2, "full").value is False

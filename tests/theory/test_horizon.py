@@ -27,6 +27,8 @@ def test_the_first_break_carries_its_smallest_counterexample():
     # one class: same time, level and hand; the values differ because one state has no peg left to place
     assert (s1["t"], s1["level"], s1["holding"]) == (s2["t"], s2["level"], s2["holding"])
     assert s1["v_star"] != s2["v_star"] and ce["q_star_at_action"][0] != ce["q_star_at_action"][1]
+    # the reason (docs/theory.md): with three stages left, one still has its peg to grasp, the other placed it
+    assert b["pegs_left"] == [1, 0] and s1["t"] == 2
 
 
 def test_rows_are_the_verdicts_of_verify():

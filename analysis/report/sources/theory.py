@@ -2,6 +2,8 @@
 grid's levels, the exact optimum, the theorem's verdicts, the closed forms (no records read)."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 from ..context import Context, Ours, source
 
 
@@ -89,3 +91,55 @@ def closed_form(ctx: Context, m: int, n: int) -> Ours:
                 f"no: {bad} of {checked} reachable orbits differ",
                 "python -m pytest tests/theory/test_solve.py -k closed", [f"tool: hsa_theory.solve.closed_form_value vs overt_values({m}, {n})"],
                 f"it fails on {unreach_bad} unreachable orbits (e.g. pegs on disks at t = 0)")
+
+
+@source
+def distance(ctx: Context, m: int, n: int, sensor: str) -> Ours:
+    """How far a built-in sensor is from Q*-irrelevance (beyond the paper): its distances, checked against its
+    verdicts (zero distance exactly where the class reading holds)."""
+    v = ctx.verify(m, n, sensor)
+    d, share = v["distance"], v["distance"]["violating_share"]
+    q, pi = v["q_star_irrelevant"]["class"], v["pi_star_irrelevant"]["class"]
+    ok = (d["epsilon_q"] == 0) == (share["q_star"] == 0) == q and (d["epsilon_pi"] == 0) == (share["pi_star"] == 0) == pi
+    return Ours(ok, f"epsilon_q = {d['epsilon_q']}, epsilon_v = {d['epsilon_v']}, epsilon_pi = {d['epsilon_pi']}; "
+                    f"reachable decision states in violating classes: Q* {share['q_star']:.3%}, a* {share['a_star']:.3%}, "
+                    f"pi* {share['pi_star']:.3%}",
+                f"hsa verify --m {m} --n {n} --sensor {sensor}", [f"tool: hsa_theory.verify.verify({m}, {n}, {sensor!r})"],
+                f"{'Q*-irrelevant' if q else 'not Q*-irrelevant'}, {'pi*-irrelevant' if pi else 'not pi*-irrelevant'}; "
+                "shares weighted by orbit sizes (docs/abstraction-distance.md)")
+
+
+@lru_cache(maxsize=None)
+def _horizon(m: int, n: int, sensor: str, beyond: int) -> tuple[list[dict], dict]:
+    """The verdicts at ``t_max = 2n, 2n + 1, ...`` up to the first that breaks (or ``2n + beyond``) and the break.
+    Exact and deterministic, so computed once per process: every report built in it shares them."""
+    from hsa_theory.horizon import first_breaks, sweep_horizon
+    rows: list[dict] = []
+    for t in range(2 * n, 2 * n + beyond + 1):
+        rows += sweep_horizon([m], [n], [t], sensors=[sensor], method="symmetry")
+        if not rows[-1]["q_star_irrelevant"]:
+            break
+    return rows, first_breaks(rows)[0]
+
+
+@source
+def horizon(ctx: Context, m: int, n: int, sensor: str = "full", beyond: int = 6) -> Ours:
+    """Whether the theorem's verdict holds at the paper's ``t_max = 2n`` and breaks at a longer horizon (beyond the
+    paper), deciding ``t_max = 2n, 2n + 1, ...`` up to ``2n + beyond`` until the first that breaks it."""
+    rows, b = _horizon(m, n, sensor, beyond)
+    ok = rows[0]["q_star_irrelevant"] and b["first_break"] is not None
+    cmd = f"hsa verify --m {m} --n {n} --tmax 1-{2 * n + beyond}" + (f" --sensor {sensor}" if sensor != "full" else "")
+    if b["first_break"] is None:
+        text = f"Q*-irrelevant at every t_max = {2 * n}..{rows[-1]['tmax']}"
+        note = "no break within the horizons checked"
+    else:
+        ce = b["counterexample"]
+        s1, s2 = ce["states"]
+        text = (f"Q*-irrelevant at t_max = {2 * n}..{b['holds_up_to']}, not at t_max = {b['first_break']} "
+                f"({rows[-1]['observation_classes']:,} classes, {rows[-1]['violating_share']:.2%} of decision states in "
+                f"violating classes)" if b["holds_up_to"] is not None else f"not Q*-irrelevant at t_max = {2 * n}")
+        note = (f"smallest counterexample at t_max = {b['first_break']}: two states alike to the sensor at t = {s1['t']}, "
+                f"level {s1['level']}, hand {'full' if s1['holding'] else 'empty'}, with Q* {ce['q_star_at_action'][0]} "
+                f"vs {ce['q_star_at_action'][1]} (V* {s1['v_star']} vs {s2['v_star']}), with {b['pegs_left'][0]} vs "
+                f"{b['pegs_left'][1]} pegs left to grasp, which the focus does not show (docs/theory.md)")
+    return Ours(ok, text, cmd, [f"tool: hsa_theory.horizon.sweep_horizon([{m}], [{n}], tmax = {2 * n}..)"], note)
