@@ -17,8 +17,10 @@ from __future__ import annotations
 
 from typing import Callable, Iterable
 
-from .grid import Grid
+from .grid import HAND, Grid
 from .memory import require_memory
+from .verify import ABSTRACTIONS, choose_method, decision_records, verify, verify_abstraction
+from .views import Abstraction
 
 ROW_BYTES = 4_000
 """What one row of a sweep keeps (its verdict's numbers and a counterexample's two states), for the
@@ -31,7 +33,6 @@ def plan(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | None = No
     a bad value, a grid whose records would not fit the memory budget, or a ``tmax`` the records cannot
     hold is refused (``ValueError``, one line).  Grids that cannot hold ``2 n`` objects are skipped
     (a sweep over ``n`` is rectangular only where it fits); ``tmaxes=None`` takes each grid's ``2 n``."""
-    from .verify import choose_method
     ms, ns = list(ms), list(ns)
     ts = None if tmaxes is None else list(tmaxes)
     grids = [Grid(m, n, t) for m in ms for n in ns if not _too_full(m, n) for t in (ts or [None])]
@@ -60,8 +61,6 @@ def sweep_horizon(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | 
     :class:`~hsa_theory.views.DecisionView`) or :class:`~hsa_theory.views.Abstraction` s, decided by
     :func:`~hsa_theory.verify.verify_abstraction`.  Every grid's records are computed once and shared.
     """
-    from .verify import ABSTRACTIONS, decision_records, verify, verify_abstraction
-    from .views import Abstraction
     sensors = list(dict.fromkeys(sensors))
     for s in sensors:
         if s not in ABSTRACTIONS:
@@ -99,7 +98,6 @@ def row_of(grid: Grid, v: dict) -> dict:
 
 def pegs_left(state: dict) -> int:
     """Pegs of a counterexample's state (``hsa verify --json``) still to be grasped: neither held nor on a disk."""
-    from .grid import HAND
     return sum(p != HAND and p not in state["disks"] for p in state["pegs"])
 
 
