@@ -63,3 +63,14 @@ def test_bad_sweeps_one_line_exit_2_nothing_written(extra, needle, tmp_path, cap
                          + ([] if "--out" in extra else ["--out", str(tmp_path / "new")]), capsys)
     assert code == 2 and needle in err and err.count("\n") == 1 and out == ""
     assert sorted(tmp_path.rglob("*")) == before
+
+
+def test_sweep_of_a_users_abstraction(tmp_path, capsys):
+    f = tmp_path / "mine.py"
+    f.write_text("def no_t(v):\n    return (v.holding, v.level, tuple(o.bits for o in v.octants))\n")
+    code, text, _ = run(["verify", "--m", "2", "--n", "1", "--tmax", "2,3", "--abstraction", f"{f}:no_t", "--json"],
+                        capsys)
+    doc = json.loads(text)
+    assert code == 0 and [(r["sensor"], r["tmax"], r["q_star_irrelevant"]) for r in doc["rows"]] == \
+        [("no_t", 2, False), ("no_t", 3, False)]
+    assert doc["first_breaks"][0]["holds_up_to"] is None
