@@ -4,6 +4,7 @@ Modules, in the order data flows: ``grid`` (cells, octants, foci), ``world`` (gr
 MDP kernels), ``sensors`` (observations and encodings), ``envs`` (Gymnasium), ``solve`` (exact
 Q*/V*), ``decisions`` (the decision records of reachable
 augmented states), ``views`` (what a user's abstraction reads) and ``verify`` (abstraction verdicts),
+``horizon`` (verdicts over a sweep of grids and horizons),
 ``counts``, ``learners`` and ``hash_index`` (tabular Sarsa, Q-learning, Monte Carlo; the state index),
 ``memory`` (the memory budget), ``draw`` (text pictures), ``mdp`` (the MDP as matrices) and
 ``testing`` (a brute-force oracle).
