@@ -97,9 +97,11 @@ def _verify_sweep(a, mine: list) -> None:
     if a.out:
         from analysis.results import check_results_dir
         check_results_dir(a.out)   # before any work: nothing is written into a folder we would refuse
+    from analysis.progress import bar
     sensors = a.sensor or ([] if mine else ["full"])
     t0 = time.perf_counter()
-    rows = sweep_horizon(a.m, a.n, a.tmax, sensors=sensors, abstractions=mine, method=method, progress=not a.json)
+    rows = sweep_horizon(a.m, a.n, a.tmax, sensors=sensors, abstractions=mine, method=method,
+                         progress=lambda todo: bar(todo, progress=not a.json, desc="verify", unit="grid"))
     command = " ".join(["hsa verify", f"--m {','.join(map(str, a.m))}", f"--n {','.join(map(str, a.n))}"]
                        + ([f"--tmax {','.join(map(str, a.tmax))}"] if a.tmax else [])
                        + [f"--sensor {s}" for s in a.sensor or []] + [f"--abstraction {x}" for x in a.abstraction or []]

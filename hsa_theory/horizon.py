@@ -51,11 +51,12 @@ def _too_full(m: int, n: int) -> bool:
 
 def sweep_horizon(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | None = None,
                   sensors: Iterable[str] = ("full",), abstractions: Iterable = (), method: str = "auto",
-                  progress: bool = False) -> list[dict]:
+                  progress: Callable[[list], Iterable] | None = None) -> list[dict]:
     """One row per grid and abstraction: the class readings of Q*-, a*- and pi*-irrelevance, the
     observation classes, the distances (``epsilon_q``, ``epsilon_v``, ``epsilon_pi``, the share of
     reachable decision states in Q*-violating classes) and, where Q*-irrelevance fails, its smallest
-    counterexample (``counterexample``, as in an ``hsa verify --json`` record).
+    counterexample (``counterexample``, as in an ``hsa verify --json`` record).  ``progress``, if given,
+    wraps the list of grids for a progress bar (the command line passes :func:`analysis.progress.bar`'s).
 
     ``sensors`` are built-in names; ``abstractions`` are a user's ``phi`` (functions of
     :class:`~hsa_theory.views.DecisionView`) or :class:`~hsa_theory.views.Abstraction` s, decided by
@@ -70,8 +71,7 @@ def sweep_horizon(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | 
         raise ValueError("name what to sweep: a sensor or an abstraction")
     todo = plan(ms, ns, tmaxes, method)
     rows = []
-    from tqdm.auto import tqdm
-    for grid, how in tqdm(todo, desc="verify", unit="grid", disable=not progress):
+    for grid, how in (progress(todo) if progress else todo):
         records = decision_records(grid, how)
         checks: list[tuple[str, Callable[[], dict]]] = [
             (s, lambda s=s: verify(grid.m, grid.n, s, method=how, records=records, tmax=grid.tmax)) for s in sensors]
