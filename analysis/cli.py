@@ -492,9 +492,9 @@ def _counts_options(c) -> None:
 
 def _verify_options(v) -> None:
     from hsa_theory.sensors import ENCODINGS, SENSORS   # (imports numba)
-    v.add_argument("--m", type=_sweep("grid sides"), default=[4],
+    v.add_argument("--m", type=_sweep("grid sides", "2,4,8,16"), default=[4],
                    help="grid side, a power of two, or a sweep like 4,8,16 (default 4)")
-    v.add_argument("--n", type=_sweep("peg counts"), default=[2],
+    v.add_argument("--n", type=_sweep("peg counts", "1,2,3 or 1-4"), default=[2],
                    help="number of pegs and of disks, or a sweep like 1-3 (default 2)")
     v.add_argument("--sensor", action="append", default=None,
                    choices=[*SENSORS, *ENCODINGS],
@@ -502,7 +502,7 @@ def _verify_options(v) -> None:
     v.add_argument("--abstraction", action="append", default=None, metavar="FILE.py:NAME",
                    help="your own abstraction (or module:NAME): a function of hsa_theory.views.DecisionView, or an "
                         "hsa_theory.views.Abstraction; repeatable, and combines with --sensor")
-    v.add_argument("--tmax", type=_sweep("tmax values"), default=None,
+    v.add_argument("--tmax", type=_sweep("tmax values", "2,4,6 or 2-8"), default=None,
                    help="overt stages per episode, 1..63, or a sweep like 1-9 (default 2n, the paper's horizon)")
     v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default=None,
                    help="enumerate every reachable state, reduce by symmetry, or auto (the default for one grid; "
