@@ -1,4 +1,4 @@
-"""A brute-force oracle for abstraction verdicts, written independently of the exact tools.
+"""Tools for testing claims about the exact tabular half: a brute-force oracle and hypothesis strategies.
 
 :func:`brute_force_verdict` enumerates every concrete reachable state of a tiny grid (pegs and disks
 as cell sets, the rules written out again here in plain Python), computes Q* by its own backward
@@ -16,15 +16,25 @@ It is exponential in ``n``: grids past :data:`BRUTE_LIMIT` ground-state moves ar
 (True, 2912, 2912)
 >>> brute_force_verdict(Grid(2, 2), lambda v: (v.holding, v.t))["epsilon_q"]
 1
+
+The hypothesis strategies (:func:`grids`, :func:`ground_states`, :func:`augmented_states`,
+:func:`octant_permutations`, :func:`coarsenings`) draw what property tests of the theory need; they import
+hypothesis (the ``test`` extra) when first called.  ``docs/testing.md`` is a tutorial, with the pytest
+plugin's fixtures (:mod:`hsa_theory.pytest_plugin`).
+
+>>> from hypothesis import find
+>>> s = find(augmented_states(Grid(4, 1)), lambda s: s.level == 2 and s.holding)
+>>> s.chain, s.prefix, s.pegs
+((0,), 0, (-1,))
 """
 from __future__ import annotations
 
 import itertools
 import math
 from collections import defaultdict
-from typing import Callable
+from typing import Callable, NamedTuple
 
-from .grid import Grid
+from .grid import HAND, Grid
 from .views import CONTENTS, Abstraction, DecisionView, GroundView
 
 BRUTE_LIMIT = 5e6
@@ -147,3 +157,146 @@ def brute_force_verdict(grid: Grid, phi: Callable | Abstraction, states: list | 
             "observation_classes": len(classes), "decision_states": count,
             "epsilon_q": eps_q, "epsilon_v": eps_v, "epsilon_pi": eps_pi,
             "violating_share": {"q_star": in_q / count, "a_star": in_a / count, "pi_star": in_pi / count}}
+
+
+# ----------------------------------------------------------------------------- hypothesis strategies
+def _strategies():
+    """``hypothesis.strategies``, or one line saying how to install it."""
+    try:
+        from hypothesis import strategies
+    except ImportError:
+        raise ImportError("hsa_theory.testing's strategies need hypothesis: pip install 'hsa-toolkit[test]'") from None
+    return strategies
+
+
+class GroundState(NamedTuple):
+    """A reachable ground state: ``pegs`` (sorted cells, :data:`~hsa_theory.grid.HAND` first when one is
+    held), ``disks`` (sorted cells) and the overt stage ``t`` (``0..tmax-1``)."""
+
+    pegs: tuple
+    disks: tuple
+    t: int
+
+    @property
+    def holding(self) -> bool:
+        return HAND in self.pegs
+
+
+class AugmentedState(NamedTuple):
+    """A reachable augmented state: a :class:`GroundState`'s fields, the ``level`` (1..L), the focus
+    ``prefix`` and the ``chain`` of octants chosen from level 1 to reach it (``prefix`` in base 8)."""
+
+    pegs: tuple
+    disks: tuple
+    t: int
+    level: int
+    prefix: int
+    chain: tuple
+
+    @property
+    def holding(self) -> bool:
+        return HAND in self.pegs
+
+
+def grids(max_cells: int = 64, max_n: int = 2, tmax: tuple[int, int] | None = None):
+    """Grids with at most ``max_cells`` cells and ``n <= max_n``; ``tmax``: None for the paper's ``2 n``,
+    or an inclusive range ``(lo, hi)`` of horizons."""
+    st = _strategies()
+    sides = [m for m in (2, 4, 8, 16, 32, 64) if m**3 <= max_cells]
+    if not sides or max_n < 1:
+        raise ValueError(f"no grid has at most {max_cells} cells and 1 <= n <= {max_n}")
+    lo_hi = st.none() if tmax is None else st.integers(*tmax)
+    return st.builds(Grid, st.sampled_from(sides), st.integers(1, max_n), lo_hi).filter(
+        lambda g: 2 * g.n <= g.n_cells)
+
+
+def ground_states(grid: Grid):
+    """Reachable ground states of ``grid``: an orbit ``(hand, pegs placed, t)`` that some policy reaches
+    (:func:`hsa_theory.solve.reachable_orbits`; reachability is a union of orbits), then its cells."""
+    from .solve import reachable_orbits
+    st = _strategies()
+    reach = reachable_orbits(grid)
+    orbits = [(h, j, t) for h in (0, 1) for j in range(grid.n + 1 - h) for t in range(grid.tmax) if reach[h, j, t]]
+
+    @st.composite
+    def draw(draw_):
+        h, j, t = draw_(st.sampled_from(orbits))
+        cells = draw_(st.lists(st.integers(0, grid.n_cells - 1), min_size=2 * grid.n - h - j,
+                               max_size=2 * grid.n - h - j, unique=True))
+        disks = cells[:grid.n]
+        pegs = disks[:j] + cells[grid.n:] + [HAND] * h
+        return GroundState(tuple(sorted(pegs)), tuple(sorted(disks)), t)
+    return draw()
+
+
+def augmented_states(grid: Grid):
+    """Reachable augmented states: a :func:`ground_states` draw and a focus chain of ``level - 1`` octants."""
+    st = _strategies()
+
+    @st.composite
+    def draw(draw_):
+        g = draw_(ground_states(grid))
+        level = draw_(st.integers(1, grid.L))
+        chain = tuple(draw_(st.lists(st.integers(0, 7), min_size=level - 1, max_size=level - 1)))
+        prefix = 0
+        for a in chain:
+            prefix = 8 * prefix + a
+        return AugmentedState(g.pegs, g.disks, g.t, level, prefix, chain)
+    return draw()
+
+
+def octant_permutations(grid: Grid, level: int, prefix: int):
+    """Cell permutations (``perm[c]``: where cell ``c`` goes) that map each octant of the focus
+    ``(level, prefix)`` onto itself, and the rest of the grid onto itself: the symmetry under which a
+    decision's view and Q* stay the same (apply one with :func:`permute`)."""
+    import numpy as np
+    st = _strategies()
+    per = grid.cells_per_octant(level)
+    start = prefix * 8 * per
+    blocks = [list(range(start + a * per, start + (a + 1) * per)) for a in range(8)]
+    blocks.append([c for c in range(grid.n_cells) if not start <= c < start + 8 * per])
+
+    @st.composite
+    def draw(draw_):
+        perm = np.arange(grid.n_cells)
+        for b in blocks:
+            if len(b) > 1:
+                perm[b] = draw_(st.permutations(b))
+        return perm
+    return draw()
+
+
+def permute(state, perm):
+    """``state`` (a :class:`GroundState` or :class:`AugmentedState`) with its pegs and disks moved by ``perm``
+    (the focus and ``t`` stay)."""
+    pegs = tuple(sorted(HAND if p == HAND else int(perm[p]) for p in state.pegs))
+    return state._replace(pegs=pegs, disks=tuple(sorted(int(perm[d]) for d in state.disks)))
+
+
+def coarsenings():
+    """Random coarsenings of the ``full`` sensor's view, as functions of a
+    :class:`~hsa_theory.views.DecisionView`: drop any of hand, stage and level, mask each octant's four
+    bits, OR octants together, and perhaps fold the rest into a few buckets (a salted CRC, deterministic)."""
+    import zlib
+    st = _strategies()
+
+    @st.composite
+    def draw(draw_):
+        likely = st.sampled_from([True, True, True, False])
+        keep = draw_(st.tuples(likely, likely, likely))
+        masks = draw_(st.just([15] * 8) | st.lists(st.sampled_from([15, 15, 15, 7, 11, 13, 14, 3, 0]),
+                                                   min_size=8, max_size=8))
+        groups = draw_(st.sampled_from([list(range(8)), list(range(8)), [0, 1, 2, 3, 0, 1, 2, 3]])
+                       | st.lists(st.integers(0, 7), min_size=8, max_size=8))
+        buckets = draw_(st.sampled_from([None, None, None, 2, 50, 10**9]))
+
+        def phi(v):
+            octs = [0] * 8
+            for a, o in enumerate(v.octants):
+                octs[groups[a]] |= o.bits & masks[a]
+            key = (v.holding if keep[0] else None, v.t if keep[1] else None, v.level if keep[2] else None,
+                   tuple(octs))
+            return key if buckets is None else zlib.crc32(repr(key).encode()) % buckets
+        phi.__name__ = f"coarsening(keep={keep}, masks={masks}, groups={groups}, buckets={buckets})"
+        return phi
+    return draw()

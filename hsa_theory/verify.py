@@ -42,7 +42,8 @@ from .decisions import (SIGMA, CellRecords, Records, cell_record_weights, check_
                         exhaustive_records, realize, record_weights, symmetry_records)
 from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import ENCODINGS, SENSORS
-from .views import CONTENTS, Abstraction, Contents, DecisionView, GroundView
+from .hierarchy import PROPERTIES as HIERARCHY, record_blocks
+from .views import BUILTIN, CONTENTS, Abstraction, BadAbstraction, DecisionView, GroundView, call_on_views
 
 ABSTRACTIONS = SENSORS + ENCODINGS
 EXHAUSTIVE_LIMIT = 2e9
@@ -316,92 +317,8 @@ def _counterexample(grid: Grid, enc: _Encoding, prop: str, rows, i: int, j: int,
 
 
 # ----------------------------------------------------------------------------- a user's abstraction
-class BadAbstraction(ValueError):
-    """A user's ``phi`` or ``action_key`` that raised, returned an unhashable, or is not a function of its view."""
-
-
-SAMPLE = 32
-"""Views on which a user's functions are called a second time, to check that they are functions of the view."""
 MAX_ACTION_KEYS = 60
 """Most distinct action keys of a state-action abstraction (the checks hold them as bits of an integer)."""
-
-
-def _classes(fn: Callable, args: list[tuple], what: str) -> tuple[np.ndarray, list]:
-    """``fn(*a)`` for every ``a`` as class numbers (:func:`_number`) and the distinct results.
-
-    A call that raises or an unhashable result is refused with one line; then a second call on
-    :data:`SAMPLE` fresh copies of the arguments must give equal results (a function of the view).
-    """
-    try:
-        out = [fn(*a) for a in args]
-    except Exception as e:  # the user's code: any failure is theirs, reported in one line
-        bad = next(a for a in args if not _calls_cleanly(fn, a))
-        raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on {_brief(bad)}") from e
-    try:
-        distinct = list(dict.fromkeys(out))
-    except TypeError:
-        k, a = next((k, a) for k, a in zip(out, args) if not _hashable(k))
-        raise BadAbstraction(f"{what} returned an unhashable {type(k).__name__} on {_brief(a)}; "
-                             f"return a tuple, number or string") from None
-    rng = np.random.default_rng(0)
-    for r in rng.choice(len(args), size=min(SAMPLE, len(args)), replace=False):
-        fresh = tuple(_copy(x) for x in args[r])
-        try:
-            again = fn(*fresh)
-        except Exception as e:
-            raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on a second call "
-                                 f"with {_brief(fresh)}") from e
-        if not (again == out[r] and _hashable(again) and hash(again) == hash(out[r])):
-            raise BadAbstraction(f"{what} returned {out[r]!r} and then {again!r} for the same view "
-                                 f"{_brief(fresh)}; it must be a function of the view")
-    return _number(out, distinct)
-
-
-def _calls_cleanly(fn: Callable, a: tuple) -> bool:
-    try:
-        fn(*a)
-    except Exception:
-        return False
-    return True
-
-
-def _hashable(k) -> bool:
-    try:
-        hash(k)
-    except TypeError:
-        return False
-    return True
-
-
-def _copy(x):
-    """An equal, distinct copy of a view (or an octant index)."""
-    if isinstance(x, DecisionView):
-        return DecisionView(int(x.level), int(x.t), bool(x.holding), tuple(Contents(*o) for o in x.octants))
-    if isinstance(x, GroundView):
-        return GroundView(int(x.t), bool(x.holding), Contents(*x.grid))
-    if isinstance(x, Contents):
-        return Contents(*x)
-    return int(x)
-
-
-def _brief(args: tuple) -> str:
-    def one(x):
-        if isinstance(x, DecisionView):
-            return (f"DecisionView(level={x.level}, t={x.t}, holding={x.holding}, "
-                    f"octant bits={[o.bits for o in x.octants]})")
-        return repr(x)
-    return ", ".join(one(x) for x in args)
-
-
-def _number(keys: list, distinct: list) -> tuple[np.ndarray, list]:
-    """Class index of each key, numbering the ``distinct`` keys in sorted order where they are comparable
-    (so that a ``phi`` returning a named sensor's own tuple numbers classes as that sensor does)."""
-    try:
-        distinct = sorted(distinct)
-    except TypeError:
-        pass
-    ids = dict(zip(distinct, range(len(distinct))))
-    return np.fromiter(map(ids.__getitem__, keys), np.int64, len(keys)), distinct
 
 
 def _decision_views(rows: Records) -> tuple[list[DecisionView], np.ndarray]:
@@ -429,7 +346,7 @@ def _ground_views(cells: CellRecords) -> tuple[list[GroundView], np.ndarray]:
 
 
 def _action_codes(abst: Abstraction, args: list[tuple], shape: tuple) -> tuple[np.ndarray, list]:
-    codes, distinct = _classes(abst.action_key, args, f"action_key of {abst.name}")
+    codes, distinct = call_on_views(abst.action_key, args, f"action_key of {abst.name}")
     if len(distinct) > MAX_ACTION_KEYS:
         raise BadAbstraction(f"action_key of {abst.name} names actions by {len(distinct)} distinct keys; "
                              f"at most {MAX_ACTION_KEYS} are supported")
@@ -453,7 +370,7 @@ def _user_checks(grid: Grid, abst: Abstraction, rows: Records, cells: CellRecord
 def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRecords):
     if abst.ground:
         views, inv = _ground_views(cells)
-        scls = _classes(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0]
+        scls = call_on_views(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0]
         args = [(v, CONTENTS[1 << x]) for v in views for x in range(4)]
         codes, distinct = _action_codes(abst, args, (len(views), 4))
         codes = codes[inv]
@@ -471,7 +388,7 @@ def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRe
                      cell_record_weights(grid, cells))
         return c, cells, _Encoding("cells", codes, lambda e: f"cell key {distinct[e]!r}")
     views, inv = _decision_views(rows)
-    cls = _classes(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0][inv]
+    cls = call_on_views(abst.phi, [(v,) for v in views], f"phi of {abst.name}")[0][inv]
     if abst.action_key is None:
         return _standard(grid, rows, cls), rows, _Encoding("standard")
     codes, distinct = _action_codes(abst, [(v, a) for v in views for a in range(8)], (len(views), 8))
@@ -535,7 +452,7 @@ def verify(m: int, n: int, sensor: str, method: str = "auto", records=None, *, t
         src, enc = cells, _Encoding("cells", codes, lambda e: f"cell ({TYPE_NAMES[e]})")
     else:  # a name in ABSTRACTIONS that no branch handles is a bug, never another branch's verdict
         raise AssertionError(f"no check for abstraction {sensor!r}")
-    return _verdict(grid, method, sensor, c, src, enc, checked, t0, t_records)
+    return _verdict(grid, method, sensor, c, src, enc, checked, t0, t_records, BUILTIN[sensor])
 
 
 def verify_abstraction(grid: Grid, phi: Callable | Abstraction, *, method: str = "auto", records=None) -> Verdict:
@@ -543,7 +460,7 @@ def verify_abstraction(grid: Grid, phi: Callable | Abstraction, *, method: str =
 
     ``phi`` is a function of a :class:`~hsa_theory.views.DecisionView` returning any hashable, or an
     :class:`~hsa_theory.views.Abstraction` (with an action key, or over ground states).  It is called
-    once per distinct view of the decision records (plus :data:`SAMPLE` repeat calls that check it is a
+    once per distinct view of the decision records (plus :data:`~hsa_theory.views.SAMPLE` repeat calls that check it is a
     function of the view), never once per state; a ``phi`` that raises, returns an unhashable or is
     not a function of its view is refused with one line (:class:`BadAbstraction`).
 
@@ -563,7 +480,7 @@ def verify_abstraction(grid: Grid, phi: Callable | Abstraction, *, method: str =
     rows, cells, checked = decision_records(grid, method) if records is None else records
     t_records = time.perf_counter() - t0
     c, src, enc = _user_checks(grid, abst, rows, cells)
-    return Verdict(_verdict(grid, method, abst.name, c, src, enc, checked, t0, t_records))
+    return Verdict(_verdict(grid, method, abst.name, c, src, enc, checked, t0, t_records, abst))
 
 
 @dataclass(frozen=True)
@@ -589,13 +506,24 @@ class Verdict:
         """The class reading (one action optimal for every state of a class)."""
         return self.record["pi_star_irrelevant"]["class"]
 
+    @property
+    def model_irrelevant(self) -> bool | None:
+        """Same rewards and next classes (:mod:`hsa_theory.hierarchy`); None past its explicit limit."""
+        return self.record["model_irrelevant"]["class"]
+
+    @property
+    def q_pi_irrelevant(self) -> bool | None:
+        """One Q^pi per class and action, for the uniform abstract policy; None past the explicit limit."""
+        return self.record["q_pi_irrelevant"]["class"]
+
     def __str__(self) -> str:
         return format_verdict(self.record)
 
 
 def _verdict(grid: Grid, method: str, name: str, c: dict, src, enc: _Encoding, checked: dict, t0: float,
-             t_records: float) -> dict:
-    """The ``hsa verify --json`` record from the checks ``c`` over records ``src``."""
+             t_records: float, abst: Abstraction) -> dict:
+    """The ``hsa verify --json`` record from the checks ``c`` over records ``src``, with model- and
+    Q^pi-irrelevance of ``abst`` (:mod:`hsa_theory.hierarchy`; undecided, with the reason, past its limit)."""
     ground = enc.kind == "cells"
     q_ok = c["q_rows"] is None
     verdict = {
@@ -630,6 +558,7 @@ def _verdict(grid: Grid, method: str, name: str, c: dict, src, enc: _Encoding, c
         cex["pi_star_irrelevant"] = ce
     verdict["counterexample"] = next(iter(cex.values()), None)
     verdict["counterexamples"] = cex
+    verdict.update(record_blocks(grid, abst))
     verdict["seconds"] = {"records": round(t_records, 3), "total": round(time.perf_counter() - t0, 3)}
     return verdict
 
@@ -644,9 +573,15 @@ def format_verdict(v: dict) -> str:
              f"{'states' if v['exhaustive'] else 'orbit representatives'} checked, "
              f"{v['observation_classes']:,} observation classes, {v['seconds']['total']} s",
              "                      pairwise  class"]
-    for k, name in (("q_star_irrelevant", "Q*-irrelevant"), ("a_star_irrelevant", "a*-irrelevant"),
+    for k, name in (("model_irrelevant", "model-irrelevant"), ("q_pi_irrelevant", "Q^pi-irrelevant"),
+                    ("q_star_irrelevant", "Q*-irrelevant"), ("a_star_irrelevant", "a*-irrelevant"),
                     ("pi_star_irrelevant", "pi*-irrelevant")):
-        lines.append(f"  {name:<20}{yes[v[k]['pairwise']]:<10}{yes[v[k]['class']]}")
+        if v[k]["class"] is None:
+            lines.append(f"  {name:<20}not decided: {v[k]['reason']}")
+        else:
+            lines.append(f"  {name:<20}{yes[v[k]['pairwise']]:<10}{yes[v[k]['class']]}")
+    if "policy" in v["q_pi_irrelevant"]:
+        lines.append(f"  (Q^pi: the {v['q_pi_irrelevant']['policy']} abstract policy; model and Q^pi on the explicit MDP)")
     d = v["distance"]
     share = d["violating_share"]
     lines.append(f"  distance: epsilon_q = {d['epsilon_q']}, epsilon_v = {d['epsilon_v']}, "
@@ -671,6 +606,14 @@ def format_verdict(v: dict) -> str:
             at = f"octant {other['action']}" if "action" in other else other["encoding"]
             lines.append(f"  {prop} fails too: {at} has Q* {other['q_star_at_action'][0]} vs "
                          f"{other['q_star_at_action'][1]} (V* {v1} vs {v2}); pictures in --json")
+    for prop in HIERARCHY:
+        ce = v[prop].get("counterexample")
+        if ce:
+            s1, s2 = ce["states"]
+            what = (f"reward {s1['reward']} vs {s2['reward']}, next phi {s1['next_phi']} vs {s2['next_phi']}"
+                    if prop == "model_irrelevant" else f"Q^pi {s1['q_pi']:.6g} vs {s2['q_pi']:.6g}")
+            lines.append(f"  {prop} fails: action {s1['action']} vs {s2['action']} at phi {ce['phi']}: {what}; "
+                         f"pictures in --json")
     return "\n".join(lines)
 
 

@@ -28,10 +28,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Hashable, NamedTuple
 
-from .sensors import G_D, G_E, G_P, G_PD
+import numpy as np
+
+from .sensors import G_D, G_E, G_P, G_PD, SENSORS, SIGMA
 
 __all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E",
-           "decision_view", "load_abstraction"]
+           "decision_view", "load_abstraction", "BadAbstraction", "call_on_views", "BUILTIN"]
 
 
 class _Fields(NamedTuple):
@@ -169,3 +171,105 @@ def decision_view(grid, pegs, disks, t: int, level: int, prefix: int) -> Decisio
         used[a] += 1
     return DecisionView(level, t, any(c < 0 for c in pegs),
                         tuple(CONTENTS[b | (G_E if used[a] < per else 0)] for a, b in enumerate(bits)))
+
+
+# ----------------------------------------------------------------------------- calling a user's functions
+class BadAbstraction(ValueError):
+    """A user's ``phi`` or ``action_key`` that raised, returned an unhashable, or is not a function of its view."""
+
+
+SAMPLE = 32
+"""Views on which a user's functions are called a second time, to check that they are functions of the view."""
+
+
+def call_on_views(fn: Callable, args: list[tuple], what: str) -> tuple[np.ndarray, list]:
+    """``fn(*a)`` for every ``a`` as class numbers (:func:`_number`) and the distinct results.
+
+    A call that raises or an unhashable result is refused with one line; then a second call on
+    :data:`SAMPLE` fresh copies of the arguments must give equal results (a function of the view).
+    """
+    try:
+        out = [fn(*a) for a in args]
+    except Exception as e:  # the user's code: any failure is theirs, reported in one line
+        bad = next(a for a in args if not _calls_cleanly(fn, a))
+        raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on {_brief(bad)}") from e
+    try:
+        distinct = list(dict.fromkeys(out))
+    except TypeError:
+        k, a = next((k, a) for k, a in zip(out, args) if not _hashable(k))
+        raise BadAbstraction(f"{what} returned an unhashable {type(k).__name__} on {_brief(a)}; "
+                             f"return a tuple, number or string") from None
+    rng = np.random.default_rng(0)
+    for r in rng.choice(len(args), size=min(SAMPLE, len(args)), replace=False):
+        fresh = tuple(_copy(x) for x in args[r])
+        try:
+            again = fn(*fresh)
+        except Exception as e:
+            raise BadAbstraction(f"{what} raised {type(e).__name__} ({' '.join(str(e).split())}) on a second call "
+                                 f"with {_brief(fresh)}") from e
+        if not (again == out[r] and _hashable(again) and hash(again) == hash(out[r])):
+            raise BadAbstraction(f"{what} returned {out[r]!r} and then {again!r} for the same view "
+                                 f"{_brief(fresh)}; it must be a function of the view")
+    return _number(out, distinct)
+
+
+def _calls_cleanly(fn: Callable, a: tuple) -> bool:
+    try:
+        fn(*a)
+    except Exception:
+        return False
+    return True
+
+
+def _hashable(k) -> bool:
+    try:
+        hash(k)
+    except TypeError:
+        return False
+    return True
+
+
+def _copy(x):
+    """An equal, distinct copy of a view (or an octant index)."""
+    if isinstance(x, DecisionView):
+        return DecisionView(int(x.level), int(x.t), bool(x.holding), tuple(Contents(*o) for o in x.octants))
+    if isinstance(x, GroundView):
+        return GroundView(int(x.t), bool(x.holding), Contents(*x.grid))
+    if isinstance(x, Contents):
+        return Contents(*x)
+    return int(x)
+
+
+def _brief(args: tuple) -> str:
+    def one(x):
+        if isinstance(x, DecisionView):
+            return (f"DecisionView(level={x.level}, t={x.t}, holding={x.holding}, "
+                    f"octant bits={[o.bits for o in x.octants]})")
+        return repr(x)
+    return ", ".join(one(x) for x in args)
+
+
+def _number(keys: list, distinct: list) -> tuple[np.ndarray, list]:
+    """Class index of each key, numbering the ``distinct`` keys in sorted order where they are comparable
+    (so that a ``phi`` returning a named sensor's own tuple numbers classes as that sensor does)."""
+    try:
+        distinct = sorted(distinct)
+    except TypeError:
+        pass
+    ids = dict(zip(distinct, range(len(distinct))))
+    return np.fromiter(map(ids.__getitem__, keys), np.int64, len(keys)), distinct
+
+
+def _sensor_phi(name: str) -> Callable[[DecisionView], Hashable]:
+    sig = SIGMA[name]
+    return lambda v: (v.holding, v.t, v.level, tuple(int(sig[o.bits]) for o in v.octants))
+
+
+BUILTIN = {**{s: Abstraction(_sensor_phi(s), name=s) for s in SENSORS},
+           "lookahead": Abstraction(lambda v: (v.holding, v.t, v.level),
+                                    action_key=lambda v, a: v.octants[a].unplaced_peg + 2 * v.octants[a].free_disk,
+                                    name="lookahead"),
+           "deictic": Abstraction(lambda v: (v.holding, v.t), action_key=lambda v, cell: cell.index(True),
+                                  ground=True, name="deictic")}
+"""The five built-in abstractions written as :class:`Abstraction` (what the checks that work on explicit
+states, :mod:`hsa_theory.hierarchy`, call for a named sensor); each decides as the named one does."""

@@ -6,8 +6,8 @@ import pytest
 
 import hsa_theory
 from hsa_theory import Abstraction, Grid, verify, verify_abstraction
-from hsa_theory.verify import ABSTRACTIONS, SIGMA, BadAbstraction, decision_records
-from hsa_theory.views import DecisionView, load_abstraction
+from hsa_theory.verify import ABSTRACTIONS, SIGMA, decision_records
+from hsa_theory.views import BadAbstraction, DecisionView, load_abstraction
 
 
 def sensor_phi(name):
@@ -67,7 +67,7 @@ def test_phi_is_called_once_per_distinct_view(records_4_2):
 
     v = verify_abstraction(Grid(4, 2), phi, records=records_4_2)
     views = {(int(h), int(t), int(l), tuple(S)) for h, t, l, S in zip(rows.h, rows.t, rows.l, rows.S.tolist())}
-    from hsa_theory.verify import SAMPLE
+    from hsa_theory.views import SAMPLE
     assert len(calls) == len(views) + SAMPLE < len(rows) + SAMPLE
     assert all(isinstance(c, DecisionView) and len(c.octants) == 8 for c in calls)
     assert not v.q_star_irrelevant and v.to_dict()["counterexample"]["property"] == "q_star_irrelevant"
