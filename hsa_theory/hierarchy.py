@@ -29,9 +29,9 @@ per distinct view.
 
 >>> from hsa_theory import Grid
 >>> from hsa_theory.views import BUILTIN
->>> v = hierarchy_verdicts(Grid(4, 1), BUILTIN["full"])
+>>> v = hierarchy_verdicts(Grid(4, 1), BUILTIN["full"])   # where in an octant a peg stands: not seen
 >>> v["model_irrelevant"]["class"], v["q_pi_irrelevant"]["class"], v["q_pi_irrelevant"]["policy"]
-(False, False, 'uniform')
+(False, True, 'uniform')
 >>> hierarchy_verdicts(Grid(2, 2), BUILTIN["full"])["model_irrelevant"]["class"]   # at m = 2 it sees every cell
 True
 """

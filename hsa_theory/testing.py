@@ -35,6 +35,7 @@ from collections import defaultdict
 from typing import Callable, NamedTuple
 
 from .grid import HAND, Grid
+from .solve import reachable_orbits
 from .views import CONTENTS, Abstraction, DecisionView, GroundView
 
 BRUTE_LIMIT = 5e6
@@ -213,7 +214,6 @@ def grids(max_cells: int = 64, max_n: int = 2, tmax: tuple[int, int] | None = No
 def ground_states(grid: Grid):
     """Reachable ground states of ``grid``: an orbit ``(hand, pegs placed, t)`` that some policy reaches
     (:func:`hsa_theory.solve.reachable_orbits`; reachability is a union of orbits), then its cells."""
-    from .solve import reachable_orbits
     st = _strategies()
     reach = reachable_orbits(grid)
     orbits = [(h, j, t) for h in (0, 1) for j in range(grid.n + 1 - h) for t in range(grid.tmax) if reach[h, j, t]]

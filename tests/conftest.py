@@ -2,13 +2,9 @@ import os
 
 import pytest
 
-from hypothesis import settings
-
 os.environ.setdefault("MPLBACKEND", "Agg")
-
-# numba functions compile (or load their cache) on first call; timing deadlines would flake on that.
-settings.register_profile("hsa", deadline=None, print_blob=True)
-settings.load_profile("hsa")
+# The hypothesis profile (no deadline: numba compiles on first call) and the hsa_* fixtures come from
+# hsa_theory.pytest_plugin, which pyproject's addopts load (and the package's pytest11 entry point, installed).
 
 
 @pytest.fixture(scope="session")
