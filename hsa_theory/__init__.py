@@ -3,10 +3,11 @@
 Modules, in the order data flows: ``grid`` (cells, octants, foci), ``world`` (ground and augmented
 MDP kernels), ``sensors`` (observations and encodings), ``envs`` (Gymnasium), ``solve`` (exact
 Q*/V*), ``decisions`` (the decision records of reachable
-augmented states), ``views`` (what a user's abstraction reads) and ``verify`` (abstraction verdicts),
+augmented states), ``views`` (what a user's abstraction reads), ``mdp`` (the MDP as matrices),
+``hierarchy`` (model- and Q^pi-irrelevance on the explicit MDP) and ``verify`` (abstraction verdicts),
 ``counts``, ``learners`` and ``hash_index`` (tabular Sarsa, Q-learning, Monte Carlo; the state index),
-``memory`` (the memory budget), ``draw`` (text pictures), ``mdp`` (the MDP as matrices) and
-``testing`` (a brute-force oracle).
+``memory`` (the memory budget), ``draw`` (text pictures), ``testing`` (a brute-force oracle and
+hypothesis strategies) and ``pytest_plugin`` (fixtures and a hypothesis profile, docs/testing.md).
 
 The library's front door is importable from here (loaded on first use, so ``import hsa_theory``
 stays cheap):

@@ -148,3 +148,17 @@ def test_the_hierarchy_holds_on_random_coarsenings(grid, phi):
 def test_the_hierarchy_holds_on_random_coarsenings_at_m4(phi):
     g = Grid(4, 1)
     assert_chain(chain(verify_abstraction(g, phi, method="exhaustive", records=records(4, 1)).to_dict()), (4, 1))
+
+
+def test_hsa_verify_shows_both_classes(capsys):
+    import json
+
+    from analysis.cli import main
+    assert main(["verify", "--m", "2", "--n", "2", "--sensor", "reduced", "--json"]) == 0
+    v = json.loads(capsys.readouterr().out)
+    for k in CHAIN[:2]:
+        assert v[k]["class"] is False and v[k]["counterexample"]["states"][0]["picture"]
+    assert v["q_pi_irrelevant"]["policy"] == "uniform"
+    assert main(["verify", "--m", "4", "--n", "1", "--sensor", "full"]) == 0
+    out = capsys.readouterr().out
+    assert "model-irrelevant    NO" in out and "Q^pi-irrelevant     yes" in out and "model_irrelevant fails" in out
