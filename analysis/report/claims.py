@@ -14,7 +14,7 @@ from .context import CLAIMS
 from .sources import SOURCES
 
 RULES = ("equal", "abs", "order", "at_least", "holds")
-_FIELDS = {"id", "group", "section", "statement", "paper", "paper_text", "unit", "source", "args", "rule", "tol", "needs"}
+_FIELDS = {"id", "group", "section", "statement", "paper", "paper_text", "unit", "source", "args", "rule", "tol", "needs", "beyond"}
 
 
 def load_claims(path: Path = CLAIMS) -> list[dict]:
@@ -46,6 +46,8 @@ def load_claims(path: Path = CLAIMS) -> list[dict]:
             raise ValueError(f"{where}: unknown rule {c['rule']!r}; choose one of {', '.join(RULES)}")
         if c["rule"] == "abs" and not isinstance(c.get("tol"), (int, float)):
             raise ValueError(f"{where}: rule abs needs a numeric tol")
+        if not isinstance(c.get("beyond", False), bool):
+            raise ValueError(f"{where}: beyond must be true or false")
         if c["rule"] == "holds" and not isinstance(c["paper"], bool):
             raise ValueError(f"{where}: rule holds needs paper = true or false")
     return claims

@@ -1,6 +1,7 @@
 """Judging: each claim's rule between ours and the paper's value (:func:`compare`), each row's status
-(:func:`judge`: ``no run yet``, ``not reproducible here``, ``reproduced``, ``differs``), and the whole report's rows,
-figures and counts (:func:`build`)."""
+(:func:`judge`: ``no run yet``, ``not reproducible here``, ``reproduced``, ``differs``; a finding of ours that the paper
+does not state, a claim with ``beyond = true``, is ``holds beyond the paper`` or ``fails beyond the paper`` instead, so
+that it never counts as a reproduced claim), and the whole report's rows, figures and counts (:func:`build`)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -10,7 +11,8 @@ from .context import CLAIMS, DATA, FIGURES, Context, Missing, NotHere, fmt
 from .sources import SOURCES
 
 
-STATUSES = ("reproduced", "differs", "not reproducible here", "no run yet")
+STATUSES = ("reproduced", "differs", "not reproducible here", "no run yet", "holds beyond the paper",
+            "fails beyond the paper")
 
 
 def _flat(v) -> list:
@@ -85,6 +87,8 @@ def judge(claim: dict, ctx: Context) -> dict:
         return {**row, "status": "not reproducible here",
                 "reason": f"it needs {claim['needs']}" + (f"; ours: {ours.note}" if ours.note else "")}
     ok, why = compare(claim["rule"], ours.value, claim["paper"], claim.get("tol"))
+    if claim.get("beyond"):
+        return {**row, "status": f"{'holds' if ok else 'fails'} beyond the paper", "reason": why + note}
     return {**row, "status": "reproduced" if ok else "differs", "reason": why + note}
 
 

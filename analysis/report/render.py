@@ -73,7 +73,8 @@ img{max-width:100%}figcaption{font-size:13px;color:#444}"""
 
 
 def _cls(status: str) -> str:
-    return {"reproduced": "s-reproduced", "differs": "s-differs", "not reproducible here": "s-not"}.get(status, "s-no")
+    return {"reproduced": "s-reproduced", "differs": "s-differs", "not reproducible here": "s-not",
+            "holds beyond the paper": "s-reproduced", "fails beyond the paper": "s-differs"}.get(status, "s-no")
 
 
 def render_html(rep: dict, markdown_intro: str) -> str:

@@ -332,7 +332,7 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, upr
 def test_beyond_the_paper_rows_say_where_the_theorem_breaks_and_how_far_each_sensor_is(rep):
     rows = {r["id"]: r for r in rep["rows"] if r["group"] == "Tabular pegs on disks: beyond the paper"}
     assert {"beyond-horizon-4-1", "beyond-horizon-16-3", "beyond-distance-reduced"} <= set(rows)
-    assert all(r["status"] == "reproduced" for r in rows.values()), {k: r["reason"] for k, r in rows.items()}
+    assert all(r["status"] == "holds beyond the paper" for r in rows.values()), {k: r["reason"] for k, r in rows.items()}
     h = rows["beyond-horizon-4-1"]
     assert h["ours_text"].startswith("Q*-irrelevant at t_max = 2..4, not at t_max = 5 (801 classes")
     assert "1 vs 0 pegs left to grasp" in h["reason"] and h["command"] == "hsa verify --m 4 --n 1 --tmax 1-8"
@@ -348,3 +348,22 @@ def test_distance_rows_check_the_distances_against_the_verdicts():
         "distance": {"epsilon_q": 1, "epsilon_v": 1, "epsilon_pi": 0,
                      "violating_share": {"q_star": 0.1, "a_star": 0.1, "pi_star": 0.0}}}
     assert distance(ctx, 4, 2, "full").value is False
+
+
+def test_a_finding_beyond_the_paper_is_never_counted_as_reproduced(tmp_path):
+    """Claims with beyond = true (ours, not the paper's) get their own statuses, kept out of "reproduced"."""
+    from analysis.report.context import Ours
+    claim = {"id": "beyond-x", "group": "g", "section": "s", "statement": "a finding", "paper": True,
+             "paper_text": "not in the paper", "source": "probe", "rule": "holds", "beyond": True}
+    saved = dict(SOURCES)
+    try:
+        for value, want in ((True, "holds beyond the paper"), (False, "fails beyond the paper")):
+            SOURCES["probe"] = lambda ctx, v=value: Ours(v, str(v), "cmd", [], "")
+            assert judge(claim, Context(tmp_path, [claim]))["status"] == want
+            assert judge({**claim, "beyond": False}, Context(tmp_path, [claim]))["status"] == (
+                "reproduced" if value else "differs")
+    finally:
+        SOURCES.clear()
+        SOURCES.update(saved)
+    beyond = [c for c in load_claims() if c["id"].startswith("beyond-")]
+    assert beyond and all(c.get("beyond") for c in beyond)
