@@ -372,7 +372,9 @@ def _cmd_train_upright(a) -> None:
     if a.threads < 0 or a.jobs < 1:
         raise ValueError(f"--threads must be >= 0 and --jobs >= 1, got {a.threads} and {a.jobs}")
     from analysis.upright import check_config
+    from hsa_full.agents.agent import resolve_precision
     device = resolve_device(a.device).type
+    cfg = resolve_precision(cfg, device)   # precision=auto: what it means on this device, before any check or write
     check_config(cfg, 1 if a.scheduler else min(a.jobs, len(a.realizations)))   # memory and world, before any write
     todo = tasks(cfg, a.preset, a.realizations, device=device, threads=a.threads)
     from analysis.runner import plan, run_tasks

@@ -274,12 +274,14 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     """
     import torch
 
+    from hsa_full.agents.agent import resolve_precision
     from hsa_full.agents.nets import resolve_device
     from hsa_full.agents.train import Trainer
 
     dev = resolve_device(device)
     if threads < 0:
         raise ValueError(f"threads must be >= 0, got {threads}")
+    cfg = resolve_precision(cfg, dev)
     check_config(cfg)
     task = _task_record(cfg, dev.type, threads, seed)
     d = Path(folder)
@@ -630,7 +632,10 @@ def variant_name(cfg, preset_name: str) -> str:
 
 def tasks(cfg, preset_name: str, realizations, *, device: str = "cpu", threads: int = 1) -> list:
     """Runner tasks (:class:`analysis.runner.Task`) for realizations of one config, in ``OUT/<variant_name>/r....``."""
+    from hsa_full.agents.agent import resolve_precision
+
     from .runner import Task
+    cfg = resolve_precision(cfg, device)   # records and resume checks hold the precision it means here, never auto
     config = {"train": cfg.to_dict(), "device": device, "threads": int(threads)}
     return [Task(TASK_FN, config, variant_name(cfg, preset_name), int(r), units=cfg.n_episodes, check=CHECK_FN)
             for r in realizations]

@@ -17,6 +17,7 @@ reward of that stage.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from collections import defaultdict
@@ -52,15 +53,48 @@ class Timers(defaultdict):
         return t
 
 
-def bfloat16_is_native(device: torch.device) -> bool:
-    """Whether bfloat16 autocast runs in hardware on ``device``: CUDA, or a CPU with AVX-512 BF16 / AMX.
+NATIVE_BF16_FLAGS = ("avx512_bf16", "amx_bf16")
+"""CPU flags (``/proc/cpuinfo``) of instructions that compute bfloat16 dot products in hardware."""
 
-    Without them oneDNN emulates bfloat16 and the ``cpu`` presets' training steps slow down
-    about 14-fold instead of speeding up 3-6-fold (``benchmarks/bench_agent.py`` times both).
+
+def cpu_flags() -> set[str]:
+    """The CPU's feature flags from ``/proc/cpuinfo`` (empty where it cannot be read: not Linux)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+def bfloat16_is_native(device: torch.device) -> bool:
+    """Whether bfloat16 autocast runs in hardware on ``device``: a CUDA GPU with bfloat16, or a CPU with
+    AVX-512 BF16 or AMX (:data:`NATIVE_BF16_FLAGS`).
+
+    oneDNN's own test (``torch.ops.mkldnn._is_mkldnn_bf16_supported``) is true on any AVX-512 CPU, where it
+    emulates bfloat16 without these instructions; emulated, the ``cpu`` presets' training steps were measured
+    about 14-fold slower, while with AVX-512 BF16 (an AMD EPYC, one thread) a minibatch step of 64 took 0.4-0.6
+    of its float32 time (``benchmarks/bench_agent.py`` times both).
     """
     if device.type == "cuda":
-        return True
-    return device.type == "cpu" and bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+        return bool(torch.cuda.is_bf16_supported())
+    return device.type == "cpu" and bool(cpu_flags() & set(NATIVE_BF16_FLAGS))
+
+
+def resolve_precision(cfg: TrainConfig, device: torch.device | str) -> TrainConfig:
+    """``cfg`` with ``precision="auto"`` replaced by what it means on ``device`` (:func:`bfloat16_is_native`):
+    done once, before a run records its config, so that records and resume checks compare resolved values.
+
+    >>> from hsa_full.agents.config import preset
+    >>> resolve_precision(preset("cpu"), "cpu").precision in ("float32", "bfloat16")
+    True
+    """
+    if cfg.precision != "auto":
+        return cfg
+    native = bfloat16_is_native(torch.device(device))
+    return dataclasses.replace(cfg, precision="bfloat16" if native else "float32")
 
 
 def make_agent(cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.device, generator: torch.Generator,
@@ -109,11 +143,12 @@ class Agent:
     def __init__(self, cfg: TrainConfig, levels: HSALevels, tmax: int, device: torch.device,
                  generator: torch.Generator, channels=((0,), (0, 1))):
         """``channels[h]``: the world image channels the grasp (h = 0) and place (h = 1) networks see."""
+        cfg = resolve_precision(cfg, device)
         self.cfg, self.levels, self.device = cfg, levels, device
         if cfg.precision == "bfloat16" and not bfloat16_is_native(device):
             warnings.warn("bfloat16 autocast on a CPU without native bfloat16 (AVX-512 BF16 or AMX): training "
-                          "steps run about 14x slower than float32 here (measured on an AMD EPYC); pass "
-                          "--set precision=float32", RuntimeWarning, stacklevel=2)
+                          "steps run about 14x slower than float32 there (measured on an AMD EPYC); pass "
+                          "--set precision=float32 (or auto)", RuntimeWarning, stacklevel=2)
         self.channels = tuple(tuple(c) for c in channels)
         P = levels.image_px
         capacity = replay_capacity(cfg.max_experiences, cfg.train_every, tmax)

@@ -26,7 +26,9 @@ DOMAINS = ("upright", "bottles", "sixdof")
 """``upright``: upright pegs on disks (:class:`hsa_full.upright.world.Batch`); ``bottles``: bottles on coasters
 (:class:`hsa_full.bottles.world.BottlesBatch`); ``sixdof``: 6-DoF pick-place
 (:class:`hsa_full.sixdof.world.SixdofBatch`)."""
-PRECISIONS = ("float32", "bfloat16")
+PRECISIONS = ("float32", "bfloat16", "auto")
+"""``auto`` is resolved to one of the other two before a run starts or records anything
+(:func:`hsa_full.agents.agent.resolve_precision`)."""
 WORLDS = ("default", "original")
 
 
@@ -81,8 +83,9 @@ class TrainConfig:
     """Kernel of the conv head of the bottles and 6-DoF position networks (grasp, place); 2 = the paper's. 11 on the
     6 x 6 map lets each output cell see the whole image (``hsa_full.agents.nets.bottles_network``)."""
     precision: str = "float32"
-    """``float32``, or ``bfloat16``: convolutions under bfloat16 autocast (AMX / AVX-512 BF16 on CPUs, tensor
-    cores on GPUs); weights, Adam state, the output layer and the loss stay float32."""
+    """``float32``, ``bfloat16`` (convolutions under bfloat16 autocast; weights, Adam state, the output layer and the
+    loss stay float32) or ``auto``: bfloat16 where the device runs it natively (a CPU with AVX-512 BF16 or AMX, a
+    GPU with bfloat16), float32 elsewhere; records hold the resolved value, never ``auto``."""
     n_scenes: int = 1
     """Scenes acted in lockstep (one network call per level for all of them); epsilon is refreshed per batch."""
     checkpoint_every: int = 5
@@ -240,8 +243,9 @@ CPU_CHANGES = {
                        "(greedy 3.39 at 30,000 episodes); with 10,000 the same seed ended at 3.87 (20,000: slower, stopped)",
     "steps_per_round": "79 minibatches of 64 per network per round (about half the 10,000-list) instead of a "
                        "full epoch: the gradient budget of a full epoch over 5,000, which fits the hour",
-    "precision": "bfloat16 autocast (AMX on the CPU it was tuned on): 3-6x faster training steps, float32 output "
-                 "layer and Adam; a CPU without AVX-512 BF16 / AMX emulates it ~14x slower: there, precision=float32",
+    "precision": "auto: bfloat16 autocast where the CPU has native bfloat16 (AVX-512 BF16 or AMX; float32 output "
+                 "layer and Adam), float32 elsewhere. Training steps: 3-6x faster with AMX, 1.6-2x with AVX-512 BF16 "
+                 "(an AMD EPYC, one thread); a CPU without either emulates bfloat16 ~14x slower",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5: a checkpoint holds up to ~0.8 GB of replay",
 }
@@ -281,11 +285,13 @@ BOTTLES_CPU_CHANGES = {
                      "(docs/bottles.md, Learning protocol)",
     "n_scenes": "50 scenes acted in lockstep: one network call per level for all of them",
     "checkpoint_every": "10 rounds (2,500 episodes) instead of 5",
+    "precision": "auto instead of float32: bfloat16 autocast where the CPU has native bfloat16 (AVX-512 BF16 or AMX), "
+                 "float32 elsewhere. On an AMD EPYC with AVX-512 BF16 (no AMX), one thread, a minibatch step of 64 "
+                 "took 27-35 ms instead of 55-70 ms; a CPU without either emulates bfloat16 ~14x slower",
 }
 """Every field in which the bottles ``cpu`` preset differs from the bottles ``paper`` preset, with the reason.
 
-Precision stays the paper's float32: bfloat16 autocast trains 3-6x faster on a CPU with AMX but ~14x slower
-where it is emulated, as on the machine this preset is sized for (``--set precision=bfloat16`` where it pays)."""
+The episode budget was sized in float32 on a CPU without native bfloat16; ``precision=auto`` keeps float32 there."""
 
 
 SIXDOF_PAPER = dict(domain="sixdof", levels="sixdof", image_px=60, n_episodes=400_000, greedy_from=390_000,
@@ -307,6 +313,9 @@ SIXDOF_CPU_CHANGES = {
     "min_experiences": "125 = train_every / 2, the authors' rule scaled as for bottles",
     "n_scenes": "50 scenes acted in lockstep",
     "checkpoint_every": "10 rounds",
+    "precision": "auto instead of float32: bfloat16 autocast where the CPU has native bfloat16 (AVX-512 BF16 or AMX), "
+                 "float32 elsewhere. On an AMD EPYC with AVX-512 BF16 (no AMX), one thread, a minibatch step of 64 "
+                 "took 63-79 ms instead of 108-136 ms; a CPU without either emulates bfloat16 ~14x slower",
     "eps_decay": "(0, 1000): place networks reach eps_min at 1,000 experiences, grasp networks at max_experiences as "
                  "the authors'. A place list grows only with grasps that held, so under the authors' rule place "
                  "epsilon was still >= 0.51 at episode 11,500 and almost no training place was greedy at all 6 "
@@ -328,17 +337,17 @@ _TINY = dict(n_episodes=40, greedy_from=32, train_every=8, max_experiences=64, s
 _PRESETS = {
     "upright": {"paper": {},
                 "cpu": dict(n_episodes=30_000, greedy_from=28_000, train_every=250, max_experiences=10_000,
-                            steps_per_round=79, precision="bfloat16", n_scenes=50, checkpoint_every=10),
+                            steps_per_round=79, precision="auto", n_scenes=50, checkpoint_every=10),
                 "tiny": _TINY},
     "bottles": {"paper": BOTTLES_PAPER,
                 "cpu": dict(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=25_000,
                             steps_per_round=79, min_experiences=500, lr=3e-4, eps_successes=(0, 2), n_scenes=50,
-                            checkpoint_every=10),
+                            checkpoint_every=10, precision="auto"),
                 "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=8",))},
     "sixdof": {"paper": SIXDOF_PAPER,
                "cpu": dict(n_episodes=20_000, greedy_from=19_000, train_every=250, max_experiences=10_000,
                            steps_per_round=79, min_experiences=125, n_scenes=50, checkpoint_every=10,
-                           eps_decay=(0, 1000), world_settings=("rewards=shaped", "level1_on_points=true")),
+                           precision="auto", eps_decay=(0, 1000), world_settings=("rewards=shaped", "level1_on_points=true")),
                "tiny": dict(_TINY, min_experiences=0, world_settings=("set_size=12",))},
 }
 """Each domain's presets as the fields they set over the dataclass defaults (``paper``) or over ``paper``."""

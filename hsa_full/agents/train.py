@@ -35,7 +35,7 @@ from typing import Callable
 import numpy as np
 import torch
 
-from .agent import GRASP, PLACE, Agent, Timers, make_agent, network_parameters
+from .agent import GRASP, PLACE, Agent, Timers, make_agent, network_parameters, resolve_precision
 from .config import TrainConfig
 from .nets import resolve_device
 from .replay import replay_capacity
@@ -78,12 +78,12 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, seed, device: str = "cpu", workers: int = 1):
         """``seed``: an int, a list of ints or a ``numpy.random.SeedSequence`` (the runner's); ``workers``: how
         many networks a training round fits at once (:meth:`~hsa_full.agents.agent.Agent.train_round`)."""
-        self.cfg = cfg
+        self.device = resolve_device(device)
+        self.cfg = cfg = resolve_precision(cfg, self.device)
         self.workers = int(workers)
         self.levels = cfg.hsa_levels()
         self.world = cfg.make_world()
         self.tmax = self.world.world.tmax
-        self.device = resolve_device(device)
         root = (np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key)  # a copy: spawn() counts children
                 if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed))
         streams = root.spawn(len(SEED_STREAMS))
