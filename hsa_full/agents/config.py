@@ -30,6 +30,9 @@ PRECISIONS = ("float32", "bfloat16", "auto")
 """``auto`` is resolved to one of the other two before a run starts or records anything
 (:func:`hsa_full.agents.agent.resolve_precision`)."""
 WORLDS = ("default", "original")
+EXPERT_DOMAINS = ("upright", "bottles", "sixdof")
+"""Domains with a scripted expert (``hsa_full.<domain>.expert``) that can seed the lists (``expert_episodes``); it
+acts through the agent's own exploration path, so every variant stores its experiences as its own."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,9 @@ class TrainConfig:
     """Rounds between checkpoints (weights, Adam, replay, generator states, records); ~4 GB with full 50k lists."""
     min_experiences: int = 0
     """A network with fewer experiences than this skips its training round (bottles: the authors' 2,000)."""
+    expert_episodes: int = 0
+    """Episodes of the domain's scripted expert whose experiences fill the lists before learning (DQfD-style; not
+    the paper's protocol, so such runs form their own variant); 0 = none, the paper's."""
 
     def __post_init__(self) -> None:
         if self.domain not in DOMAINS:
@@ -125,7 +131,7 @@ class TrainConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("steps_per_round", "greedy_from", "min_experiences"):
+        for name in ("steps_per_round", "greedy_from", "min_experiences", "expert_episodes"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
@@ -140,6 +146,8 @@ class TrainConfig:
         for name in ("train_every", "greedy_from", "n_episodes"):
             if getattr(self, name) % self.n_scenes:
                 raise ValueError(f"{name} = {getattr(self, name)} must be a multiple of n_scenes = {self.n_scenes}")
+        if self.expert_episodes and self.domain not in EXPERT_DOMAINS:
+            raise ValueError(f"expert_episodes needs a scripted expert; the {self.domain} domain has none")
         if self.greedy_from > self.n_episodes:
             raise ValueError(f"greedy_from = {self.greedy_from} lies beyond n_episodes = {self.n_episodes}")
         self.world_config()  # raises on a bad world setting
@@ -198,8 +206,24 @@ class TrainConfig:
         return self.world_class()(self.n_scenes if n_scenes is None else n_scenes, self.hsa_levels(),
                                   self.world_config())
 
+    def expert(self, world):
+        """The domain's scripted expert on ``world``: a callable giving one action per scene for its current
+        decision (reading the true scene)."""
+        if self.domain == "bottles":
+            from ..bottles.expert import Expert
+            return Expert(world).actions
+        if self.domain == "sixdof":
+            from ..sixdof.expert import Expert
+            return Expert(world).actions
+        from ..upright.expert import expert_actions
+        return lambda: expert_actions(world)
+
     def to_dict(self) -> dict:
+        """The fields as JSON-ready values; ``expert_episodes`` only where set, so that records of the paper's
+        protocol stay as they were written before the field existed."""
         d = dataclasses.asdict(self)
+        if not self.expert_episodes:
+            del d["expert_episodes"]
         d["grid"] = list(self.grid)
         d["world_settings"] = list(self.world_settings)
         return d

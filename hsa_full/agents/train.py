@@ -9,8 +9,9 @@ gets the stage's reward as its Monte Carlo target (gamma = 0); a training round 
 the original refreshed it per episode, a difference of at most ``n_scenes * tmax`` list entries).
 
 All randomness comes from one seed: ``SeedSequence(seed)`` spawns the scene stream, the
-exploration stream, the shuffling stream and the weight initialisation.  :meth:`Trainer.state`
-captures everything (weights, Adam moments, experience lists, generator states, records) as numpy
+exploration stream, the shuffling stream, the weight initialisation and the scenes of any expert
+episodes (``expert_episodes``: the domain's scripted expert fills the lists before learning,
+:meth:`Trainer.seed_with_expert`).  :meth:`Trainer.state` captures everything (weights, Adam moments, experience lists, generator states, records) as numpy
 arrays at a round boundary; :meth:`Trainer.load` continues from it bit for bit.
 
 Records (per episode unless noted; the original's ``results-<seed>.mat`` fields, snake_case):
@@ -40,7 +41,9 @@ from .config import TrainConfig
 from .nets import resolve_device
 from .replay import replay_capacity
 
-SEED_STREAMS = ("scenes", "explore", "shuffle", "init")
+SEED_STREAMS = ("scenes", "explore", "shuffle", "init", "expert")
+"""The streams spawned from a realization's seed, in order (``expert``: the scenes of the expert's episodes; spawned
+last, so that the others are those of runs made before it existed)."""
 LATER_RECORDS = {"step_reward": np.nan, "step_holding": -1}
 """Records added after runs were checkpointed, and what marks their episodes from before a resume as unknown."""
 
@@ -88,6 +91,9 @@ class Trainer:
                 if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed))
         streams = root.spawn(len(SEED_STREAMS))
         self.rng = {name: np.random.default_rng(s) for name, s in zip(SEED_STREAMS[:3], streams[:3])}
+        self.expert_stream = streams[4]
+        self.expert_returns = np.zeros(0, np.float32)
+        """The return of each expert episode that seeded the lists (:meth:`seed_with_expert`)."""
         g = torch.Generator().manual_seed(int(streams[3].generate_state(1, np.uint64)[0] >> 1))
         self.agent = make_agent(cfg, self.levels, self.tmax, self.device, g, channels=self.world.channels)
         N, R, L = cfg.n_episodes, cfg.rounds, self.levels.n_levels
@@ -117,6 +123,8 @@ class Trainer:
     def run(self, on_round: Callable[["Trainer"], None] | None = None, max_rounds: int | None = None) -> None:
         """Play and train until the end (or until ``max_rounds`` more rounds are done); ``on_round`` after each."""
         target = None if max_rounds is None else self.round + max_rounds
+        if self.episode == 0 and self.cfg.expert_episodes and not self.expert_returns.size:
+            self.seed_with_expert()
         while not self.done and (target is None or self.round < target):
             self.play()
             if self.episode % self.cfg.train_every == 0:
@@ -134,6 +142,28 @@ class Trainer:
         t0 = time.perf_counter()
         w.reset(self.rng["scenes"])
         tm.add("world", t0)
+        ret, step_eps, step_r, step_hold = self._episodes(w, eps)
+        rec = self.records
+        sl = slice(e0, e0 + B)
+        rec["episode_return"][sl] = ret
+        rec["episode_placed"][sl] = w.placed()
+        if "episode_grasped" in rec:
+            rec["episode_grasped"][sl] = w.grasped
+        rec["step_epsilon"][sl] = step_eps
+        rec["step_reward"][sl] = step_r
+        rec["step_holding"][sl] = step_hold
+        rec["database_size"][sl] = db_before + self.tmax * L * np.arange(1, B + 1)
+        rec["episode_time"][sl] = (time.perf_counter() - start) / B
+        self.episode += B
+
+    def _episodes(self, w, eps: np.ndarray, expert: Callable[[], np.ndarray] | None = None) -> tuple[np.ndarray, ...]:
+        """Play the episodes of ``w`` (just reset) to their end, storing every level's experience with the stage's
+        reward as its target.  Each decision explores with probability ``eps[level, e.e. status]``, or, given an
+        ``expert``, takes the expert's actions through the same exploring path (what the lists hold is then what
+        they would hold had the agent taken those actions).  Returns the returns ``(B,)`` and, per stage, the
+        epsilons, rewards and e.e. statuses ``(B, tmax)``."""
+        ag, tm = self.agent, self.timers
+        B, L = w.n_scenes, self.levels.n_levels
         ret = np.zeros(B)
         step_eps = np.zeros((B, self.tmax), np.float32)
         step_r = np.zeros((B, self.tmax), np.float32)
@@ -143,16 +173,19 @@ class Trainer:
             hold = w.holding.astype(np.int64)
             stage = []
             for lv in range(L):
-                u = rng.random(B)
-                counts = w.n_actions(lv)
-                random_actions = (rng.integers(0, counts[0], B) if counts[0] == counts[1]
-                                  else rng.integers(0, np.array(counts)[hold]))
-                mask = w.action_mask()
-                if mask is not None:   # uniform over the allowed actions instead
-                    pick = rng.random(mask.shape)
-                    pick[~mask] = -1.0
-                    random_actions = pick.argmax(axis=1)
-                explore = u < eps[lv, hold]
+                if expert is not None:   # draws nothing from the exploration stream
+                    explore, random_actions = np.ones(B, bool), expert()
+                else:
+                    u = rng.random(B)
+                    counts = w.n_actions(lv)
+                    random_actions = (rng.integers(0, counts[0], B) if counts[0] == counts[1]
+                                      else rng.integers(0, np.array(counts)[hold]))
+                    mask = w.action_mask()
+                    if mask is not None:   # uniform over the allowed actions instead
+                        pick = rng.random(mask.shape)
+                        pick[~mask] = -1.0
+                        random_actions = pick.argmax(axis=1)
+                    explore = u < eps[lv, hold]
                 actions, obs = ag.decide(w, explore, random_actions, tm)
                 t0 = time.perf_counter()
                 stage.append(ag.store(lv, hold, obs, actions))
@@ -170,18 +203,27 @@ class Trainer:
             for lv, slots in enumerate(stage):
                 for h in (GRASP, PLACE):
                     ag.replay[lv][h].set_targets(slots[h], r[hold == h])
-        rec = self.records
-        sl = slice(e0, e0 + B)
-        rec["episode_return"][sl] = ret
-        rec["episode_placed"][sl] = w.placed()
-        if "episode_grasped" in rec:
-            rec["episode_grasped"][sl] = w.grasped
-        rec["step_epsilon"][sl] = step_eps
-        rec["step_reward"][sl] = step_r
-        rec["step_holding"][sl] = step_hold
-        rec["database_size"][sl] = db_before + self.tmax * L * np.arange(1, B + 1)
-        rec["episode_time"][sl] = (time.perf_counter() - start) / B
-        self.episode += B
+        return ret, step_eps, step_r, step_hold
+
+    def seed_with_expert(self) -> None:
+        """Fill the lists with ``cfg.expert_episodes`` episodes of the domain's scripted expert before learning
+        (DQfD-style): ``n_scenes`` at a time in the batch's world (the rest in a smaller one), scenes drawn from the
+        seed's ``expert`` stream, each list pruned to ``max_experiences`` after each batch (the newest kept, as at a
+        round).  Their returns go to :attr:`expert_returns`; the episode count and the records stay the agent's."""
+        cfg, n = self.cfg, self.cfg.expert_episodes
+        rng = np.random.default_rng(self.expert_stream)
+        out = []
+        while sum(len(r) for r in out) < n:
+            B = min(cfg.n_scenes, n - sum(len(r) for r in out))
+            w = self.world if B == cfg.n_scenes else cfg.make_world(B)
+            t0 = time.perf_counter()
+            w.reset(rng)
+            self.timers.add("world", t0)
+            out.append(self._episodes(w, np.zeros((self.levels.n_levels, 2)), expert=cfg.expert(w))[0])
+            for lv in self.agent.replay:
+                for r in lv:
+                    r.prune()
+        self.expert_returns = np.concatenate(out).astype(np.float32)
 
     def _train_round(self) -> None:
         t0 = time.perf_counter()
