@@ -90,6 +90,28 @@ def _files(ctx: Context, folders, names=("episodes.parquet", "summary.json", "ta
     return [ctx.rel(d / f) for d in folders for f in names if (d / f).exists()]
 
 
+EXPERT_NOTE = "expert-seeded, not the paper's protocol"
+"""The note of a row whose records come from runs whose lists the scripted expert seeded (``expert_episodes``)."""
+
+
+def expert_seeded(evidence: list[str]) -> bool:
+    """Whether any run folder among the ``evidence`` files records ``expert_episodes > 0`` in its ``task.json`` (a
+    training config) or ``config.json`` (the runner's, the training config under ``train``).  Folders without
+    either, and ``tool: ...`` entries, are not runs."""
+    import json
+    for d in {(ROOT / e).parent for e in evidence if not e.startswith("tool:")}:
+        for name in ("task.json", "config.json"):
+            try:
+                rec = json.loads((d / name).read_text())
+            except (OSError, ValueError):
+                continue
+            c = rec.get("config") if isinstance(rec, dict) else None
+            c = c.get("train", c) if isinstance(c, dict) else None
+            if isinstance(c, dict) and isinstance(c.get("expert_episodes"), int) and c["expert_episodes"] > 0:
+                return True
+    return False
+
+
 def fmt(v) -> str:
     """A plain rendering of a number, a list of them or a truth value (no rounding beyond 4 significant
     digits for non-integers)."""

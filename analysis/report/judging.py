@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .claims import load_claims, load_figures
-from .context import CLAIMS, DATA, FIGURES, Context, Missing, NotHere, fmt
+from .context import CLAIMS, DATA, EXPERT_NOTE, FIGURES, Context, Missing, NotHere, expert_seeded, fmt
 from .sources import SOURCES
 
 
@@ -80,6 +80,8 @@ def judge(claim: dict, ctx: Context) -> dict:
     except Missing as e:
         return {**row, "status": "no run yet", "ours_text": "no run yet", "reason": e.reason, "command": e.command or "-"}
     row.update(ours=ours.value, ours_text=ours.text, evidence=list(ours.evidence), command=ours.command)
+    if expert_seeded(ours.evidence):   # never presented as the paper's protocol
+        ours.note = EXPERT_NOTE + (f"; {ours.note}" if ours.note else "")
     note = f" ({ours.note})" if ours.note else ""
     if claim.get("needs"):
         return {**row, "status": "not reproducible here",

@@ -1,0 +1,25 @@
+"""A report row whose records come from expert-seeded runs says so in its note (never the paper's protocol)."""
+import json
+
+import pytest
+
+from analysis.report.context import SOURCES, Context, Ours
+from analysis.report.judging import judge
+
+CLAIM = {"id": "x", "group": "g", "section": "s", "statement": "a return", "paper": 3.0, "rule": "at_least",
+         "source": "synthetic_runs"}
+
+
+@pytest.mark.parametrize("expert_episodes,labelled", [(0, False), (5, True)])
+def test_rows_of_expert_seeded_records_are_labelled(monkeypatch, tmp_path, expert_episodes, labelled):
+    run = tmp_path / "standard-L123-cpu" / "r0000"
+    run.mkdir(parents=True)
+    train = {"n_episodes": 8, **({"expert_episodes": expert_episodes} if expert_episodes else {})}
+    (run / "config.json").write_text(json.dumps({"config": {"train": train, "device": "cpu"}}))
+    (run / "summary.json").write_text("{}")
+    monkeypatch.setitem(SOURCES, "synthetic_runs",
+                        lambda ctx: Ours(3.5, "3.5", "hsa train ...", [str(run / "summary.json")], note="last 1,000"))
+    row = judge(CLAIM, Context(tmp_path))
+    assert row["status"] == "reproduced"
+    assert ("(expert-seeded, not the paper's protocol; last 1,000)" in row["reason"]) == labelled
+    assert labelled or "(last 1,000)" in row["reason"]
