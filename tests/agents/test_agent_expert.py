@@ -124,3 +124,15 @@ def test_expert_seeded_runs_get_their_own_folder_and_record_the_field(capsys, tm
     plain = json.loads((out / "standard-L123-tiny" / "r0000" / "config.json").read_text())
     assert seeded["config"]["train"]["expert_episodes"] == 4
     assert "expert_episodes" not in plain["config"]["train"]   # the paper's protocol records as before the field
+
+
+def test_lookahead_lists_hold_the_experts_chosen_crops():
+    """The critic variants store the chosen candidate's image (action -1); the expert's choices go the same way."""
+    tr = Trainer(preset("tiny", variant="lookahead", levels="lookahead", expert_episodes=4), seed=0)
+    tr.seed_with_expert()
+    assert tr.expert_returns.sum() > 0
+    for level in tr.agent.replay:
+        st = [r.state() for r in level]
+        assert sum(len(s["actions"]) for s in st) == 4 * tr.tmax and all((s["actions"] == -1).all() for s in st)
+        assert sum(float(s["targets"].sum()) for s in st) == pytest.approx(float(tr.expert_returns.sum()))
+        assert all(s["images"][:, 0].std(axis=(1, 2)).min() > 0 for s in st if len(s["actions"]))   # crops, not blanks
