@@ -274,12 +274,14 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
     """
     import torch
 
+    from hsa_full.agents.agent import resolve_precision
     from hsa_full.agents.nets import resolve_device
     from hsa_full.agents.train import Trainer
 
     dev = resolve_device(device)
     if threads < 0:
         raise ValueError(f"threads must be >= 0, got {threads}")
+    cfg = resolve_precision(cfg, dev)
     check_config(cfg)
     task = _task_record(cfg, dev.type, threads, seed)
     d = Path(folder)
@@ -620,17 +622,22 @@ realization.normalise_config = normalise_config
 
 
 def variant_name(cfg, preset_name: str) -> str:
-    """Folder label of a run: ``<variant>-<levels>[-g<grid>]-<preset>``, e.g. ``standard-L123-cpu``."""
+    """Folder label of a run: ``<variant>-<levels>[-g<grid>][-<world settings>][-expert<N>]-<preset>``, e.g.
+    ``standard-L123-cpu``; a run seeded by expert episodes gets a folder of its own."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
     world = "" if cfg.world == "default" else f"-{cfg.world}"
     for item in cfg.world_settings:   # e.g. n_clutter=3 -> -n_clutter3, peg_height=0.05,0.08 -> -peg_height005x008
         world += "-" + "".join(ch if ch.isalnum() or ch == "_" else ("x" if ch == "," else "") for ch in item)
-    return f"{cfg.variant}-{cfg.levels}{grid}{world}-{preset_name}"
+    expert = f"-expert{cfg.expert_episodes}" if cfg.expert_episodes else ""   # never pooled with the paper's protocol
+    return f"{cfg.variant}-{cfg.levels}{grid}{world}{expert}-{preset_name}"
 
 
 def tasks(cfg, preset_name: str, realizations, *, device: str = "cpu", threads: int = 1) -> list:
     """Runner tasks (:class:`analysis.runner.Task`) for realizations of one config, in ``OUT/<variant_name>/r....``."""
+    from hsa_full.agents.agent import resolve_precision
+
     from .runner import Task
+    cfg = resolve_precision(cfg, device)   # records and resume checks hold the precision it means here, never auto
     config = {"train": cfg.to_dict(), "device": device, "threads": int(threads)}
     return [Task(TASK_FN, config, variant_name(cfg, preset_name), int(r), units=cfg.n_episodes, check=CHECK_FN)
             for r in realizations]
