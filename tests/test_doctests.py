@@ -21,7 +21,7 @@ def _modules() -> list[str]:
 
 
 MODULES = _modules()
-SLOW = {"hsa_theory.counts"}
+SLOW = {"hsa_theory.counts", "hsa_theory.horizon", "analysis.horizon_sweep"}
 """Modules whose examples take seconds (the paper's m = 16, n = 3 orbit count)."""
 
 

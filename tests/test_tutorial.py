@@ -1,5 +1,7 @@
 """docs/theory-tutorial.md runs as written: its ```python blocks, in order, in one namespace."""
 import re
+
+import pytest
 from pathlib import Path
 
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "theory-tutorial.md"
@@ -10,6 +12,7 @@ def blocks(text: str) -> list[str]:
     return re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
 
 
+@pytest.mark.slow
 def test_the_tutorial_blocks_run_in_order(capsys):
     code = blocks(TUTORIAL.read_text())
     assert len(code) == 5

@@ -81,6 +81,7 @@ def test_bottles_lists_are_seeded_too():
         assert sum(float(r.state()["targets"].sum()) for r in level) == pytest.approx(float(tr.expert_returns.sum()))
 
 
+@pytest.mark.slow
 def test_sixdof_lists_are_seeded_too():
     tr = Trainer(preset("tiny", domain="sixdof", expert_episodes=4), seed=0)
     tr.seed_with_expert()

@@ -64,6 +64,7 @@ def drifts(v):
     (["--sensor", "full", "--tmax", "0"], "tmax"),
     (["--sensor", "full", "--tmax", "64"], "tmax <= 63"),
 ])
+@pytest.mark.slow
 def test_verify_bad_abstraction_or_tmax_one_line_exit_2(extra, needle, capsys, tmp_path, monkeypatch):
     f = tmp_path / "phis.py"
     f.write_text(BAD_PHIS)

@@ -249,6 +249,7 @@ TOPN = [("list", "[]"), ("text", "not json"), ("no configurations", '{"episodes"
         ("wrong types", '{"episodes": "30", "configurations": []}')]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,text", TOPN, ids=[t[0] for t in TOPN])
 def test_a_damaged_topn_record_is_named(name, text, tmp_path, capsys):
     data = tmp_path / "data"
@@ -388,6 +389,7 @@ def _rows(rows: list[dict]) -> list:
     return [(r["id"], r["ours_text"], r["status"]) for r in rows]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dom,name,how", FUZZ)
 def test_damaged_records_are_refused_or_left_out(dom, name, how, domains, clean, tmp_path, capsys):
     """Each damage of a finished realization's record file ends in a one-line refusal (exit 2), or, where the

@@ -15,6 +15,7 @@ def run(args, capsys):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_sweep_writes_the_table_the_figure_and_the_json(tmp_path, capsys):
     out = tmp_path / "horizon"
     code, text, _ = run(["verify", "--m", "2,4", "--n", "1", "--tmax", "3-6", "--out", str(out)], capsys)
@@ -35,6 +36,7 @@ def test_sweep_writes_the_table_the_figure_and_the_json(tmp_path, capsys):
     assert json.loads((again / "horizon.json").read_text())["rows"] == doc["rows"]
 
 
+@pytest.mark.slow
 def test_sweep_json_without_out(capsys):
     code, text, _ = run(["verify", "--m", "4", "--n", "1", "--tmax", "4,5", "--sensor", "reduced", "--json"], capsys)
     doc = json.loads(text)

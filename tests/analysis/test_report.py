@@ -76,6 +76,7 @@ def _record_source(row_id: str) -> bool:
     return c["source"].startswith(RECORD_PREFIXES)
 
 
+@pytest.mark.slow
 def test_every_claim_in_the_file_has_one_row(rep):
     raw = tomllib.loads(CLAIMS.read_text())["claims"]
     assert [c["id"] for c in raw] == [r["id"] for r in rep["rows"]]
@@ -84,6 +85,7 @@ def test_every_claim_in_the_file_has_one_row(rep):
     assert all(r["command"] for r in rep["rows"])
 
 
+@pytest.mark.slow
 def test_reproduced_rows_name_their_records_or_tools(rep):
     data = DATA.resolve()
     for r in rep["rows"]:
@@ -112,6 +114,7 @@ def test_reproduced_rows_name_their_records_or_tools(rep):
 BOTTLES_ROWS = ("time-bottles", "bot-realizations", "bot-cross-no-clutter", "bot-cross-clutter", "bot-topn-p")
 
 
+@pytest.mark.slow
 def test_robot_rows_are_not_reproducible_and_bottles_rows_wait_for_runs(rep, fast, upright):
     committed = {r["id"]: r for r in rep["rows"]}
     alone = {r["id"]: r for r in build(data=upright)["rows"]}   # no sixdof/ and no bottles/ records
@@ -141,6 +144,7 @@ def _mutate(variants_dir):
             rewrite_file(d, "summary.json", json.dumps(s).encode())
 
 
+@pytest.mark.slow
 def test_record_rows_follow_the_records(fast, upright, tmp_path):
     data = tmp_path / "data"
     shutil.copytree(upright / "upright", data / "upright")
@@ -268,6 +272,7 @@ def test_bottles_rows_read_bottles_records(fast, upright, tmp_path):
     assert "lack their round records" in rows["time-bottles-paper-protocol"]["reason"]
 
 
+@pytest.mark.slow
 def test_topn_row_reads_the_topn_folder_and_compares_at_the_largest_common_n(rep, tmp_path):
     assert (DATA / "bottles" / "topn" / "bottles_topn.json").exists()   # the kept study is judged, not missing
     assert {r["id"]: r for r in rep["rows"]}["bot-topn-p"]["status"] != "no run yet"
@@ -301,6 +306,7 @@ def test_sixdof_rows_read_the_evaluation_records(tmp_path):
                if r["id"] != "pp-setup")
 
 
+@pytest.mark.slow
 def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, upright, tmp_path):
     # the committed records: every finished realization of both folders is counted once, with the greedy
     # stage-by-stage records and the protocol trials' verdict (and its stall line) in the note
@@ -329,6 +335,7 @@ def test_large_row_counts_the_failed_realizations_of_both_folders(rep, fast, upr
     assert "Protocol trials" not in other["reason"]   # nor trials
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_rows_say_where_the_theorem_breaks_and_how_far_each_sensor_is(rep):
     rows = {r["id"]: r for r in rep["rows"] if r["group"] == "Tabular pegs on disks: beyond the paper"}
     assert {"beyond-horizon-4-1", "beyond-horizon-16-3", "beyond-distance-reduced"} <= set(rows)

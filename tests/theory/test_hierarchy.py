@@ -122,6 +122,7 @@ def test_q_pi_of_the_optimal_policy_is_q_star():
         assert h["q_pi_irrelevant"]["class"] == verify(2, 2, s, records=records(2, 2))["q_star_irrelevant"]["class"], s
 
 
+@pytest.mark.slow
 def test_refusals_are_one_line():
     with pytest.raises(ValueError, match=r"^model- and Q\^pi-irrelevance take the explicit MDP.*over 5e\+06$"):
         hierarchy_verdicts(Grid(4, 2), BUILTIN["full"])

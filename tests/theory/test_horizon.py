@@ -6,6 +6,7 @@ from hsa_theory.memory import TooLarge
 from hsa_theory.verify import verify
 
 
+@pytest.mark.slow
 def test_the_theorem_holds_at_the_papers_horizon_and_breaks_past_it():
     rows = sweep_horizon([2, 4], [1, 2], range(1, 8), method="symmetry")
     assert all(r["q_star_irrelevant"] for r in rows if r["paper_horizon"])   # the paper's theorem
@@ -18,6 +19,7 @@ def test_the_theorem_holds_at_the_papers_horizon_and_breaks_past_it():
         assert (r["epsilon_q"] == 0) == r["q_star_irrelevant"] == (r["violating_share"] == 0)
 
 
+@pytest.mark.slow
 def test_the_first_break_carries_its_smallest_counterexample():
     (b,) = first_breaks(sweep_horizon([4], [1], [4, 5, 6]))
     ce = b["counterexample"]

@@ -30,7 +30,7 @@ def test_ground_states_are_reachable(data):
     assert s.pegs in ground_values(g, frozenset(s.disks))[s.t]
 
 
-@pytest.mark.parametrize("m,n", [(2, 2), (4, 2), (16, 3)])
+@pytest.mark.parametrize("m,n", [(2, 2), pytest.param(4, 2, marks=pytest.mark.slow), pytest.param(16, 3, marks=pytest.mark.slow)])
 def test_every_reachable_orbit_can_be_drawn(m, n):
     g = Grid(m, n)
     reach = reachable_orbits(g)
@@ -102,6 +102,7 @@ def tutorial_blocks() -> list[str]:
     return re.findall(r"^```python\n(.*?)^```", (ROOT / "docs" / "testing.md").read_text(), re.S | re.M)
 
 
+@pytest.mark.slow
 def test_the_tutorial_runs(tmp_path):
     """Each python block of docs/testing.md is a test module; pytest runs them with the plugin, as a user would."""
     blocks = tutorial_blocks()
