@@ -411,6 +411,10 @@ class StandardAgent(Agent):
 
     def _network(self, lv, h, generator):
         cfg, levels, cin = self.cfg, self.levels, len(self.channels[h])
+        if cfg.network == "equivariant" and lv < levels.L:   # position levels; orientation levels keep the paper's
+            from .equivariant import equivariant_network   # imports e2cnn: only when asked for
+            return equivariant_network(cfg.domain, cin, levels.levels[lv].samples, levels.image_px, cfg.width,
+                                       generator, cfg.head_kernel[h])
         if cfg.domain != "upright":   # bottles and 6-DoF: the bottles CNN, any input channels, conv or dense head
             samples = levels.levels[lv].samples if lv < levels.L else 0
             return bottles_network(cin, levels.n_actions(lv, bool(h)), samples, levels.image_px, cfg.width, generator,

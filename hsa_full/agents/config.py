@@ -30,6 +30,9 @@ PRECISIONS = ("float32", "bfloat16", "auto")
 """``auto`` is resolved to one of the other two before a run starts or records anything
 (:func:`hsa_full.agents.agent.resolve_precision`)."""
 WORLDS = ("default", "original")
+NETWORKS = ("paper", "equivariant")
+"""Q-map networks of the position levels: the paper's CNNs, or C4-equivariant steerable CNNs
+(:mod:`hsa_full.agents.equivariant`; orientation levels keep the paper's networks either way)."""
 EXPERT_DOMAINS = ("upright", "bottles", "sixdof")
 """Domains with a scripted expert (``hsa_full.<domain>.expert``) that can seed the lists (``expert_episodes``); it
 acts through the agent's own exploration path, so every variant stores its experiences as its own."""
@@ -95,6 +98,9 @@ class TrainConfig:
     """Rounds between checkpoints (weights, Adam, replay, generator states, records); ~4 GB with full 50k lists."""
     min_experiences: int = 0
     """A network with fewer experiences than this skips its training round (bottles: the authors' 2,000)."""
+    network: str = "paper"
+    """Q-map network of the position levels: ``paper`` (the paper's CNN of the domain) or ``equivariant`` (a
+    C4-equivariant steerable CNN, exactly equivariant under 90-degree turns: :mod:`hsa_full.agents.equivariant`)."""
     expert_episodes: int = 0
     """Episodes of the domain's scripted expert whose experiences fill the lists before learning (DQfD-style; not
     the paper's protocol, so such runs form their own variant); 0 = none, the paper's."""
@@ -115,6 +121,11 @@ class TrainConfig:
             raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.world not in WORLDS:
             raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
+        if self.network not in NETWORKS:
+            raise ValueError(f"network must be one of {', '.join(NETWORKS)}, got {self.network!r}")
+        if self.network == "equivariant" and self.variant != "standard":
+            raise ValueError(f"network=equivariant replaces standard HSA's Q-map networks; the {self.variant} "
+                             f"variant scores candidate images with a critic")
         object.__setattr__(self, "grid", tuple(self.grid))
         object.__setattr__(self, "world_settings", tuple(self.world_settings))
         for name, lo, zero in (("eps_decay", 0, "; 0 = max_experiences"), ("eps_successes", 0, "; 0 = off"),
@@ -153,6 +164,12 @@ class TrainConfig:
         self.world_config()  # raises on a bad world setting
         lv = self.hsa_levels()  # raises on a grid that does not match the levels
         for i, level in enumerate(lv.levels):
+            if self.network == "equivariant":
+                if level.z[0] != level.z[1] or level.d[0] != level.d[1]:
+                    raise ValueError(f"level {i + 1}: network=equivariant needs a crop and cells square in x and y "
+                                     f"(its Q-map must turn onto itself), got z {level.z[:2]}, d {level.d[:2]}")
+                equivariant_pools(lv.image_px, level.samples, EQUIVARIANT_POOL_SLOTS[self.domain], i)
+                continue
             if self.domain != "upright":
                 continue   # the bottles network has a conv head where the grid fits its map, else a dense one
             if self.variant == "standard":
@@ -219,11 +236,13 @@ class TrainConfig:
         return lambda: expert_actions(world)
 
     def to_dict(self) -> dict:
-        """The fields as JSON-ready values; ``expert_episodes`` only where set, so that records of the paper's
-        protocol stay as they were written before the field existed."""
+        """The fields as JSON-ready values; ``expert_episodes`` and ``network`` only where not the default, so that
+        records of the paper's protocol stay as they were written before these fields existed."""
         d = dataclasses.asdict(self)
         if not self.expert_episodes:
             del d["expert_episodes"]
+        if self.network == "paper":
+            del d["network"]
         d["grid"] = list(self.grid)
         d["world_settings"] = list(self.world_settings)
         return d
@@ -253,6 +272,34 @@ def q_map_halvings(image_px: int, samples: int, level: int = 0) -> int:
                          f"with {image_px}-pixel images the output grid is one of "
                          f"{', '.join(str(image_px >> j) for j in range(5) if image_px >> j << j == image_px)}")
     return k
+
+
+EQUIVARIANT_POOL_SLOTS = {"upright": 4, "bottles": 3, "sixdof": 3}
+"""Hidden convolutions of each domain's equivariant network, each of which may be followed by a pooling."""
+
+
+def equivariant_pools(image_px: int, samples: int, slots: int = 4, level: int = 0) -> tuple[int, ...]:
+    """Pooling factors (one per hidden convolution, 1 = none) that take ``image_px`` pixels to a ``samples`` grid.
+
+    Exact C4 equivariance needs the pooling windows to tile the map, so ``image_px / samples`` must be an integer;
+    its prime factors, smallest first, become the poolings, the two smallest merged while there are more than
+    ``slots``.
+
+    >>> equivariant_pools(64, 4), equivariant_pools(60, 6, 3), equivariant_pools(64, 64)
+    ((2, 2, 2, 2), (2, 5, 1), (1, 1, 1, 1))
+    """
+    if image_px % samples:
+        raise ValueError(f"level {level + 1}: network=equivariant needs the image side ({image_px} px) to be a "
+                         f"multiple of the grid ({samples} per axis), so that its poolings tile the map exactly")
+    factors, r, p = [], image_px // samples, 2
+    while r > 1:
+        while r % p == 0:
+            factors.append(p)
+            r //= p
+        p += 1
+    while len(factors) > slots:
+        factors = sorted([factors[0] * factors[1]] + factors[2:])
+    return tuple(factors) + (1,) * (slots - len(factors))
 
 
 PRESET_NAMES = ("paper", "cpu", "tiny")

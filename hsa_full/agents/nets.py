@@ -175,13 +175,15 @@ def parameter_count(net: nn.Module) -> int:
 
 
 def macs(net: nn.Module, in_channels: int, image_px: int = 64) -> int:
-    """Multiply-accumulates of one forward pass of one sample."""
+    """Multiply-accumulates of one forward pass of one sample: of every convolution (``nn.Conv2d``, or any layer with
+    ``in_channels`` and ``kernel_size`` that runs one convolution, such as the equivariant networks' expanded kernels)
+    and every dense layer at this input size; kernel expansion, activations and pooling not counted."""
     total = 0
     x = torch.zeros(1, in_channels, image_px, image_px)
     with torch.no_grad():
         for m in net:
             y = m(x)
-            if isinstance(m, nn.Conv2d):
+            if isinstance(m, nn.Conv2d) or hasattr(m, "in_channels") and hasattr(m, "kernel_size"):
                 total += y.numel() * m.in_channels * m.kernel_size[0] * m.kernel_size[1]
             elif isinstance(m, nn.Linear):
                 total += y.numel() * m.in_features
@@ -190,10 +192,11 @@ def macs(net: nn.Module, in_channels: int, image_px: int = 64) -> int:
 
 
 def kernels_and_biases(net: nn.Module) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
-    """Conv and dense kernels (the L2 penalty applies) and biases (exempt), as in Keras ``kernel_regularizer``."""
-    kern = [m.weight for m in net.modules() if isinstance(m, (nn.Conv2d, nn.Linear))]
-    bias = [m.bias for m in net.modules() if isinstance(m, (nn.Conv2d, nn.Linear))]
-    return kern, bias
+    """Kernels (the L2 penalty applies) and biases (exempt), as in Keras ``kernel_regularizer``: every parameter
+    named ``...bias`` is a bias, every other one a kernel (conv and dense weights, the equivariant layers' basis
+    coefficients), each in module order."""
+    named = list(net.named_parameters())
+    return ([p for n, p in named if not n.endswith("bias")], [p for n, p in named if n.endswith("bias")])
 
 
 def adam(net: nn.Module, lr: float, weight_decay: float) -> torch.optim.Adam:
