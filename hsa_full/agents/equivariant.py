@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 
 import torch
 import torch.nn.functional as F
@@ -66,7 +67,8 @@ class SteerableConv(nn.Module):
         if kernel % 2 == 0:
             raise ValueError(f"an equivariant 'same' convolution needs an odd kernel, got {kernel}")
         counting = torch.empty(0).device.type == "meta"   # agent.network_parameters: parameter counts only
-        with torch.device("cpu"):            # e2cnn samples its basis with numpy, which a meta device cannot hold
+        with torch.device("cpu"), warnings.catch_warnings():   # e2cnn samples its basis with numpy (no meta)
+            warnings.filterwarnings("ignore", "indexing with dtype torch.uint8", UserWarning)  # e2cnn 0.2.3's own
             self.conv = enn.R2Conv(in_type, out_type, kernel, padding=kernel // 2, initialize=False)
         self.conv.train(True)                # drops e2cnn's cached (stale) expanded kernel and bias buffers
         # e2cnn shares one basis module among all layers of the same shape in the process, so one network's
