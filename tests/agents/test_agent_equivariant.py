@@ -9,10 +9,8 @@ import torch
 from analysis.upright import variant_name
 from hsa_full.agents.config import TrainConfig, equivariant_pools, preset
 from hsa_full.agents.nets import adam, bottles_network, parameter_count, q_network
+from hsa_full.agents.equivariant import equivariant_network
 from hsa_full.agents.train import Trainer
-
-pytest.importorskip("e2cnn")
-from hsa_full.agents.equivariant import equivariant_network  # noqa: E402
 
 torch.set_num_threads(1)
 
@@ -82,7 +80,7 @@ def test_bfloat16_autocast_runs_and_trains_in_float32_weights():
     with torch.autocast("cpu", dtype=torch.bfloat16):
         y = net(x)
     assert y.dtype == torch.float32                       # the output layer leaves autocast
-    assert float((y - ref).abs().max()) < 0.05 * max(1.0, float(ref.abs().max()))
+    assert float((y.detach() - ref).abs().max()) < 0.05 * max(1.0, float(ref.abs().max()))
     before = [p.detach().clone() for p in net.parameters()]
     y.pow(2).mean().backward()
     opt.step()
@@ -178,6 +176,7 @@ def test_the_cli_refuses_with_exit_2_one_line_and_writes_nothing(domain, args, n
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_the_cli_dry_run_names_the_equivariant_folder(capsys, tmp_path):
     import json
 
@@ -188,6 +187,7 @@ def test_the_cli_dry_run_names_the_equivariant_folder(capsys, tmp_path):
     assert code == 0 and r["config"]["network"] == "equivariant" and "-equivariant-cpu" in r["variant"]
 
 
+@pytest.mark.slow
 def test_e2cnn_loads_only_when_the_equivariant_network_is_built():
     import subprocess
     import sys
