@@ -18,7 +18,8 @@ built in: for every input ``x``, ``net(rot90(x)) == rot90(net(x))`` over the map
   field. The last layer, as in the paper's networks, runs in float32 outside any autocast.
 * **Size.** Each layer has ``round(FIELDS_PER_CHANNEL[domain] * width * c)`` regular fields where the paper's has ``c``
   channels: about the paper's parameter count (e2cnn's band-limited basis has 72 of the 196 free values of a
-  7 x 7 C4-equivariant kernel between two regular fields), at about 3.3 times its channels.
+  7 x 7 C4-equivariant kernel between two regular fields), at 2.5 (bottles, 6-DoF) to 3.3 (upright) times its
+  channels and, at stride 1, twice its resolution in every hidden layer: 18-42 times its multiply-adds at width 1.
 * **Cost.** Each convolution expands its kernel from the learnt basis coefficients at every forward pass (float32,
   outside autocast), then is a plain ``conv2d`` of the expanded kernel. Multiply-adds and timings against the
   paper's networks: docs/agents.md ("Equivariant Q-map networks"), ``benchmarks/bench_equivariant.py``.
