@@ -622,14 +622,16 @@ realization.normalise_config = normalise_config
 
 
 def variant_name(cfg, preset_name: str) -> str:
-    """Folder label of a run: ``<variant>-<levels>[-g<grid>][-<world settings>][-expert<N>]-<preset>``, e.g.
-    ``standard-L123-cpu``; a run seeded by expert episodes gets a folder of its own."""
+    """Folder label of a run: ``<variant>-<levels>[-g<grid>][-<world settings>][-expert<N>][-<symmetry>]-<preset>``,
+    e.g. ``standard-L123-cpu`` or ``standard-L123-d2-cpu``; a run seeded by expert episodes or augmented by a
+    symmetry group gets a folder of its own."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
     world = "" if cfg.world == "default" else f"-{cfg.world}"
     for item in cfg.world_settings:   # e.g. n_clutter=3 -> -n_clutter3, peg_height=0.05,0.08 -> -peg_height005x008
         world += "-" + "".join(ch if ch.isalnum() or ch == "_" else ("x" if ch == "," else "") for ch in item)
     expert = f"-expert{cfg.expert_episodes}" if cfg.expert_episodes else ""   # never pooled with the paper's protocol
-    return f"{cfg.variant}-{cfg.levels}{grid}{world}{expert}-{preset_name}"
+    sym = "" if cfg.symmetry == "none" else f"-{cfg.symmetry}"
+    return f"{cfg.variant}-{cfg.levels}{grid}{world}{expert}{sym}-{preset_name}"
 
 
 def tasks(cfg, preset_name: str, realizations, *, device: str = "cpu", threads: int = 1) -> list:

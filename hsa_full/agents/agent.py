@@ -30,6 +30,7 @@ from ..core.levels import HSALevels
 from .config import TrainConfig
 from .nets import adam, bottles_network, critic, l2_penalty, parameter_count, q_network
 from .replay import Replay, replay_capacity
+from .symmetry import plan, transform_images
 
 GRASP, PLACE = 0, 1
 Q_RANGE = ((-1.0, 1.0), (0.0, 1.0))
@@ -150,6 +151,8 @@ class Agent:
                           "steps run about 14x slower than float32 there (measured on an AMD EPYC); pass "
                           "--set precision=float32 (or auto)", RuntimeWarning, stacklevel=2)
         self.channels = tuple(tuple(c) for c in channels)
+        self.symmetry = plan(cfg.domain, cfg.symmetry, levels, cfg.variant)
+        """The networks ``cfg.symmetry`` augments and their action maps (:func:`hsa_full.agents.symmetry.plan`)."""
         P = levels.image_px
         capacity = replay_capacity(cfg.max_experiences, cfg.train_every, tmax)
         self.nets, self.opts, self.replay = [], [], []
@@ -250,9 +253,14 @@ class Agent:
         depend on ``workers`` (with one torch thread per op: :func:`analysis.upright.train_realization`).
         Returns ``(L, 2, 3)``: per network the mean minibatch MSE, the L2 term after the round and
         the number of minibatches.
+
+        Under ``cfg.symmetry`` each sample of an augmented network is used under a group element drawn from
+        ``rng`` right after that network's order (nothing is drawn for the others, so ``symmetry=none`` draws
+        what it always drew): its image channels and its action move together (:mod:`hsa_full.agents.symmetry`).
         """
         out = np.zeros((self.levels.n_levels, 2, 3))
         bs, cap = self.cfg.batch_size, self.cfg.steps_per_round
+        group = self.symmetry.group
         jobs = []
         for lv in range(self.levels.n_levels):
             for h in (GRASP, PLACE):
@@ -261,19 +269,26 @@ class Agent:
                     continue
                 order = self.replay[lv][h].slots(rng.permutation(n))
                 batches = -(-n // bs)
-                jobs.append((lv, h, order, min(batches, cap) if cap else batches))
+                batches = min(batches, cap) if cap else batches
+                maps = self.symmetry.maps[lv][h]
+                elements = None if maps is None else rng.integers(len(group), size=min(n, batches * bs))
+                jobs.append((lv, h, order, batches, maps, elements))
 
         def fit(job) -> None:
             t0 = time.perf_counter()
-            lv, h, order, batches = job
+            lv, h, order, batches, maps, elements = job
             r, net, opt = self.replay[lv][h], self.nets[lv][h], self.opts[lv][h]
             total = 0.0
             for i in range(batches):
                 s = order[i * bs:(i + 1) * bs]
                 g = torch.from_numpy(r.targets[s]).to(self.device)
+                x, a = self._tensor(r.images[s]), r.actions[s]
+                if maps is not None:
+                    e = elements[i * bs:(i + 1) * bs]
+                    x, a = transform_images(x, e, group), maps[e, a]
                 with self._autocast():
-                    y = net(self._tensor(r.images[s]))
-                loss = torch.mean((self._fitted(y, r.actions[s]) - g) ** 2)
+                    y = net(x)
+                loss = torch.mean((self._fitted(y, a) - g) ** 2)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()

@@ -98,6 +98,11 @@ class TrainConfig:
     expert_episodes: int = 0
     """Episodes of the domain's scripted expert whose experiences fill the lists before learning (DQfD-style; not
     the paper's protocol, so such runs form their own variant); 0 = none, the paper's."""
+    symmetry: str = "none"
+    """Exact symmetry augmentation (docs/symmetry.md): each minibatch sample of a training round is used under a
+    random element of this group, acting on its images and its action: ``none`` (the paper's), ``d2`` (flips of x
+    and y), ``c4`` (quarter turns) or ``d4`` (both); refused where the domain's rules break the group
+    (:func:`hsa_full.agents.symmetry.plan`)."""
 
     def __post_init__(self) -> None:
         if self.domain not in DOMAINS:
@@ -152,6 +157,9 @@ class TrainConfig:
             raise ValueError(f"greedy_from = {self.greedy_from} lies beyond n_episodes = {self.n_episodes}")
         self.world_config()  # raises on a bad world setting
         lv = self.hsa_levels()  # raises on a grid that does not match the levels
+        if self.symmetry != "none":
+            from .symmetry import plan
+            plan(self.domain, self.symmetry, lv, self.variant)   # raises on a group the domain's rules break
         for i, level in enumerate(lv.levels):
             if self.domain != "upright":
                 continue   # the bottles network has a conv head where the grid fits its map, else a dense one
@@ -219,11 +227,13 @@ class TrainConfig:
         return lambda: expert_actions(world)
 
     def to_dict(self) -> dict:
-        """The fields as JSON-ready values; ``expert_episodes`` only where set, so that records of the paper's
-        protocol stay as they were written before the field existed."""
+        """The fields as JSON-ready values; ``expert_episodes`` and ``symmetry`` only where set, so that records of
+        the paper's protocol stay as they were written before the fields existed."""
         d = dataclasses.asdict(self)
         if not self.expert_episodes:
             del d["expert_episodes"]
+        if self.symmetry == "none":
+            del d["symmetry"]
         d["grid"] = list(self.grid)
         d["world_settings"] = list(self.world_settings)
         return d

@@ -1,0 +1,208 @@
+"""Exact symmetry augmentation: the groups, which networks they act on, and how they act on a minibatch.
+
+A group element ``(k, f)`` turns the world by ``k`` quarter turns about the vertical axis through the
+sensor pose after flipping world y (``f = 1``: ``y -> -y``).  Image row ``i`` is world x and column ``j``
+world y (:mod:`hsa_full.core.sense`), so on an image it is ``torch.rot90(x.flip(-1) if f else x, k,
+(-2, -1))``: a quarter turn takes x towards y.  On a position level's cell ``(i, j, k)`` of an ``n^3``
+grid (rows x, columns y, channels z: the Q-map layout) it is the same map of ``(i, j)``, ``k`` kept.  On an
+orientation level of ``s`` angles about a vertical approach axis it flips the angle (``theta -> -theta``:
+index ``s - 1 - idx``) and then shifts it by a quarter turn (``s pi / (2 d)`` steps, modulo ``s``), which
+needs that shift to be a whole number of steps and the range ``d`` to be a period of the hand
+(``pi`` for the two-finger hand, which a half turn maps onto itself, or ``2 pi``).
+
+Groups (:data:`GROUPS`): ``c4`` the four turns, ``d4`` those and the four reflections, ``d2`` the flips of x
+and of y and the half turn (a subgroup of ``d4``: the symmetries of a hand that closes along world y).
+Which networks each domain's rules let a group act on, and why, is :func:`plan` (docs/symmetry.md).
+
+>>> p = plan("bottles", "d4", level_preset("bottles"))
+>>> [m is not None for m in p.maps[3]], p.maps[3][0][1, :3].tolist()   # grasp angles turned a quarter: 30 steps
+([True, False], [30, 31, 32])
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ..core.levels import HSALevels, level_preset
+
+__all__ = ["GROUPS", "SYMMETRIES", "Plan", "plan", "compose", "cell_map", "angle_map", "transform_images"]
+
+GROUPS: dict[str, tuple[tuple[int, int], ...]] = {
+    "none": ((0, 0),),
+    "d2": ((0, 0), (2, 0), (0, 1), (2, 1)),
+    "c4": ((0, 0), (1, 0), (2, 0), (3, 0)),
+    "d4": tuple((k, f) for f in (0, 1) for k in range(4)),
+}
+"""Each group's elements ``(quarter turns, flip of y)``, the identity first."""
+SYMMETRIES = tuple(GROUPS)
+
+_REFUSED = {
+    "upright": {"c4": "the upright hand closes along world y, so a quarter turn changes which pegs a grasp "
+                      "holds and hits; use symmetry=d2 (the flips of x and y), under which its rules are invariant",
+                "d4": "the upright hand closes along world y, so a quarter turn changes which pegs a grasp "
+                      "holds and hits; use symmetry=d2 (the flips of x and y), under which its rules are invariant"},
+}
+"""Groups a domain's rules break, with the reason (the other domains' refusals are in :func:`plan`)."""
+_NOTE_SIXDOF = ("the 6-DoF sense images hold side views from +x and +y only: a turn about z or a flip of x or y "
+                "maps them to views from -x or -y that no channel holds, so no position level can be augmented")
+
+
+def matrix(e: tuple[int, int]) -> np.ndarray:
+    """The 2 x 2 integer matrix of element ``e`` acting on world ``(x, y)``.
+
+    >>> matrix((1, 0)).tolist(), matrix((0, 1)).tolist()
+    ([[0, -1], [1, 0]], [[1, 0], [0, -1]])
+    """
+    k, f = e
+    r = np.linalg.matrix_power(np.array([[0, -1], [1, 0]]), k)
+    return r @ np.diag([1, -1]) if f else r
+
+
+def compose(a: tuple[int, int], b: tuple[int, int]) -> tuple[int, int]:
+    """The element ``a b`` (``b`` first).
+
+    >>> compose((1, 0), (0, 1)), compose((0, 1), (1, 0))
+    ((1, 1), (3, 1))
+    """
+    m = matrix(a) @ matrix(b)
+    for e in GROUPS["d4"]:
+        if np.array_equal(matrix(e), m):
+            return e
+    raise AssertionError(m)
+
+
+def cell_map(n: int, group: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """``(|G|, n^3)``: the index of cell ``a``'s image under each element, for an ``n^3`` grid (index
+    ``(i n + j) n + k``).  Built by moving an index grid exactly as :func:`transform_images` moves images."""
+    idx = torch.arange(n**3).reshape(1, n, n, n).permute(0, 3, 1, 2)    # (1, z, x, y): an image with n channels
+    out = np.empty((len(group), n**3), np.int64)
+    for g, e in enumerate(group):
+        moved = transform_images(idx, np.array([g]), group)[0].permute(1, 2, 0).reshape(-1).numpy()
+        out[g, moved] = np.arange(n**3)     # the cell now at position p came from cell moved[p]
+    return out
+
+
+def angle_map(s: int, d: float, group: tuple[tuple[int, int], ...]) -> np.ndarray | None:
+    """``(|G|, s)``: each element's map of ``s`` angles over a range ``d`` about a vertical axis, or None where
+    the grid does not allow it (a quarter or half turn that is no whole number of steps, or a range that is
+    not a period of the two-finger hand).
+
+    >>> angle_map(60, math.pi, GROUPS["d4"])[[1, 4], :2].tolist()
+    [[30, 31], [59, 58]]
+    >>> angle_map(45, math.pi, GROUPS["c4"]) is None     # a quarter turn is 22.5 steps
+    True
+    """
+    if not any(math.isclose(d, p) for p in (math.pi, 2 * math.pi)):
+        return None
+    out = np.empty((len(group), s), np.int64)
+    for g, (k, f) in enumerate(group):
+        steps = k * s * (math.pi / 2) / d
+        if k and not math.isclose(steps, round(steps)):
+            return None
+        idx = np.arange(s)
+        out[g] = ((s - 1 - idx if f else idx) + round(steps)) % s
+    return out
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The networks one run augments: ``maps[level][h]`` (``h`` 0 grasp, 1 place) is the ``(|G|, actions)``
+    action map of that network, or None where it is not augmented; ``notes`` says which and why."""
+
+    name: str
+    group: tuple[tuple[int, int], ...]
+    maps: tuple[tuple[np.ndarray | None, np.ndarray | None], ...]
+    notes: tuple[str, ...]
+
+    @property
+    def any(self) -> bool:
+        return any(m is not None for lv in self.maps for m in lv)
+
+    def summary(self) -> str:
+        """One line: the group and the networks it acts on."""
+        if self.name == "none":
+            return "symmetry none: no augmentation"
+        on = [f"L{lv + 1} {'grasp' if h == 0 else 'place'}" for lv, pair in enumerate(self.maps)
+              for h, m in enumerate(pair) if m is not None]
+        return "; ".join((f"symmetry {self.name} ({len(self.group)} elements) augments {', '.join(on)}",) + self.notes)
+
+
+def plan(domain: str, symmetry: str, levels: HSALevels, variant: str = "standard") -> Plan:
+    """Which networks of a run ``symmetry`` augments, with their action maps; ValueError (one line) where the
+    group is unknown or the domain's rules break it, so that nothing would be augmented correctly.
+
+    Upright pegs: every position level, grasp and place, under ``d2`` (the hand-contents image and the peg's
+    offset in the hand move with the scene).  Bottles: the grasp networks of every position level and the
+    grasp angles (60 over 180 degrees), under any group; the place networks are not augmented (their hand
+    rotations are fixed in the world, two approaching along +x, and their hand-contents image is taken in the
+    hand frame).  6-DoF: refused.  A position level qualifies when its crop and its sampling region are square
+    in x, y (their grids then map onto themselves; crops are centred on the sensor pose by construction).
+
+    >>> plan("upright", "d2", level_preset("L123")).summary()[:61]
+    'symmetry d2 (4 elements) augments L1 grasp, L1 place, L2 gras'
+    >>> plan("upright", "d4", level_preset("L123"))
+    Traceback (most recent call last):
+    ...
+    ValueError: symmetry=d4 cannot be served on upright: the upright hand closes along world y, so a quarter turn changes which pegs a grasp holds and hits; use symmetry=d2 (the flips of x and y), under which its rules are invariant
+    """
+    if symmetry not in GROUPS:
+        raise ValueError(f"symmetry must be one of {', '.join(SYMMETRIES)}, got {symmetry!r}")
+    group = GROUPS[symmetry]
+    none = tuple((None, None) for _ in range(levels.n_levels))
+    if symmetry == "none":
+        return Plan("none", group, none, ())
+    why = _REFUSED.get(domain, {}).get(symmetry)
+    if domain == "sixdof":
+        why = _NOTE_SIXDOF
+    if variant != "standard":
+        why = (f"variant {variant}'s critics score crops centred on candidate cells, not on the sensor pose; augmentation "
+               "is built for standard HSA's Q-maps")
+    if why:
+        raise ValueError(f"symmetry={symmetry} cannot be served on {domain}: {why}")
+    maps, notes = [], []
+    for lv, x in enumerate(levels.levels):
+        square = math.isclose(x.z[0], x.z[1]) and math.isclose(x.d[0], x.d[1])
+        m = cell_map(x.samples, group) if square else None
+        if m is None:
+            notes.append(f"level {lv + 1} not augmented (crop or region not square in x, y)")
+        maps.append((m, m if domain == "upright" else None))
+    for j, o in enumerate(levels.orientations, levels.L + 1):
+        m = angle_map(o.samples, o.d, group) if o.axis == "approach" else None
+        if m is None:
+            notes.append(f"level {j} (orientation) not augmented: its grid does not allow {symmetry}")
+        maps.append((m, None))
+    if domain == "bottles":
+        notes.append("place networks not augmented: the place hand rotations are fixed in the world and the "
+                     "hand-contents image is taken in the hand frame")
+    p = Plan(symmetry, group, tuple(maps), tuple(notes))
+    if not p.any:
+        raise ValueError(f"symmetry={symmetry} cannot be served on {domain}: no level qualifies ({'; '.join(notes)})")
+    return p
+
+
+def transform_images(x: torch.Tensor, elements: np.ndarray, group: tuple[tuple[int, int], ...]) -> torch.Tensor:
+    """A batch ``x (B, C, H, W)`` with sample ``b`` moved by element ``group[elements[b]]``, every channel alike:
+    one ``flip``/``rot90`` per element over its samples (at most 8 calls), not one per sample.
+
+    >>> x = torch.arange(4.0).reshape(1, 1, 2, 2)      # x[0, 0] = [[0, 1], [2, 3]]: rows x, columns y
+    >>> transform_images(x, np.array([1]), GROUPS["c4"])[0, 0].tolist()   # a quarter turn: x -> y
+    [[1.0, 3.0], [0.0, 2.0]]
+    """
+    out = x.clone()
+    for g, (k, f) in enumerate(group):
+        if not (k or f):
+            continue
+        rows = np.flatnonzero(elements == g)
+        if not rows.size:
+            continue
+        t = torch.from_numpy(rows).to(x.device)
+        y = x[t]
+        if f:
+            y = y.flip(-1)
+        if k:
+            y = torch.rot90(y, k, (-2, -1))
+        out[t] = y
+    return out
