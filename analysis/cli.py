@@ -380,10 +380,14 @@ def _cmd_train_upright(a) -> None:
     from analysis.runner import plan, run_tasks
     if a.dry_run:   # every check of a real run, the results folder's included; nothing written
         to_run = [t.realization for t in plan(todo, a.out, resume=a.resume, seed=a.seed)]
+        sym = {}
+        if cfg.symmetry != "none":   # which networks the group acts on, and why the others are left as they are
+            from hsa_full.agents.symmetry import plan
+            sym = {"symmetry": plan(cfg.domain, cfg.symmetry, cfg.hsa_levels(), cfg.variant).summary()}
         _emit({"variant": todo[0].variant, "config": cfg.to_dict(), "device": device,
-               "realizations": [t.realization for t in todo], "to_run": to_run}, a.json,
+               "realizations": [t.realization for t in todo], "to_run": to_run, **sym}, a.json,
               lambda r: f"{r['variant']}: realizations {r['realizations']} on {r['device']} ({len(r['to_run'])} to "
-                        f"run), config {r['config']}")
+                        f"run), config {r['config']}" + (f"\n{r['symmetry']}" if "symmetry" in r else ""))
         return
     report = run_tasks(todo, a.out, jobs=a.jobs, scheduler=a.scheduler, resume=a.resume, seed=a.seed,
                        progress=not a.json)
