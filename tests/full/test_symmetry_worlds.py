@@ -54,18 +54,20 @@ def _upright_copy(w, G):
     return c
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_upright_d2_moves_images_and_keeps_rewards(seed):
+@pytest.mark.parametrize("seed, original", [(0, False), (1, False), (2, True)])
+def test_upright_d2_moves_images_and_keeps_rewards(seed, original):
     """Whole episodes (grasps then places), half the scenes led by the expert so that grasps and places succeed,
     the rest at random: every level's image, the hand-contents image (world-aligned at the grasp pose: it moves
-    with the scene) and every reward agree; and the copies' rewards are not all zero (the test can fail)."""
+    with the scene) and every reward agree; and the copies' rewards are not all zero (the test can fail).  Also
+    under the authors' geometry (``world=original``: square footprints, the table drawn at 5 mm)."""
+    from hsa_full.upright.config import WorldConfig
     from hsa_full.upright.expert import expert_actions
     from hsa_full.upright.world import Batch
     lv = level_preset("L123")
     p = plan("upright", "d2", lv)
     group = p.group
     rng = np.random.default_rng(seed)
-    w = Batch(16, lv)
+    w = Batch(16, lv, WorldConfig.original() if original else WorldConfig())
     w.reset(rng)
     copies = [(e, _upright_copy(w, _g3(group[e]))) for e in range(1, len(group))]
     rewards = []
@@ -119,12 +121,12 @@ def _bottles_copy(w, G):
     return c
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_bottles_d4_moves_grasp_images_and_keeps_grasp_rewards(seed):
+@pytest.mark.parametrize("seed, clutter", [(0, 0), (1, 3)])
+def test_bottles_d4_moves_grasp_images_and_keeps_grasp_rewards(seed, clutter):
     """A grasp stage in random scenes (half at the expert's cells and angle, half at random) and in each of the
     7 moved copies: the images of all 4 levels (and the time plane) agree, and so do the rewards, some of them
     successful grasps; at the expert's grasp positions, the grasp outcome of each of the 60 angles agrees with
-    that of its image (a map one 3-degree step off fails here)."""
+    that of its image (a map one 3-degree step off fails here).  With and without clutter blocks."""
     from hsa_full.bottles.config import BottlesConfig
     from hsa_full.bottles.expert import Expert
     from hsa_full.bottles.world import BottlesBatch
@@ -133,7 +135,7 @@ def test_bottles_d4_moves_grasp_images_and_keeps_grasp_rewards(seed):
     p = plan("bottles", "d4", lv)
     group = p.group
     rng = np.random.default_rng(seed)
-    w = BottlesBatch(12, lv, BottlesConfig(set_size=8))
+    w = BottlesBatch(12, lv, BottlesConfig(set_size=8, n_clutter=clutter))
     w.reset(rng)
     copies = [(e, _bottles_copy(w, _g3(group[e]))) for e in range(1, len(group))]
     expert = Expert(w).actions
