@@ -155,3 +155,23 @@ def test_a_round_fits_each_sample_under_its_drawn_element(monkeypatch):
     np.testing.assert_array_equal(x0.numpy(), replay.images[order[:x0.shape[0]]].astype(np.float32))
     np.testing.assert_array_equal(e0, want[:cfg.batch_size])
     assert len(set(e0.tolist())) > 1
+
+
+def test_an_augmented_run_resumes_bit_for_bit():
+    """The elements come from the checkpointed shuffle stream: a resumed d4 bottles run ends where an
+    uninterrupted one does."""
+    from hsa_full.agents.train import Trainer
+    cfg = preset("tiny", domain="bottles", symmetry="d4")
+    full = Trainer(cfg, 3)
+    full.run()
+    part = Trainer(cfg, 3)
+    part.run(max_rounds=2)
+    state = {k: np.array(v, copy=True) for k, v in part.state().items()}
+    cont = Trainer(cfg, 3)
+    cont.load(state)
+    cont.run()
+    for k in full.records:
+        if not k.endswith("_time"):
+            np.testing.assert_array_equal(full.records[k], cont.records[k], err_msg=k)
+    a, b = full.agent.state(), cont.agent.state()
+    assert all(np.array_equal(a[k], b[k]) for k in a if k.startswith("net/"))
