@@ -92,10 +92,12 @@ def _files(ctx: Context, folders, names=("episodes.parquet", "summary.json", "ta
 
 EXPERT_NOTE = "expert-seeded, not the paper's protocol"
 """The note of a row whose records come from runs whose lists the scripted expert seeded (``expert_episodes``)."""
+SYMMETRY_NOTE = "{}-augmented, not the paper's protocol"
+"""The note of a row whose records come from runs trained with symmetry augmentation (``symmetry``)."""
 
 
-def expert_seeded(evidence: list[str]) -> bool:
-    """Whether any run folder among the ``evidence`` files records ``expert_episodes > 0`` in its ``task.json`` (a
+def _train_configs(evidence: list[str]):
+    """The training configs of the run folders among the ``evidence`` files: from each folder's ``task.json`` (a
     training config) or ``config.json`` (the runner's, the training config under ``train``).  Folders without
     either, and ``tool: ...`` entries, are not runs."""
     import json
@@ -107,9 +109,19 @@ def expert_seeded(evidence: list[str]) -> bool:
                 continue
             c = rec.get("config") if isinstance(rec, dict) else None
             c = c.get("train", c) if isinstance(c, dict) else None
-            if isinstance(c, dict) and isinstance(c.get("expert_episodes"), int) and c["expert_episodes"] > 0:
-                return True
-    return False
+            if isinstance(c, dict):
+                yield c
+
+
+def expert_seeded(evidence: list[str]) -> bool:
+    """Whether any run folder among the ``evidence`` files records ``expert_episodes > 0`` (:func:`_train_configs`)."""
+    return any(isinstance(c.get("expert_episodes"), int) and c["expert_episodes"] > 0 for c in _train_configs(evidence))
+
+
+def symmetry_augmented(evidence: list[str]) -> str | None:
+    """The symmetry group (``symmetry``, docs/symmetry.md) any run folder among the ``evidence`` files was augmented
+    by, or None where none was."""
+    return next((c["symmetry"] for c in _train_configs(evidence) if c.get("symmetry") not in (None, "none")), None)
 
 
 def fmt(v) -> str:

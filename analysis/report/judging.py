@@ -7,7 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .claims import load_claims, load_figures
-from .context import CLAIMS, DATA, EXPERT_NOTE, FIGURES, Context, Missing, NotHere, expert_seeded, fmt
+from .context import (CLAIMS, DATA, EXPERT_NOTE, FIGURES, SYMMETRY_NOTE, Context, Missing, NotHere, expert_seeded, fmt,
+                      symmetry_augmented)
 from .sources import SOURCES
 
 
@@ -84,6 +85,9 @@ def judge(claim: dict, ctx: Context) -> dict:
     row.update(ours=ours.value, ours_text=ours.text, evidence=list(ours.evidence), command=ours.command)
     if expert_seeded(ours.evidence):   # never presented as the paper's protocol
         ours.note = EXPERT_NOTE + (f"; {ours.note}" if ours.note else "")
+    group = symmetry_augmented(ours.evidence)
+    if group:
+        ours.note = SYMMETRY_NOTE.format(group) + (f"; {ours.note}" if ours.note else "")
     note = f" ({ours.note})" if ours.note else ""
     if claim.get("needs"):
         return {**row, "status": "not reproducible here",

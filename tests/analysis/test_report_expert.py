@@ -1,4 +1,5 @@
-"""A report row whose records come from expert-seeded runs says so in its note (never the paper's protocol)."""
+"""A report row whose records come from expert-seeded or symmetry-augmented runs says so in its note (never the
+paper's protocol)."""
 import json
 
 import pytest
@@ -22,4 +23,18 @@ def test_rows_of_expert_seeded_records_are_labelled(monkeypatch, tmp_path, exper
     row = judge(CLAIM, Context(tmp_path))
     assert row["status"] == "reproduced"
     assert ("(expert-seeded, not the paper's protocol; last 1,000)" in row["reason"]) == labelled
+    assert labelled or "(last 1,000)" in row["reason"]
+
+
+@pytest.mark.parametrize("symmetry,labelled", [("none", False), ("d4", True)])
+def test_rows_of_symmetry_augmented_records_are_labelled(monkeypatch, tmp_path, symmetry, labelled):
+    run = tmp_path / "standard-bottles-d4-cpu" / "r0000"
+    run.mkdir(parents=True)
+    train = {"n_episodes": 8, **({"symmetry": symmetry} if symmetry != "none" else {})}
+    (run / "task.json").write_text(json.dumps({"config": train}))
+    (run / "summary.json").write_text("{}")
+    monkeypatch.setitem(SOURCES, "synthetic_runs",
+                        lambda ctx: Ours(3.5, "3.5", "hsa train ...", [str(run / "summary.json")], note="last 1,000"))
+    row = judge(CLAIM, Context(tmp_path))
+    assert ("(d4-augmented, not the paper's protocol; last 1,000)" in row["reason"]) == labelled
     assert labelled or "(last 1,000)" in row["reason"]
