@@ -39,15 +39,10 @@ GROUPS: dict[str, tuple[tuple[int, int], ...]] = {
 """Each group's elements ``(quarter turns, flip of y)``, the identity first."""
 SYMMETRIES = tuple(GROUPS)
 
-_REFUSED = {
-    "upright": {"c4": "the upright hand closes along world y, so a quarter turn changes which pegs a grasp "
-                      "holds and hits; use symmetry=d2 (the flips of x and y), under which its rules are invariant",
-                "d4": "the upright hand closes along world y, so a quarter turn changes which pegs a grasp "
-                      "holds and hits; use symmetry=d2 (the flips of x and y), under which its rules are invariant"},
-}
-"""Groups a domain's rules break, with the reason (the other domains' refusals are in :func:`plan`)."""
-_NOTE_SIXDOF = ("the 6-DoF sense images hold side views from +x and +y only: a turn about z or a flip of x or y "
-                "maps them to views from -x or -y that no channel holds, so no position level can be augmented")
+_UPRIGHT_HAND = ("the upright hand closes along world y, so a quarter turn changes which pegs a grasp holds and hits; "
+                 "use symmetry=d2 (the flips of x and y), under which its rules are invariant")
+_SIXDOF_VIEWS = ("the 6-DoF sense images hold side views from +x and +y only: a turn about z or a flip of x or y "
+                 "maps them to views from -x or -y that no channel holds, so no position level can be augmented")
 
 
 def matrix(e: tuple[int, int]) -> np.ndarray:
@@ -117,10 +112,6 @@ class Plan:
     maps: tuple[tuple[np.ndarray | None, np.ndarray | None], ...]
     notes: tuple[str, ...]
 
-    @property
-    def any(self) -> bool:
-        return any(m is not None for lv in self.maps for m in lv)
-
     def summary(self) -> str:
         """One line: the group and the networks it acts on."""
         if self.name == "none":
@@ -138,8 +129,9 @@ def plan(domain: str, symmetry: str, levels: HSALevels, variant: str = "standard
     offset in the hand move with the scene).  Bottles: the grasp networks of every position level and the
     grasp angles (60 over 180 degrees), under any group; the place networks are not augmented (their hand
     rotations are fixed in the world, two approaching along +x, and their hand-contents image is taken in the
-    hand frame).  6-DoF: refused.  A position level qualifies when its crop and its sampling region are square
-    in x, y (their grids then map onto themselves; crops are centred on the sensor pose by construction).
+    hand frame).  6-DoF: refused.  Every level of a stage must map onto itself, since a level's target depends on
+    the choices of the levels after it: position levels with crops and sampling regions square in x, y (crops are
+    centred on the sensor pose by construction), angle grids that the group's turns shift by whole steps.
 
     >>> plan("upright", "d2", level_preset("L123")).summary()[:61]
     'symmetry d2 (4 elements) augments L1 grasp, L1 place, L2 gras'
@@ -154,33 +146,31 @@ def plan(domain: str, symmetry: str, levels: HSALevels, variant: str = "standard
     none = tuple((None, None) for _ in range(levels.n_levels))
     if symmetry == "none":
         return Plan("none", group, none, ())
-    why = _REFUSED.get(domain, {}).get(symmetry)
-    if domain == "sixdof":
-        why = _NOTE_SIXDOF
+    why = None
     if variant != "standard":
-        why = (f"variant {variant}'s critics score crops centred on candidate cells, not on the sensor pose; augmentation "
-               "is built for standard HSA's Q-maps")
+        why = (f"variant {variant}'s critics score crops centred on candidate cells, not on the sensor pose; "
+               "augmentation is built for standard HSA's Q-maps")
+    elif domain == "sixdof":
+        why = _SIXDOF_VIEWS
+    elif domain == "upright" and symmetry != "d2":
+        why = _UPRIGHT_HAND
+    for lv, x in enumerate(levels.levels):
+        if not why and not (math.isclose(x.z[0], x.z[1]) and math.isclose(x.d[0], x.d[1])):
+            why = (f"level {lv + 1}'s crop or sampling region is not square in x, y (the levels above it would "
+                   "learn targets that depend on its choices)")
+    for j, o in enumerate(levels.orientations, levels.L + 1):
+        if not why and (o.axis != "approach" or angle_map(o.samples, o.d, group) is None):
+            why = f"the angles of level {j} do not map onto themselves under {symmetry}"
     if why:
         raise ValueError(f"symmetry={symmetry} cannot be served on {domain}: {why}")
-    maps, notes = [], []
-    for lv, x in enumerate(levels.levels):
-        square = math.isclose(x.z[0], x.z[1]) and math.isclose(x.d[0], x.d[1])
-        m = cell_map(x.samples, group) if square else None
-        if m is None:
-            notes.append(f"level {lv + 1} not augmented (crop or region not square in x, y)")
-        maps.append((m, m if domain == "upright" else None))
-    for j, o in enumerate(levels.orientations, levels.L + 1):
-        m = angle_map(o.samples, o.d, group) if o.axis == "approach" else None
-        if m is None:
-            notes.append(f"level {j} (orientation) not augmented: its grid does not allow {symmetry}")
-        maps.append((m, None))
-    if domain == "bottles":
-        notes.append("place networks not augmented: the place hand rotations are fixed in the world and the "
-                     "hand-contents image is taken in the hand frame")
-    p = Plan(symmetry, group, tuple(maps), tuple(notes))
-    if not p.any:
-        raise ValueError(f"symmetry={symmetry} cannot be served on {domain}: no level qualifies ({'; '.join(notes)})")
-    return p
+    maps = [(cell_map(x.samples, group),) * 2 for x in levels.levels]
+    maps += [(angle_map(o.samples, o.d, group), None) for o in levels.orientations]   # grasp angles only
+    notes = ()
+    if domain == "bottles":   # its place networks learn from place stages alone: leaving them out is exact
+        maps = [(grasp, None) for grasp, _ in maps]
+        notes = ("place networks not augmented: the place hand rotations are fixed in the world and the "
+                 "hand-contents image is taken in the hand frame",)
+    return Plan(symmetry, group, tuple(maps), notes)
 
 
 def transform_images(x: torch.Tensor, elements: np.ndarray, group: tuple[tuple[int, int], ...]) -> torch.Tensor:

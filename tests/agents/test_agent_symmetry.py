@@ -81,6 +81,20 @@ def test_plans_of_the_presets():
     assert angle_map(60, math.pi / 2, GROUPS["d2"]) is None
 
 
+def test_a_level_that_does_not_map_onto_itself_refuses_the_whole_run():
+    """A level's target depends on the later levels' choices, so one non-square level or one angle grid the group
+    does not shift by whole steps refuses the run (one line) instead of augmenting the levels before it."""
+    lv = level_preset("L123")
+    odd = dataclasses.replace(lv, levels=lv.levels[:2] + (dataclasses.replace(lv.levels[2], d=(0.0225, 0.03, 0.0225)),))
+    with pytest.raises(ValueError, match=r"^symmetry=d2 cannot be served on upright: level 3's crop or sampling "):
+        plan("upright", "d2", odd)
+    b = level_preset("bottles")
+    odd = dataclasses.replace(b, orientations=(dataclasses.replace(b.orientations[0], samples=45),))
+    with pytest.raises(ValueError, match=r"^symmetry=c4 cannot be served on bottles: the angles of level 4 do not"):
+        plan("bottles", "c4", odd)
+    assert plan("bottles", "d2", odd).maps[3][0] is not None      # a half turn leaves 45 angles over 180 degrees
+
+
 @pytest.mark.parametrize("changes, needle", [
     (dict(symmetry="d8"), "symmetry must be one of none, d2, c4, d4, got 'd8'"),
     (dict(symmetry="d4"), "symmetry=d4 cannot be served on upright: the upright hand closes along world y"),
