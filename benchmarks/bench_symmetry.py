@@ -5,8 +5,8 @@ Run on demand: ``python benchmarks/bench_symmetry.py [--rounds 3] [--json FILE]`
 For the networks of the ``cpu`` presets of upright pegs (``d2``) and of bottles (``d4``), float32, one torch
 thread: an agent whose lists hold 2,000 random experiences per network (the step cost does not depend on the
 list's length), and training rounds of 20 minibatches of 64 per network, alternately without and with
-augmentation (the same networks in both arms).  Reports CPU seconds per minibatch step (every network of a round, averaged) and their
-ratio; the load average beside them (the machine is shared: read the ratio, not the times).
+augmentation (the same networks in both arms).  Reports CPU milliseconds per minibatch step (over every network
+of a round) and their ratio, with the load average beside them (the machine is shared: read the ratio).
 """
 from __future__ import annotations
 
