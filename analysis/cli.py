@@ -74,11 +74,15 @@ def _cmd_verify(a) -> None:
         _verify_sweep(a, mine)
         return
     from hsa_theory.grid import Grid
-    from hsa_theory.verify import choose_method, decision_records, format_verdict, verify, verify_abstraction
+    from hsa_theory.verify import (check_state_view, choose_method, decision_records, format_verdict, verify,
+                                   verify_abstraction)
     if not a.sensor and not mine:
         raise ValueError("required: --sensor NAME or --abstraction FILE.py:NAME (repeatable)")
     m, n, tmax = a.m[0], a.n[0], (a.tmax or [None])[0]
     grid = Grid(m, n, tmax)
+    for x in mine:
+        if x.state:
+            check_state_view(grid, a.method or "auto")   # before any enumeration
     method = choose_method(grid, a.method or "auto")   # refuses grids too large for memory before enumerating
     records = decision_records(grid, method)  # shared by every abstraction asked for
     out = [verify(m, n, s, method=method, records=records, tmax=tmax) for s in dict.fromkeys(a.sensor or [])]
@@ -503,7 +507,8 @@ def _verify_options(v) -> None:
                    help="built-in abstraction to check; repeat to check several from one solve")
     v.add_argument("--abstraction", action="append", default=None, metavar="FILE.py:NAME",
                    help="your own abstraction (or module:NAME): a function of hsa_theory.views.DecisionView, or an "
-                        "hsa_theory.views.Abstraction; repeatable, and combines with --sensor")
+                        "hsa_theory.views.Abstraction (Abstraction(f, state=True): f of the concrete "
+                        "hsa_theory.views.StateView, small grids only); repeatable, and combines with --sensor")
     v.add_argument("--tmax", type=_sweep("tmax values", "2,4,6 or 2-8"), default=None,
                    help="overt stages per episode, 1..63, or a sweep like 1-9 (default 2n, the paper's horizon)")
     v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default=None,

@@ -16,14 +16,15 @@ stays cheap):
 
 >>> import hsa_theory
 >>> sorted(hsa_theory.__all__)
-['Abstraction', 'DecisionView', 'Grid', 'GroundView', 'export_mdp', 'verify', 'verify_abstraction']
+['Abstraction', 'DecisionView', 'Grid', 'GroundView', 'StateView', 'export_mdp', 'verify', 'verify_abstraction']
 """
 from ._numba_cache import configure as _configure
 
 _configure()
 
 _EXPORTS = {"Grid": "grid", "verify_abstraction": "verify", "export_mdp": "mdp",
-            "Abstraction": "views", "DecisionView": "views", "GroundView": "views"}
+            "Abstraction": "views", "DecisionView": "views", "GroundView": "views",
+            "StateView": "views"}
 """Name -> the submodule that defines it.  ``verify`` is the submodule itself, which is callable
 (``hsa_theory.verify(m, n, sensor)`` is :func:`hsa_theory.verify.verify`), so that the name means
 one thing whether or not the submodule was imported first."""

@@ -43,10 +43,11 @@ from typing import Callable
 
 import numpy as np
 
+from .decisions import Records
 from .draw import draw_state
 from .grid import Grid
 from .mdp import EXPORT_LIMIT, MatrixMDP, export_mdp, export_size
-from .views import CONTENTS, Abstraction, BadAbstraction, DecisionView, GroundView, call_on_views
+from .views import CONTENTS, Abstraction, BadAbstraction, DecisionView, GroundView, StateView, call_on_views, state_view
 
 TOLERANCE = 1e-9
 """Two Q^pi values closer than this are equal (float64 backward induction; exact for the uniform policy
@@ -115,6 +116,52 @@ def _explicit(grid: Grid, ground: bool) -> _Explicit:
     return _Explicit(mdp, live, succ, R, t, level, view_of, views, region)
 
 
+@functools.lru_cache(maxsize=2)
+def state_views(grid: Grid) -> list[StateView]:
+    """The :class:`~hsa_theory.views.StateView` of every live (non-terminal) state of the explicit HSA MDP, in
+    the order of ``_explicit(grid, False).live``."""
+    x = _explicit(grid, False)
+    return [state_view(grid, s[3], s[4], s[0], s[1], s[2]) for s in (x.mdp.states[i] for i in x.live.tolist())]
+
+
+@dataclass(frozen=True)
+class StateRecords(Records):
+    """One record per live state of the explicit HSA MDP (the order of :func:`state_views`), with its cells:
+    what :mod:`hsa_theory.verify` decides a concrete-state abstraction over, each record one state."""
+
+    pegs: np.ndarray = None
+    """``(rows, n)`` peg cells, ``-1`` in hand."""
+    disks: np.ndarray = None
+    """``(rows, n)`` disk cells."""
+    prefix: np.ndarray = None
+    """Each record's focus (its Morton prefix)."""
+
+
+@functools.lru_cache(maxsize=2)
+def state_records(grid: Grid) -> StateRecords:
+    """:class:`StateRecords` of ``grid``, with Q* by backward induction on the explicit MDP (integers)."""
+    x = _explicit(grid, False)
+    live = x.live
+    R, succ = np.rint(x.R[live]).astype(np.int64), x.succ[live]
+    V = np.zeros(x.mdp.n_states, np.int64)
+    for _ in range(x.mdp.horizon):
+        V[live] = (R + V[succ]).max(axis=1)
+    st = [x.mdp.states[i] for i in live.tolist()]
+    pegs = np.array([s[3] for s in st], np.int64).reshape(len(st), grid.n)
+    disks = np.array([s[4] for s in st], np.int64).reshape(len(st), grid.n)
+    placed = (pegs[:, :, None] == disks[:, None, :]).any(axis=2).sum(axis=1)
+    return StateRecords(h=(pegs < 0).any(axis=1).astype(np.int64), j=placed.astype(np.int64), t=x.t[live],
+                        l=x.level[live], S=x.region[live], Q=R + V[succ], pegs=pegs, disks=disks,
+                        prefix=np.array([s[2] for s in st], np.int64))
+
+
+def _views(grid: Grid, x: _Explicit, abst: Abstraction) -> tuple[list, np.ndarray]:
+    """The views ``abst`` reads and, per live state, the index of its view."""
+    if abst.state:
+        return state_views(grid), np.arange(len(x.live))
+    return x.views, x.view_of[x.live]
+
+
 def _policy(x: _Explicit, codes: np.ndarray | None, policy: Callable | None, name: str) -> np.ndarray:
     """``pi[s, a]`` for the live states: the uniform abstract policy, or ``policy(view)`` (8 probabilities)."""
     live = x.live
@@ -174,8 +221,9 @@ def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Calla
         raise ValueError(f"a policy can be given for a state abstraction only; {abst.name} has an action key")
     x = _explicit(grid, abst.ground)
     live, A = x.live, x.succ.shape[1]
-    part, labels = call_on_views(abst.phi, [(v,) for v in x.views], f"phi of {abst.name}")
-    part = part[x.view_of[live]]
+    views, view_of = _views(grid, x, abst)
+    part, labels = call_on_views(abst.phi, [(v,) for v in views], f"phi of {abst.name}")
+    part = part[view_of]
     codes = keys = None
     if abst.action_key is not None:
         if abst.ground:
@@ -184,9 +232,9 @@ def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Calla
             bit = np.log2(x.region[live]).astype(np.int64)
             codes = per_view.reshape(len(x.views), 4)[x.view_of[live][:, None], bit]
         else:
-            per_view, keys = call_on_views(abst.action_key, [(v, a) for v in x.views for a in range(8)],
+            per_view, keys = call_on_views(abst.action_key, [(v, a) for v in views for a in range(8)],
                                            f"action_key of {abst.name}")
-            codes = per_view.reshape(len(x.views), 8)[x.view_of[live]]
+            codes = per_view.reshape(len(views), 8)[view_of]
         if len(keys) > 62:
             raise BadAbstraction(f"action_key of {abst.name} names actions by {len(keys)} distinct keys; "
                                  f"at most 62 are supported")

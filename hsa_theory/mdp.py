@@ -33,7 +33,7 @@ import numpy as np
 from .grid import HAND, Grid
 from .memory import require_memory
 from .solve import foci_per_ground_state, reachable_ground_states
-from .views import Abstraction, decision_view
+from .views import Abstraction, decision_view, state_view
 from .world import move_effect
 
 KINDS = ("ground", "hsa")
@@ -159,7 +159,8 @@ def greedy_loss(grid: Grid, phi) -> dict:
     A class's Q* is the mean of its reachable decision states' Q* (each concrete state once); the agent
     takes an action of greatest class Q* and ties are broken against it (worst case).  Returns the
     largest ``V* - V^greedy`` over every reachable decision state and over the start states, and its
-    mean over the start distribution (uniform over the start states).  ``phi`` is called on every state.
+    mean over the start distribution (uniform over the start states).  ``phi`` is called on every state
+    (on its :class:`~hsa_theory.views.StateView` for a ``state=True`` abstraction).
 
     >>> from hsa_theory import Grid
     >>> greedy_loss(Grid(2, 2), lambda v: (v.holding, v.t, v.level, tuple(o.bits for o in v.octants)))
@@ -178,7 +179,8 @@ def greedy_loss(grid: Grid, phi) -> dict:
     Q = (mdp.R + mdp.P @ V).reshape(-1, A)
     live = np.flatnonzero(~mdp.terminal)
     ids: dict = {}
-    cls = np.array([ids.setdefault(abst.phi(decision_view(grid, s[3], s[4], s[0], s[1], s[2])), len(ids))
+    view = state_view if abst.state else decision_view
+    cls = np.array([ids.setdefault(abst.phi(view(grid, s[3], s[4], s[0], s[1], s[2])), len(ids))
                     for s in (mdp.states[i] for i in live)], np.int64)
     sums = np.zeros((len(ids), A))
     np.add.at(sums, cls, np.rint(Q[live]))   # integer sums: the same count per class, so exact ties

@@ -30,7 +30,7 @@ import gc
 import sys
 import time
 import types
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -42,7 +42,8 @@ from .decisions import (SIGMA, CellRecords, Records, cell_record_weights, check_
                         exhaustive_records, realize, record_weights, symmetry_records)
 from .solve import TYPE_NAMES, foci_per_ground_state, q_cells, q_values, reachable_ground_states, type_counts
 from .sensors import ENCODINGS, SENSORS
-from .hierarchy import PROPERTIES as HIERARCHY, record_blocks
+from .hierarchy import PROPERTIES as HIERARCHY, StateRecords, record_blocks, state_records, state_views
+from .mdp import EXPORT_LIMIT, export_size, greedy_loss
 from .views import BUILTIN, CONTENTS, Abstraction, BadAbstraction, DecisionView, GroundView, call_on_views
 
 ABSTRACTIONS = SENSORS + ENCODINGS
@@ -50,6 +51,10 @@ EXHAUSTIVE_LIMIT = 2e9
 """Largest ``reachable ground states x cells`` that ``method="auto"`` enumerates explicitly."""
 MAX_TMAX = 63
 """Largest horizon the decision records hold (``t`` is packed in 6 bits)."""
+STATE_VIEW_LIMIT = 500_000
+"""Most reachable augmented decision states over which a concrete-state abstraction (``state=True``) is decided:
+each is one record, its :class:`~hsa_theory.views.StateView` built in Python (m = 4, n = 1 has 73,152;
+m = 4, n = 2 has 145,152,000)."""
 
 
 # ----------------------------------------------------------------------------- generic class checks
@@ -148,8 +153,9 @@ def _pref(grid: Grid, t, l, j) -> np.ndarray:
     return (grid.tmax - t) * 10_000 + (grid.L - l) * 100 + j
 
 
-def _standard(grid: Grid, rows: Records, cls: np.ndarray) -> dict:
-    """Checks for a state abstraction that puts record row ``r`` into class ``cls[r]``."""
+def _standard(grid: Grid, rows: Records, cls: np.ndarray, w: np.ndarray | None = None) -> dict:
+    """Checks for a state abstraction that puts record row ``r`` into class ``cls[r]`` (``w``: the states each
+    row stands for, :func:`record_weights` by default)."""
     pref = _pref(grid, rows.t, rows.l, rows.j)
     V = rows.Q.max(axis=1)
     opt = ((rows.Q == V[:, None]) * (1 << np.arange(8))).sum(axis=1)
@@ -158,7 +164,7 @@ def _standard(grid: Grid, rows: Records, cls: np.ndarray) -> dict:
     checks["classes"] = int(cls.max() + 1) if len(cls) else 0
     spread = (_per_class(cls, rows.Q, np.maximum) - _per_class(cls, rows.Q, np.minimum)).max(axis=1)
     checks["distance"] = _distance(cls, V, V[:, None] - rows.Q, int(spread.max(initial=0)), (spread > 0)[cls],
-                                   record_weights(grid, rows))
+                                   record_weights(grid, rows) if w is None else w)
     return checks
 
 
@@ -250,7 +256,10 @@ def _state_dict(grid: Grid, pegs, disks, t: int, level: int, prefix: int) -> dic
 
 
 def _standard_state(grid: Grid, rows: Records, r: int) -> dict:
-    pegs, disks, prefix = realize(grid, int(rows.h[r]), int(rows.j[r]), int(rows.l[r]), rows.S[r])
+    if isinstance(rows, StateRecords):   # a concrete state: itself
+        pegs, disks, prefix = rows.pegs[r], rows.disks[r], int(rows.prefix[r])
+    else:
+        pegs, disks, prefix = realize(grid, int(rows.h[r]), int(rows.j[r]), int(rows.l[r]), rows.S[r])
     d = _state_dict(grid, pegs, disks, int(rows.t[r]), int(rows.l[r]), prefix)
     if d["q_star"] != [int(x) for x in rows.Q[r]]:  # the witness is recomputed from scratch
         raise RuntimeError(f"witness Q* {d['q_star']} disagrees with record {rows.Q[r].tolist()}")
@@ -398,6 +407,48 @@ def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRe
     return c, rows, _Encoding("octants", codes, lambda e: f"action key {distinct[e]!r}")
 
 
+def _state_checks(grid: Grid, abst: Abstraction, rows: StateRecords, views: list):
+    """Checks and encoding of a concrete-state abstraction over ``rows``, one record per reachable augmented state
+    (its view in ``views``), and ``abst`` answering from its one call per state (so that the model, Q^pi and
+    greedy-loss checks reuse them)."""
+    cls, labels = call_on_views(abst.phi, [(v,) for v in views], f"phi of {abst.name}")
+    seen = dict(zip(views, map(labels.__getitem__, cls.tolist())))
+    ones = np.ones(len(rows))
+    if abst.action_key is None:
+        return _standard(grid, rows, cls, ones), rows, _Encoding("standard"), replace(abst, phi=seen.__getitem__)
+    args = [(v, a) for v in views for a in range(8)]
+    codes, distinct = _action_codes(abst, args, (len(views), 8))
+    keys = dict(zip(args, map(distinct.__getitem__, codes.ravel().tolist())))
+    c = _encoded(grid, cls, rows.t, rows.l, rows.j, *_encoding_inputs(codes, rows.Q, len(distinct)), ones)
+    return (c, rows, _Encoding("octants", codes, lambda e: f"action key {distinct[e]!r}"),
+            replace(abst, phi=seen.__getitem__, action_key=lambda v, a: keys[v, a]))
+
+
+def check_state_view(grid: Grid, method: str) -> None:
+    """Refuse, in one line, a concrete-state abstraction by ``method`` on ``grid``: only the exhaustive method
+    serves it, on grids of at most :data:`STATE_VIEW_LIMIT` reachable augmented states."""
+    if method not in ("auto", "exhaustive"):
+        raise ValueError(f"a concrete-state abstraction is decided state by state (method exhaustive), not by {method}")
+    states = int(reachable_ground_states(grid)) * foci_per_ground_state(grid)
+    if states > STATE_VIEW_LIMIT or export_size(grid, "hsa") > EXPORT_LIMIT:
+        raise ValueError(f"a concrete-state abstraction is decided state by state, and m={grid.m}, n={grid.n}, "
+                         f"tmax={grid.tmax} has {states:,} reachable augmented states, over {STATE_VIEW_LIMIT:,}; "
+                         f"write phi of a DecisionView")
+
+
+def _greedy(grid: Grid, abst: Abstraction, eps_q: int) -> dict:
+    """The ``greedy_loss`` block: :func:`~hsa_theory.mdp.greedy_loss` where the explicit MDP fits, beside the
+    bound ``2 epsilon_q H`` of docs/abstraction-distance.md (``H``: decisions per episode); else the reason."""
+    H = grid.tmax * (1 if abst.ground else grid.L)
+    out = {"worst_state": None, "worst_start": None, "mean_start": None, "bound": 2 * eps_q * H, "horizon": H}
+    if abst.ground or abst.action_key is not None:
+        return {**out, "reason": "greedy loss is computed for state abstractions (no action key)"}
+    rows = export_size(grid, "hsa")
+    if rows > EXPORT_LIMIT:
+        return {**out, "reason": f"the explicit MDP would have {rows:.2g} state-actions, over {EXPORT_LIMIT:.0g}"}
+    return {**out, **greedy_loss(grid, abst)}
+
+
 # ----------------------------------------------------------------------------- entry points
 def choose_method(grid: Grid, method: str) -> str:
     if method not in ("auto", "exhaustive", "symmetry"):
@@ -471,10 +522,27 @@ def verify_abstraction(grid: Grid, phi: Callable | Abstraction, *, method: str =
     >>> no_t = verify_abstraction(Grid(2, 2), lambda v: (v.holding, tuple(o.bits for o in v.octants)))
     >>> no_t.q_star_irrelevant, no_t.pi_star_irrelevant
     (False, True)
+
+    A concrete-state abstraction (``Abstraction(phi, state=True)``, ``phi`` of a
+    :class:`~hsa_theory.views.StateView`) is decided over every reachable augmented state, ``phi`` called
+    once per state, on grids of at most :data:`STATE_VIEW_LIMIT` of them (``records`` is not used):
+
+    >>> exact = verify_abstraction(Grid(2, 1), Abstraction(lambda s: s, state=True))   # each state its own class
+    >>> exact.q_star_irrelevant, exact.to_dict()["observation_classes"]
+    (True, 120)
     """
     if not isinstance(grid, Grid):
         raise ValueError(f"grid must be a hsa_theory.Grid, got {type(grid).__name__}")
     abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
+    if abst.state:
+        check_state_view(grid, method)
+        method = choose_method(grid, "exhaustive")
+        t0 = time.perf_counter()
+        rows, views = state_records(grid), state_views(grid)
+        t_records = time.perf_counter() - t0
+        c, src, enc, seen = _state_checks(grid, abst, rows, views)
+        checked = {"augmented": len(rows), "ground": len(rows)}
+        return Verdict(_verdict(grid, method, abst.name, c, src, enc, checked, t0, t_records, seen))
     method = choose_method(grid, method)
     t0 = time.perf_counter()
     rows, cells, checked = decision_records(grid, method) if records is None else records
@@ -539,6 +607,7 @@ def _verdict(grid: Grid, method: str, name: str, c: dict, src, enc: _Encoding, c
         "observation_classes": c["classes"],
         "distinct_records": len(src),
         "distance": c["distance"],
+        "greedy_loss": _greedy(grid, abst, c["distance"]["epsilon_q"]),
     }
     if grid.tmax != 2 * grid.n:  # the paper's horizon is implied; another one is said
         verdict["tmax"] = grid.tmax
@@ -587,6 +656,11 @@ def format_verdict(v: dict) -> str:
     lines.append(f"  distance: epsilon_q = {d['epsilon_q']}, epsilon_v = {d['epsilon_v']}, "
                  f"epsilon_pi = {d['epsilon_pi']}; decision states in violating classes: "
                  f"Q* {share['q_star']:.2%}, a* {share['a_star']:.2%}, pi* {share['pi_star']:.2%}")
+    g = v["greedy_loss"]
+    lines.append(f"  greedy loss (V* - V of acting greedily on class Q*, ties against it): " + (
+        f"not computed: {g['reason']}" if g["worst_state"] is None else
+        f"worst {g['worst_state']:g} over decision states, {g['worst_start']:g} over start states (mean "
+        f"{g['mean_start']:g}); bound 2 epsilon_q H = {g['bound']} (H = {g['horizon']})"))
     ce = v["counterexample"]
     if ce:
         lines.append(f"  smallest counterexample ({ce['property']}):")

@@ -16,6 +16,11 @@ names each action by ``action_key(view, a)``; the agent then tells actions apart
 A *ground* abstraction (like Deictic Image Mapping) reads a :class:`GroundView` of a ground state
 instead and keys each cell by its :class:`Contents` (exactly one field true).
 
+On grids small enough to enumerate, an abstraction may read the concrete state instead: a
+:class:`StateView` (every peg and disk cell, what the hand holds, and the focus), declared by
+``Abstraction(phi, state=True)``.  It is decided over every reachable augmented state, one by one
+(:data:`hsa_theory.verify.STATE_VIEW_LIMIT`).
+
 >>> full = Abstraction(lambda v: (v.holding, v.t, v.level, tuple(o.bits for o in v.octants)), name="full")
 >>> v = DecisionView(level=1, t=0, holding=False, octants=(CONTENTS[G_P | G_E],) + (CONTENTS[G_E],) * 7)
 >>> v.octants[0]
@@ -25,15 +30,15 @@ Contents(unplaced_peg=True, free_disk=False, placed_peg=False, empty=True)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Hashable, NamedTuple
 
 import numpy as np
 
 from .sensors import G_D, G_E, G_P, G_PD, SENSORS, SIGMA
 
-__all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E",
-           "decision_view", "load_abstraction", "BadAbstraction", "call_on_views", "BUILTIN"]
+__all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "StateView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E",
+           "decision_view", "state_view", "load_abstraction", "BadAbstraction", "call_on_views", "BUILTIN"]
 
 
 class _Fields(NamedTuple):
@@ -78,19 +83,86 @@ class GroundView(NamedTuple):
     grid: Contents
 
 
+class StateView(NamedTuple):
+    """One concrete augmented state: what a ``state=True`` abstraction reads.
+
+    Cells are numbered as in :mod:`hsa_theory.grid` (Morton order: ``cell_xyz(c, L)`` gives the
+    coordinates, ``L = log2 m``).  ``pegs``: the cells of the pegs on the grid (a peg in the hand is
+    not among them; ``holding`` says), sorted; ``disks``: the disk cells, sorted.  ``focus``: the
+    octants chosen at levels ``1 .. level - 1`` (empty at level 1, where the focus is the whole grid).
+
+    >>> s = StateView(m=4, level=2, t=1, holding=True, pegs=(), disks=(9,), focus=(1,))
+    >>> s.focus_box, s.cells[9], s.decision.octants[1].free_disk
+    (((0, 0, 2), 2), Contents(unplaced_peg=False, free_disk=True, placed_peg=False, empty=False), True)
+    """
+
+    m: int
+    level: int
+    t: int
+    holding: bool
+    pegs: tuple[int, ...]
+    disks: tuple[int, ...]
+    focus: tuple[int, ...]
+
+    @property
+    def cells(self) -> tuple[Contents, ...]:
+        """Each cell's :class:`Contents` (exactly one field true), in cell order."""
+        bits = [G_E] * self.m ** 3
+        for d in self.disks:
+            bits[d] = G_D
+        for p in self.pegs:
+            bits[p] = G_PD if bits[p] == G_D else G_P
+        return tuple(CONTENTS[b] for b in bits)
+
+    @property
+    def focus_box(self) -> tuple[tuple[int, int, int], int]:
+        """The focus cube's corner ``(x, y, z)`` and side, in cells."""
+        from .grid import focus_box
+        return focus_box(self.level, _prefix(self.focus), self.m.bit_length() - 1)
+
+    @property
+    def decision(self) -> "DecisionView":
+        """The :class:`DecisionView` of this state (what a decision abstraction would read)."""
+        from .grid import Grid
+        pegs = list(self.pegs) + [-1] * self.holding
+        return decision_view(Grid(self.m, len(self.disks)), pegs, self.disks, self.t, self.level, _prefix(self.focus))
+
+
+def _prefix(focus: tuple[int, ...]) -> int:
+    p = 0
+    for a in focus:
+        p = 8 * p + a
+    return p
+
+
+def state_view(grid, pegs, disks, t: int, level: int, prefix: int) -> StateView:
+    """The :class:`StateView` of a concrete augmented state (``pegs``: cells, ``-1`` in hand).
+
+    >>> from hsa_theory import Grid
+    >>> state_view(Grid(4, 1), pegs=[-1], disks=[9], t=1, level=2, prefix=1)
+    StateView(m=4, level=2, t=1, holding=True, pegs=(), disks=(9,), focus=(1,))
+    """
+    focus = tuple((prefix >> (3 * k)) & 7 for k in reversed(range(level - 1)))
+    return StateView(grid.m, int(level), int(t), any(c < 0 for c in pegs), tuple(sorted(int(c) for c in pegs if c >= 0)),
+                     tuple(sorted(int(c) for c in disks)), focus)
+
+
 @dataclass(frozen=True)
 class Abstraction:
     """A user's abstraction: ``phi`` of a view, optionally an ``action_key`` per action, and a name.
 
     ``ground=False``: ``phi(DecisionView)`` and ``action_key(DecisionView, octant)``;
     ``ground=True``: ``phi(GroundView)`` and ``action_key(GroundView, Contents of the cell)``
-    (required: a ground abstraction always names cells by a key).
+    (required: a ground abstraction always names cells by a key);
+    ``state=True``: ``phi(StateView)`` and ``action_key(StateView, octant)``, decided state by state on
+    grids small enough to enumerate (:data:`hsa_theory.verify.STATE_VIEW_LIMIT`).
     """
 
     phi: Callable[..., Hashable]
     action_key: Callable[..., Hashable] | None = None
     ground: bool = False
     name: str | None = None
+    state: bool = False
 
     def __post_init__(self) -> None:
         if not callable(self.phi):
@@ -99,6 +171,8 @@ class Abstraction:
             raise ValueError(f"action_key must be callable, got {type(self.action_key).__name__}")
         if self.ground and self.action_key is None:
             raise ValueError("a ground abstraction needs an action_key (the key of each cell)")
+        if self.ground and self.state:
+            raise ValueError("an abstraction reads a ground view or a concrete-state view, not both")
         if self.name is None:
             object.__setattr__(self, "name", getattr(self.phi, "__name__", "phi"))
 
@@ -106,7 +180,8 @@ class Abstraction:
 def load_abstraction(spec: str) -> Abstraction:
     """The abstraction named ``FILE.py:NAME`` or ``module:NAME`` (``hsa verify --abstraction``).
 
-    ``NAME`` is an :class:`Abstraction` or a function of a :class:`DecisionView`; anything missing,
+    ``NAME`` is an :class:`Abstraction` or a function of a :class:`DecisionView` (so a concrete-state or
+    ground abstraction is an :class:`Abstraction` in the file, ``NAME = Abstraction(f, state=True)``); anything missing,
     unloadable or of another kind is refused with one line (``ValueError``).
     """
     import importlib
@@ -141,8 +216,8 @@ def load_abstraction(spec: str) -> Abstraction:
     if not hasattr(module, name):
         raise ValueError(f"{where} has no {name!r}")
     obj = getattr(module, name)
-    if isinstance(obj, Abstraction):
-        return obj
+    if isinstance(obj, Abstraction):   # a lambda's is named by the file
+        return obj if obj.name != "<lambda>" else replace(obj, name=name)
     if callable(obj):
         return Abstraction(obj, name=name)
     raise ValueError(f"{spec} is a {type(obj).__name__}, not a function or an Abstraction")
@@ -235,6 +310,8 @@ def _copy(x):
         return DecisionView(int(x.level), int(x.t), bool(x.holding), tuple(Contents(*o) for o in x.octants))
     if isinstance(x, GroundView):
         return GroundView(int(x.t), bool(x.holding), Contents(*x.grid))
+    if isinstance(x, StateView):
+        return StateView(int(x.m), int(x.level), int(x.t), bool(x.holding), *(tuple(map(int, c)) for c in x[4:]))
     if isinstance(x, Contents):
         return Contents(*x)
     return int(x)
