@@ -35,6 +35,7 @@ from typing import Callable, Hashable, NamedTuple
 
 import numpy as np
 
+from .grid import Grid, focus_box as grid_focus_box
 from .sensors import G_D, G_E, G_P, G_PD, SENSORS, SIGMA
 
 __all__ = ["Abstraction", "Contents", "DecisionView", "GroundView", "StateView", "CONTENTS", "G_P", "G_D", "G_PD", "G_E",
@@ -117,13 +118,11 @@ class StateView(NamedTuple):
     @property
     def focus_box(self) -> tuple[tuple[int, int, int], int]:
         """The focus cube's corner ``(x, y, z)`` and side, in cells."""
-        from .grid import focus_box
-        return focus_box(self.level, _prefix(self.focus), self.m.bit_length() - 1)
+        return grid_focus_box(self.level, _prefix(self.focus), self.m.bit_length() - 1)
 
     @property
     def decision(self) -> "DecisionView":
         """The :class:`DecisionView` of this state (what a decision abstraction would read)."""
-        from .grid import Grid
         pegs = list(self.pegs) + [-1] * self.holding
         return decision_view(Grid(self.m, len(self.disks)), pegs, self.disks, self.t, self.level, _prefix(self.focus))
 

@@ -353,8 +353,24 @@ def test_distance_rows_check_the_distances_against_the_verdicts():
     ctx.verify = lambda m, n, s, method="auto": {   # a verdict whose distance contradicts it
         "q_star_irrelevant": {"class": True}, "pi_star_irrelevant": {"class": True},
         "distance": {"epsilon_q": 1, "epsilon_v": 1, "epsilon_pi": 0,
-                     "violating_share": {"q_star": 0.1, "a_star": 0.1, "pi_star": 0.0}}}
-    assert distance(ctx, 4, 2, "full").value is False
+                     "violating_share": {"q_star": 0.1, "a_star": 0.1, "pi_star": 0.0}},
+        "greedy_loss": {"worst_state": None, "reason": "the explicit MDP would have 1.2e+09 state-actions"}}
+    row = distance(ctx, 4, 2, "full")
+    assert row.value is False and "greedy loss not computed here (the explicit MDP" in row.note
+
+
+def test_greedy_loss_rows_check_the_loss_against_its_bound():
+    from analysis.report.context import NotHere
+    from analysis.report.sources.theory import greedy_loss
+    real = greedy_loss(Context(), 2, 2, "reduced")   # not Q*-irrelevant (epsilon_q = 1), yet greedy loses nothing
+    assert real.value is True and real.text.startswith("greedy loss 0 at worst") and "bound 2 epsilon_q H = 8" in real.text
+    ctx = Context()
+    ctx.verify = lambda m, n, s, method="auto": {   # a loss over its bound
+        "q_star_irrelevant": {"class": False}, "distance": {"epsilon_q": 1},
+        "greedy_loss": {"worst_state": 9.0, "worst_start": 9.0, "mean_start": 9.0, "bound": 8, "horizon": 4}}
+    assert greedy_loss(ctx, 2, 2, "reduced").value is False
+    with pytest.raises(NotHere, match="state abstractions"):
+        greedy_loss(Context(), 2, 1, "lookahead")
 
 
 def test_a_finding_beyond_the_paper_is_never_counted_as_reproduced(tmp_path):

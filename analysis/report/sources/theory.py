@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..context import Context, Ours, source
+from ..context import Context, NotHere, Ours, source
 
 
 @source
@@ -106,7 +106,31 @@ def distance(ctx: Context, m: int, n: int, sensor: str) -> Ours:
                     f"pi* {share['pi_star']:.3%}",
                 f"hsa verify --m {m} --n {n} --sensor {sensor}", [f"tool: hsa_theory.verify.verify({m}, {n}, {sensor!r})"],
                 f"{'Q*-irrelevant' if q else 'not Q*-irrelevant'}, {'pi*-irrelevant' if pi else 'not pi*-irrelevant'}; "
-                "shares weighted by orbit sizes (docs/abstraction-distance.md)")
+                f"shares weighted by orbit sizes (docs/abstraction-distance.md); {_greedy_clause(v['greedy_loss'])}")
+
+
+def _greedy_clause(g: dict) -> str:
+    if g["worst_state"] is None:
+        return f"greedy loss not computed here ({g['reason']})"
+    return f"greedy loss {g['worst_state']:g} at worst <= bound 2 epsilon_q H = {g['bound']}"
+
+
+@source
+def greedy_loss(ctx: Context, m: int, n: int, sensor: str) -> Ours:
+    """The exact value a greedy agent loses on a built-in sensor's class Q* (beyond the paper), beside the bound
+    ``2 epsilon_q H`` of docs/abstraction-distance.md: it holds when the loss stays under the bound, and is zero
+    where the sensor is Q*-irrelevant."""
+    v = ctx.verify(m, n, sensor)
+    g, eps = v["greedy_loss"], v["distance"]["epsilon_q"]
+    cmd, evidence = f"hsa verify --m {m} --n {n} --sensor {sensor}", [f"tool: hsa_theory.verify.verify({m}, {n}, {sensor!r})"]
+    if g["worst_state"] is None:
+        raise NotHere(f"the greedy loss is not computed here: {g['reason']}", cmd)
+    ok = g["worst_state"] <= g["bound"] and (g["worst_state"] == 0 or not v["q_star_irrelevant"]["class"])
+    return Ours(ok, f"greedy loss {g['worst_state']:g} at worst over reachable decision states, {g['worst_start']:g} "
+                    f"from the start states (mean {g['mean_start']:g}) <= bound 2 epsilon_q H = {g['bound']} "
+                    f"(epsilon_q = {eps}, H = {g['horizon']})", cmd, evidence,
+                f"{'Q*-irrelevant' if v['q_star_irrelevant']['class'] else 'not Q*-irrelevant'}; the agent acts greedily "
+                f"on each class's mean Q*, ties broken against it (docs/abstraction-distance.md)")
 
 
 @lru_cache(maxsize=None)
