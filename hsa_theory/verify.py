@@ -442,7 +442,7 @@ def _greedy(grid: Grid, abst: Abstraction, eps_q: int) -> dict:
     H = grid.tmax * (1 if abst.ground else grid.L)
     out = {"worst_state": None, "worst_start": None, "mean_start": None, "bound": 2 * eps_q * H, "horizon": H}
     if abst.ground or abst.action_key is not None:
-        return {**out, "reason": "greedy loss is computed for state abstractions (no action key)"}
+        return {**out, "reason": "the abstraction has an action key, and greedy_loss takes state abstractions"}
     rows = export_size(grid, "hsa")
     if rows > EXPORT_LIMIT:
         return {**out, "reason": f"the explicit MDP would have {rows:.2g} state-actions, over {EXPORT_LIMIT:.0g}"}
