@@ -36,7 +36,7 @@ from typing import Callable, NamedTuple
 
 from .grid import HAND, Grid
 from .solve import reachable_orbits
-from .views import CONTENTS, Abstraction, DecisionView, GroundView
+from .views import CONTENTS, Abstraction, DecisionView, GroundView, StateView
 
 BRUTE_LIMIT = 5e6
 """Most ``disk sets x peg configurations x stages x cells`` moves the oracle will make."""
@@ -86,10 +86,11 @@ def _contents(cells, pegs: tuple, disks: frozenset):
     return CONTENTS[kinds]
 
 
-def decisions(grid: Grid, ground: bool = False):
+def decisions(grid: Grid, ground: bool = False, state: bool = False):
     """Every reachable decision as ``(view, [(action, Q*)...])``, one per concrete state: per ground
     state and stage, every level and focus of the augmented MDP (actions: octants 0..7), or with
-    ``ground`` the ground MDP itself (actions: cells, viewed by their :class:`~hsa_theory.views.Contents`)."""
+    ``ground`` the ground MDP itself (actions: cells, viewed by their :class:`~hsa_theory.views.Contents`).
+    With ``state`` the augmented decisions' views are their :class:`~hsa_theory.views.StateView`."""
     N, n, L, T = grid.n_cells, grid.n, grid.L, grid.tmax
     if brute_force_size(grid) > BRUTE_LIMIT:
         raise ValueError(f"brute force at m={grid.m}, n={n}, tmax={T} would make about {brute_force_size(grid):.2g} "
@@ -109,7 +110,11 @@ def decisions(grid: Grid, ground: bool = False):
                     per = 8 ** (L - level)
                     for prefix in range(8 ** (level - 1)):
                         blocks = [range((8 * prefix + a) * per, (8 * prefix + a + 1) * per) for a in range(8)]
-                        view = DecisionView(level, t, holding, tuple(_contents(b, pegs, disks) for b in blocks))
+                        if state:
+                            focus = tuple(prefix // 8 ** k % 8 for k in reversed(range(level - 1)))
+                            view = StateView(grid.m, level, t, holding, tuple(p for p in pegs if p != _HAND), D, focus)
+                        else:
+                            view = DecisionView(level, t, holding, tuple(_contents(b, pegs, disks) for b in blocks))
                         yield view, [(a, max(q[c] for c in b)) for a, b in enumerate(blocks)]
 
 
@@ -117,13 +122,14 @@ def brute_force_verdict(grid: Grid, phi: Callable | Abstraction, states: list | 
     """Q*-, a*- and pi*-irrelevance (class readings; pairwise for a* and pi*), the observation classes,
     ``epsilon_q``, ``epsilon_v``, ``epsilon_pi`` and the share of decision states in violating classes,
     from every concrete decision state (see the module docstring).  ``states`` may pass
-    ``list(decisions(grid, ground))`` to check several abstractions from one enumeration."""
+    ``list(decisions(grid, ground, state))`` to check several abstractions from one enumeration; a concrete-state
+    abstraction (``state=True``) reads each state's :class:`~hsa_theory.views.StateView`."""
     abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
     key_of = abst.action_key or (lambda view, a: a)  # a state abstraction tells every action apart
     by_key = defaultdict(list)     # (phi, action key) -> Q* of every action carrying it, in every state
     classes = defaultdict(list)    # (phi, keys on offer) -> per state (V*, {key: worst Q*}, optimal keys)
     count = 0
-    for view, actions in (decisions(grid, abst.ground) if states is None else states):
+    for view, actions in (decisions(grid, abst.ground, abst.state) if states is None else states):
         obs = abst.phi(view)
         worst, best = {}, {}
         for a, q in actions:

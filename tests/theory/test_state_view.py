@@ -9,6 +9,7 @@ from hsa_theory import Abstraction, Grid, verify, verify_abstraction
 from hsa_theory.grid import cell_xyz
 from hsa_theory.sensors import SENSORS, SIGMA
 from hsa_theory.solve import foci_per_ground_state, reachable_ground_states
+from hsa_theory.testing import brute_force_verdict, decisions
 from hsa_theory.views import SAMPLE, StateView
 
 
@@ -126,3 +127,25 @@ def test_cli_takes_a_concrete_state_abstraction_from_a_file(tmp_path, capsys):
     assert main(["verify", "--m", "2", "--n", "1", "--abstraction", f"{f}:exact", "--method", "symmetry"]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1 and "method exhaustive" in err
+
+
+@pytest.mark.parametrize("grid", [Grid(2, 1), Grid(2, 2), pytest.param(Grid(2, 2, tmax=5), marks=pytest.mark.slow),
+                                  pytest.param(Grid(4, 1), marks=pytest.mark.slow)],
+                         ids=lambda g: f"m{g.m}n{g.n}t{g.tmax}")
+def test_concrete_state_verdicts_agree_with_the_brute_force_oracle(grid):
+    states = list(decisions(grid, state=True))
+    mine = {**AS_STATE_PHI,
+            "exact": Abstraction(lambda s: (s.holding, s.t, s.level, s.focus, s.pegs, s.disks), state=True),
+            "pegs_only": Abstraction(lambda s: (s.holding, s.t, s.level, s.pegs), state=True),
+            "blind": Abstraction(lambda s: 0, state=True),
+            "no_focus": Abstraction(lambda s: (s.holding, s.t, s.level, s.pegs, s.disks), state=True)}
+    for name, abst in mine.items():
+        brute = brute_force_verdict(grid, abst, states)
+        v = verify_abstraction(grid, abst).to_dict()
+        assert v["q_star_irrelevant"]["class"] == brute["q_star_irrelevant"], name
+        for k in ("a_star_irrelevant", "pi_star_irrelevant", "observation_classes"):
+            assert v[k] == brute[k], (name, k)
+        assert v["reachable_decision_states"] == brute["decision_states"], name
+        assert [v["distance"][k] for k in ("epsilon_q", "epsilon_v", "epsilon_pi")] == \
+               [brute[k] for k in ("epsilon_q", "epsilon_v", "epsilon_pi")], name
+        assert v["distance"]["violating_share"] == pytest.approx(brute["violating_share"], abs=1e-12), name
