@@ -18,32 +18,13 @@ import pandas as pd
 import pytest
 
 from analysis.cli import main
+from clitools import run_cli as _cli, run_main as _main, snapshot as _snapshot
 
 ROOT = Path(__file__).resolve().parents[2]
 TAB = ["train", "tabular", "--m", "4", "--n", "1", "--episodes", "1000"]
 UP = ["train", "upright", "--preset", "tiny", "--set", "n_episodes=16", "--set", "greedy_from=16", "--device", "cpu"]
 TV = "standard-reduced-sarsa"          # the tabular variant folder
 UV = "standard-L123-tiny"              # the upright variant folder
-
-
-def _cli(args, **kw):
-    """The command line as a real process: (exit code, stdout, stderr)."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT), HSA_MAX_MEMORY_GB="8")
-    r = subprocess.run([sys.executable, "-m", "analysis.cli", *args], capture_output=True, text=True, env=env, **kw)
-    return r.returncode, r.stdout, r.stderr
-
-
-def _main(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:   # argparse's own errors
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _snapshot(root: Path) -> dict:
-    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes()) for p in sorted(root.rglob("*"))}
 
 
 # ------------------------------------------------------------------------------------ results to damage

@@ -14,22 +14,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from analysis.cli import main
+from clitools import run_main as _main, snapshot as _snapshot
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _main(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:   # argparse's own errors
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _snapshot(root: Path) -> dict:
-    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes()) for p in sorted(root.rglob("*"))}
 
 
 def _one_line_refusal(code, out, err, needle):

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from clitools import snapshot as _snapshot
 from records import finish
 
 from analysis.report.context import DATA, Context
@@ -33,12 +34,6 @@ def fast(monkeypatch):
     """The report's exact tools at m = 4, n = 1 (seconds instead of a minute): the rows' logic, not their numbers."""
     monkeypatch.setattr(Context, "counts", _small(Context.counts))
     monkeypatch.setattr(Context, "verify", _small(Context.verify))
-
-
-def _snapshot(root: Path) -> dict:
-    root = Path(root)
-    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes()) for p in sorted(root.rglob("*"))} \
-        if root.exists() else None
 
 
 def _run(module: str, args: list[str], capsys) -> tuple[int, str, str]:

@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 
 from analysis.cli import main
+from clitools import run_main as _main, snapshot as _snapshot
 
 ROOT = Path(__file__).resolve().parents[2]
 QUICK = ["--set", "n_episodes=16", "--set", "greedy_from=16", "--device", "cpu"]
@@ -34,19 +35,6 @@ ARGS = {   # a tiny run of each domain, and the variant folder it writes
 @pytest.fixture(autouse=True)
 def _budget(monkeypatch):
     monkeypatch.setenv("HSA_MAX_MEMORY_GB", "8")   # the memory refusals do not depend on this machine
-
-
-def _main(args, capsys):
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _snapshot(root: Path) -> dict:
-    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes()) for p in sorted(Path(root).rglob("*"))}
 
 
 def _refused(code, err, *words):

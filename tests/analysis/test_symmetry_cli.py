@@ -2,16 +2,7 @@
 line and exit 2, nothing written; a dry run says which networks the group augments (docs/symmetry.md)."""
 import pytest
 
-from analysis.cli import main
-
-
-def _main(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:   # argparse's own errors
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
+from clitools import run_main as _main
 
 
 @pytest.mark.parametrize("args, needle", [
