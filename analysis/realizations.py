@@ -3,8 +3,8 @@
 Bottles and 6-DoF runs (``RUNS/<variant>/r0000/``) whose ``episodes.parquet`` holds the columns ``grasped``,
 ``placed`` and ``return``: what each realization holds (:func:`realization`), a configuration's realizations
 (:func:`configuration`), finished or not (:func:`status`); and for any domain a realization's protocol
-(:func:`run_config`), the return over the first episodes (:func:`first_returns`), and the protocol difference of a
-trial run from a kept one (:func:`change`).
+(:func:`run_config`), the return over the first episodes (:func:`first_returns`), the wall-clock hours at the end of
+each episode (:func:`wall_hours`), and the protocol difference of a trial run from a kept one (:func:`change`).
 
 There is one reader of result folders: every figure script, study and the report reads finished realizations
 through :func:`analysis.curves.pooled` (one protocol per folder, each file checked against the marker) and the
@@ -170,6 +170,26 @@ def realization(d: Path, rec: dict | None = None) -> tuple[dict, pd.DataFrame | 
     out["greedy"] = {"episodes": len(g), "first": out["greedy_from"],
                      **{m: float(g[m].astype(np.float64).mean()) if len(g) else None for m in METRICS}}
     return out, ep
+
+
+def wall_hours(d: Path, episodes: pd.DataFrame, wall_s: float | None) -> np.ndarray:
+    """The wall-clock hours at the end of each of ``episodes`` (all of the finished realization ``d``'s, with the columns
+    ``episode`` and ``seconds``): the play seconds recorded per episode plus the training seconds of the rounds done
+    by then (``rounds.parquet``), scaled so that the last episode ends at the recorded wall time ``wall_s`` (the
+    scaling spreads checkpoint writing and all else evenly).  Runs on different clocks (load, precision, arms) are
+    compared on these hours; a record without seconds or a wall time is a ``ValueError`` naming it."""
+    d = Path(d)
+    if not wall_s:
+        raise ValueError(f"{d} is not a finished realization with a wall time")
+    if "seconds" not in episodes.columns:
+        raise ValueError(f"{d / 'episodes.parquet'} lacks the column seconds")
+    r = table(d, "rounds.parquet", ["episode", "seconds"])
+    done = episodes["episode"].to_numpy() + 1                             # episodes done at the end of each
+    trained = np.concatenate([[0.0], np.cumsum(r["seconds"].to_numpy())])
+    seconds = np.cumsum(episodes["seconds"].to_numpy()) + trained[np.searchsorted(r["episode"].to_numpy(), done, "right")]
+    if seconds[-1] <= 0:
+        raise ValueError(f"{d}: its records hold no time")
+    return seconds * float(wall_s) / seconds[-1] / 3600.0
 
 
 def table(d: Path, name: str, columns: list[str] | None = None) -> pd.DataFrame:

@@ -4,6 +4,7 @@ committed ``paper_figs/data``.
 :func:`upright_runs` trains tiny upright realizations under the cpu preset's folder names (``standard-L123-cpu``,
 ...) and :func:`set_returns` then gives their episodes chosen returns, rewriting what the runner's marker
 records of the file (size and SHA-256), so that every reader checks them as it checks a real run.
+:func:`cnn_run` writes a finished realization of any domain's config by hand, with random episodes, without training.
 """
 from __future__ import annotations
 
@@ -86,3 +87,42 @@ def set_returns(d: Path, returns, greedy_from: int | None = None, drop_stage_col
 
 def realizations(runs: Path, variant: str) -> list[Path]:
     return sorted(p for p in (Path(runs) / variant).iterdir() if p.is_dir() and p.name.startswith("r"))
+
+
+def digest(p: Path) -> dict:
+    """A file's size and SHA-256, as the runner's marker records them."""
+    data = p.read_bytes()
+    return {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+
+
+def cnn_run(runs: Path, cfg, preset: str, r: int, rng, episodes: int = 1000, greedy_from: int | None = None) -> Path:
+    """A finished CNN realization of ``cfg`` written as ``hsa train`` writes one (``task.json``, ``summary.json``,
+    ``episodes.parquet``, ``rounds.parquet`` and the marker recording their sizes and SHA-256), with random
+    episodes (the greedy phase from ``greedy_from``, by default the last tenth): the readers read records only, so no
+    training is needed."""
+    from analysis.results import prepare_results_dir, write_json, write_parquet
+    from analysis.upright import variant_name
+    cfg = type(cfg).from_dict({**cfg.to_dict(), "n_episodes": episodes, "greedy_from": episodes * 9 // 10 if greedy_from is None else greedy_from})
+    variant = variant_name(cfg, preset)
+    d = prepare_results_dir(Path(runs)) / variant / f"r{r:04d}"
+    write_json(d / "task.json", {"config": cfg.to_dict(), "device": "cpu", "threads": 1, "seed": r})
+    grasped = rng.binomial(2, 0.6, episodes).astype(np.int8)
+    placed = rng.binomial(grasped, 0.7).astype(np.int8)
+    write_parquet(d / "episodes.parquet", pd.DataFrame({
+        "episode": np.arange(episodes, dtype=np.int64), "return": (grasped + placed).astype(np.float32),
+        "placed": placed, "grasped": grasped, "seconds": np.full(episodes, 0.1, np.float32)}))
+    rounds = episodes // 10
+    write_parquet(d / "rounds.parquet", pd.DataFrame({
+        "round": np.arange(rounds, dtype=np.int64), "episode": np.arange(rounds, dtype=np.int64) * 10,
+        "seconds": rng.uniform(0.1, 0.2, rounds), "batches_l1_grasp": np.full(rounds, 4, np.int64)}))
+    wall = float(rng.uniform(3000, 9000))
+    write_json(d / "summary.json", {
+        "complete": True, "episodes_done": episodes, "final_return_mean": 2.0 + r / 10, "final_return_std": 0.5,
+        "wall_s": wall, "device": "cpu", "torch_threads": 1, "fit_threads": 1,
+        "timers_s": {"act": 0.1 * wall, "train": 0.6 * wall, "wall": wall}, "load_average_1min": [1.0, 2.0 + r]})
+    finish(d, cfg.to_dict(), episodes)
+    marker = json.loads((d / FINISHED).read_text())
+    marker["seed"] = {"entropy": 0, "spawn_key": [r]}
+    marker["files"] = {n: digest(d / n) for n in ("task.json", "summary.json", "episodes.parquet", "rounds.parquet")}
+    (d / FINISHED).write_text(json.dumps(marker))
+    return d

@@ -13,7 +13,7 @@ import pandas as pd
 from analysis.bottles import read_cross
 from analysis.curves import finished_realizations
 from analysis.realizations import realization as bottles_realization
-from analysis.realizations import run_config, table
+from analysis.realizations import run_config, table, wall_hours
 from hsa_full.agents.config import preset
 from hsa_full.bottles.config import BottlesConfig
 from hsa_full.core.levels import level_preset
@@ -31,19 +31,11 @@ TMAX = BottlesConfig().tmax
 def clock(realization: Path) -> tuple[dict, pd.DataFrame]:
     """One finished realization: its record (:func:`analysis.realizations.realization`: greedy means, wall,
     load, threads) and per episode ``episode, hours`` (wall-clock at its end), ``placed``, ``grasped``, ``greedy``
-    (in the greedy phase); the hours come from the recorded play and round seconds, scaled to the summary's wall."""
+    (in the greedy phase); the hours are :func:`analysis.realizations.wall_hours`."""
     rec, e = bottles_realization(realization)
-    if e is None or not rec["wall_s"]:
+    if e is None:
         raise ValueError(f"{realization} is not a finished realization with a wall time")
-    if "seconds" not in e.columns:
-        raise ValueError(f"{realization / 'episodes.parquet'} lacks the column seconds")
-    r = table(realization, "rounds.parquet", ["episode", "seconds"])
-    done = e["episode"].to_numpy() + 1                                    # episodes done at the end of each
-    trained = np.concatenate([[0.0], np.cumsum(r["seconds"].to_numpy())])
-    seconds = np.cumsum(e["seconds"].to_numpy()) + trained[np.searchsorted(r["episode"].to_numpy(), done, "right")]
-    if seconds[-1] <= 0:
-        raise ValueError(f"{realization}: its records hold no time")
-    return rec, pd.DataFrame({"episode": done, "hours": seconds * float(rec["wall_s"]) / seconds[-1] / 3600.0,
+    return rec, pd.DataFrame({"episode": e["episode"].to_numpy() + 1, "hours": wall_hours(realization, e, rec["wall_s"]),
                               "placed": e["placed"].to_numpy(), "grasped": e["grasped"].to_numpy(),
                               "greedy": e["episode"].to_numpy() >= rec["greedy_from"]})
 

@@ -5,7 +5,6 @@ second writer; every script's bad option is one line.  Each refusal is one line 
 the output folder unchanged byte for byte.  The corruption fuzzer damages each record file of a finished
 realization in turn, for each domain that has a figure script."""
 import contextlib
-import hashlib
 import importlib
 import json
 import shutil
@@ -14,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from records import finish
+from records import cnn_run
 
 from analysis.report.context import DATA, Context
 from analysis.runner import FINISHED
@@ -67,43 +66,6 @@ def _refused(code: int, err: str, *words: str) -> None:
 
 
 # ---------------------------------------------------------------------------------------- record folders
-def _digest(p: Path) -> dict:
-    data = p.read_bytes()
-    return {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
-
-
-def cnn_run(runs: Path, cfg, preset: str, r: int, rng, episodes: int = 1000) -> Path:
-    """A finished CNN realization of ``cfg`` written as ``hsa train`` writes one (``task.json``, ``summary.json``,
-    ``episodes.parquet``, ``rounds.parquet`` and the marker recording their sizes and SHA-256), with random
-    episodes: the readers read records only, so no training is needed."""
-    from analysis.results import prepare_results_dir, write_json, write_parquet
-    from analysis.upright import variant_name
-    cfg = type(cfg).from_dict({**cfg.to_dict(), "n_episodes": episodes, "greedy_from": episodes * 9 // 10})
-    variant = variant_name(cfg, preset)
-    d = prepare_results_dir(Path(runs)) / variant / f"r{r:04d}"
-    write_json(d / "task.json", {"config": cfg.to_dict(), "device": "cpu", "threads": 1, "seed": r})
-    grasped = rng.binomial(2, 0.6, episodes).astype(np.int8)
-    placed = rng.binomial(grasped, 0.7).astype(np.int8)
-    write_parquet(d / "episodes.parquet", pd.DataFrame({
-        "episode": np.arange(episodes, dtype=np.int64), "return": (grasped + placed).astype(np.float32),
-        "placed": placed, "grasped": grasped, "seconds": np.full(episodes, 0.1, np.float32)}))
-    rounds = episodes // 10
-    write_parquet(d / "rounds.parquet", pd.DataFrame({
-        "round": np.arange(rounds, dtype=np.int64), "episode": np.arange(rounds, dtype=np.int64) * 10,
-        "seconds": rng.uniform(0.1, 0.2, rounds), "batches_l1_grasp": np.full(rounds, 4, np.int64)}))
-    wall = float(rng.uniform(3000, 9000))
-    write_json(d / "summary.json", {
-        "complete": True, "episodes_done": episodes, "final_return_mean": 2.0 + r / 10, "final_return_std": 0.5,
-        "wall_s": wall, "device": "cpu", "torch_threads": 1, "fit_threads": 1,
-        "timers_s": {"act": 0.1 * wall, "train": 0.6 * wall, "wall": wall}, "load_average_1min": [1.0, 2.0 + r]})
-    finish(d, cfg.to_dict(), episodes)
-    marker = json.loads((d / FINISHED).read_text())
-    marker["seed"] = {"entropy": 0, "spawn_key": [r]}
-    marker["files"] = {n: _digest(d / n) for n in ("task.json", "summary.json", "episodes.parquet", "rounds.parquet")}
-    (d / FINISHED).write_text(json.dumps(marker))
-    return d
-
-
 def bottles_data(data: Path, preset: str = "cpu", realizations=range(3)) -> Path:
     """Finished bottles realizations of ``preset`` with and without clutter, in ``data/bottles``."""
     import dataclasses
