@@ -78,10 +78,11 @@ def _cmd_verify(a) -> None:
     if not a.sensor and not mine:
         raise ValueError("required: --sensor NAME or --abstraction FILE.py:NAME (repeatable)")
     m, n, tmax = a.m[0], a.n[0], (a.tmax or [None])[0]
-    grid = Grid(m, n, tmax)
+    grid = Grid(m, n, tmax, a.gamma)   # a bad gamma is refused here, before any work
     method = choose_method(grid, a.method or "auto")   # refuses grids too large for memory before enumerating
     records = decision_records(grid, method)  # shared by every abstraction asked for
-    out = [verify(m, n, s, method=method, records=records, tmax=tmax) for s in dict.fromkeys(a.sensor or [])]
+    out = [verify(m, n, s, method=method, records=records, tmax=tmax, gamma=grid.gamma)
+           for s in dict.fromkeys(a.sensor or [])]
     out += [verify_abstraction(grid, x, method=method, records=records).to_dict() for x in mine]
     _emit(out[0] if len(out) == 1 else out, a.json,
           lambda r: "\n\n".join(format_verdict(x) for x in (r if isinstance(r, list) else [r])))
@@ -93,21 +94,23 @@ def _verify_sweep(a, mine: list) -> None:
     from analysis import horizon_sweep
     from hsa_theory.horizon import plan, sweep_horizon
     method = a.method or "symmetry"
-    plan(a.m, a.n, a.tmax, method)   # refusals first
+    plan(a.m, a.n, a.tmax, method, a.gamma)   # refusals first
     if a.out:
         from analysis.results import check_results_dir
         check_results_dir(a.out)   # before any work: nothing is written into a folder we would refuse
     from analysis.progress import bar
     sensors = a.sensor or ([] if mine else ["full"])
     t0 = time.perf_counter()
-    rows = sweep_horizon(a.m, a.n, a.tmax, sensors=sensors, abstractions=mine, method=method,
+    rows = sweep_horizon(a.m, a.n, a.tmax, sensors=sensors, abstractions=mine, method=method, gamma=a.gamma,
                          progress=lambda todo: bar(todo, progress=not a.json, desc="verify", unit="grid"))
     command = " ".join(["hsa verify", f"--m {','.join(map(str, a.m))}", f"--n {','.join(map(str, a.n))}"]
                        + ([f"--tmax {','.join(map(str, a.tmax))}"] if a.tmax else [])
+                       + ([f"--gamma {a.gamma}"] if a.gamma != "1" else [])
                        + [f"--sensor {s}" for s in a.sensor or []] + [f"--abstraction {x}" for x in a.abstraction or []]
                        + ([f"--method {a.method}"] if a.method else []) + ([f"--out {a.out}"] if a.out else []))
     if a.out:
-        horizon_sweep.write(rows, a.out, {"command": command, "m": a.m, "n": a.n, "tmax": a.tmax, "sensors": sensors,
+        horizon_sweep.write(rows, a.out, {"command": command, "m": a.m, "n": a.n, "tmax": a.tmax,
+                                          **({} if a.gamma == "1" else {"gamma": a.gamma}), "sensors": sensors,
                                           "abstractions": a.abstraction or [], "method": method,
                                           "seconds": round(time.perf_counter() - t0, 3)})
     _emit(horizon_sweep.document(rows, command), a.json, lambda d: horizon_sweep.summary(rows))
@@ -506,6 +509,9 @@ def _verify_options(v) -> None:
                         "hsa_theory.views.Abstraction; repeatable, and combines with --sensor")
     v.add_argument("--tmax", type=_sweep("tmax values", "2,4,6 or 2-8"), default=None,
                    help="overt stages per episode, 1..63, or a sweep like 1-9 (default 2n, the paper's horizon)")
+    v.add_argument("--gamma", default="1",
+                   help="discount per overt stage, in (0, 1], read exactly by its digits (0.9 is 9/10; default 1, "
+                        "the paper's undiscounted return)")
     v.add_argument("--method", choices=["auto", "exhaustive", "symmetry"], default=None,
                    help="enumerate every reachable state, reduce by symmetry, or auto (the default for one grid; "
                         "a sweep's default is symmetry, exact and the fastest on every grid of 4,8,16 x 1-3 x 1-9)")

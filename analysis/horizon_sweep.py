@@ -57,7 +57,8 @@ def _named(b: dict) -> str:
 def summary(rows: list[dict]) -> str:
     """Per abstraction and ``(m, n)``: up to which ``tmax`` it holds, and the first that breaks it."""
     from hsa_theory.horizon import first_breaks
-    lines = ["where Q*-irrelevance holds over the horizon (exact; --json for every verdict):"]
+    gamma = next((f" at gamma {r['gamma']}" for r in rows if "gamma" in r), "")
+    lines = [f"where Q*-irrelevance holds over the horizon{gamma} (exact; --json for every verdict):"]
     for b in first_breaks(rows):
         held = "holds at no tmax swept" if b["holds_up_to"] is None else \
             f"holds at tmax {_span(b['tmax'], b['holds_up_to'])}"

@@ -33,8 +33,8 @@ from numba import njit, prange
 from .grid import HAND, Grid
 from .memory import memory_budget, require_memory
 from .sensors import SIGMA  # each sensor's bits of one octant, by its type set (the sensor table)
-from .solve import (INVALID, binomials, explicit_successors, reachable_ground_states, reachable_orbits, state_q,
-                    type_counts, type_q, unrank_set)
+from .solve import (INVALID, binomials, discount, explicit_successors, reachable_ground_states, reachable_orbits,
+                    state_q, type_counts, type_q, unrank_set, value_book)
 from .hash_index import EMPTY, find_or_insert, has_room
 
 _MARK = np.int64(1) << np.int64(62)
@@ -111,9 +111,34 @@ def _sort_rows(cols: list[np.ndarray]) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- exhaustive generator
 @njit(cache=True)
-def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, kbuf, index, dindex):
-    """Insert the node records of every focus of one ground state, and its deictic record."""
+def _encode_values(q, book):
+    """Replace each scaled value ``q[c]`` by its index in the sorted ``book`` minus 128 (what the 8-bit
+    fields hold); a value not in the book gets index 255, which :func:`_decode_values` refuses."""
+    n_book = min(book.shape[0], 255)
+    for c in range(q.shape[0]):
+        i = np.searchsorted(book, q[c])
+        if i >= n_book or book[i] != q[c]:
+            i = 255
+        q[c] = i - 128
+
+
+def _decode_values(codes: np.ndarray, book: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`_encode_values` (identity for an empty book, ``gamma = 1``)."""
+    if len(book) == 0:
+        return codes
+    idx = codes + 128
+    if (idx >= min(len(book), 255)).any():
+        raise RuntimeError("an exhaustive Q* is not one of the orbit solver's values: the two solvers disagree")
+    return book[idx]
+
+
+@njit(cache=True)
+def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, kbuf, index, dindex, book):
+    """Insert the node records of every focus of one ground state, and its deictic record; with a
+    non-empty value ``book`` (``gamma < 1``) the records hold value indices (``q`` is overwritten)."""
     N = ty.shape[0]
+    if book.shape[0] > 0:
+        _encode_values(q, book)
     for c in range(N):
         units_s[c] = 1 << ty[c]
         units_q[c] = q[c]
@@ -159,7 +184,7 @@ def _emit_state(h, j, t, L, ty, q, units_s, units_q, scratch, kbuf, index, dinde
 
 
 @njit(cache=True)
-def _exhaustive_disk_set(dr, N, n, L, tmax, B, index, dindex, per_t):
+def _exhaustive_disk_set(dr, N, n, L, tmax, B, index, dindex, per_t, disc, book):
     """All reachable states with the ``dr``-th disk set: forward reachability, then backward
     induction over the reachable states (their successors are reachable), emitting records."""
     D = np.empty(n, np.int64)
@@ -211,17 +236,17 @@ def _exhaustive_disk_set(dr, N, n, L, tmax, B, index, dindex, per_t):
             for r in range(reach.shape[0]):
                 if not reach[r]:
                     continue
-                Wt[r] = state_q(r, k, h, disk, B, W0[t + 1], W1[t + 1], P, tmp, nh, nr, rew, ty, q)
+                Wt[r] = state_q(r, k, h, disk, B, W0[t + 1], W1[t + 1], P, tmp, nh, nr, rew, ty, q, disc)
                 j = 0
                 for i in range(k):
                     if disk[P[i]]:
                         j += 1
                 per_t[t] += 1
-                _emit_state(h, j, t, L, ty, q, us, uq, scratch, kbuf, index, dindex)
+                _emit_state(h, j, t, L, ty, q, us, uq, scratch, kbuf, index, dindex, book)
 
 
 @njit(cache=True, parallel=True)
-def _exhaustive_kernel(N, n, L, tmax, slots, keys, meta, dslots, dkeys, dmeta, per_t):
+def _exhaustive_kernel(N, n, L, tmax, slots, keys, meta, dslots, dkeys, dmeta, per_t, disc, book):
     B = binomials(N, n)
     n_sets = B[N, n]
     chunks = slots.shape[0]
@@ -230,7 +255,7 @@ def _exhaustive_kernel(N, n, L, tmax, slots, keys, meta, dslots, dkeys, dmeta, p
             if meta[ch, 1] or dmeta[ch, 1]:
                 break
             _exhaustive_disk_set(dr, N, n, L, tmax, B, (slots[ch], keys[ch], meta[ch]),
-                                 (dslots[ch], dkeys[ch], dmeta[ch]), per_t[ch])
+                                 (dslots[ch], dkeys[ch], dmeta[ch]), per_t[ch], disc, book)
 
 
 def exhaustive_cost(grid: Grid) -> float:
@@ -243,10 +268,15 @@ def exhaustive_records(grid: Grid, chunks: int = 2) -> tuple[Records, CellRecord
 
     Returns the standard records, the deictic records and the number of reachable ground states
     at each overt time ``t = 0..tmax-1`` (counted, not computed).  Refuses grids whose records would
-    not fit the memory budget (:func:`check_records_memory`).
+    not fit the memory budget (:func:`check_records_memory`).  At ``gamma < 1`` the scaled values are stored
+    as indices into :func:`~hsa_theory.solve.value_book` (at most 255 distinct values) and decoded here.
     """
     check_records_memory(grid)
     N, n, L, T = grid.n_cells, grid.n, grid.L, grid.tmax
+    disc, book = discount(grid), value_book(grid)
+    if len(book) > 255:
+        raise ValueError(f"gamma = {grid.gamma} gives {len(book)} distinct Q* values on m={grid.m}, n={n}, "
+                         f"tmax={T}, over the 255 the exhaustive records hold; use method='symmetry'")
     rows = 1 << 15   # records per chunk; each set is a tables index of 2-word keys, meta = (rows used, full)
     while True:
         index = [np.full((chunks, 2 * rows), EMPTY, np.int64), np.zeros((chunks, rows, 2), np.int64),
@@ -254,13 +284,16 @@ def exhaustive_records(grid: Grid, chunks: int = 2) -> tuple[Records, CellRecord
         dindex = [np.full((chunks, 2 * rows), EMPTY, np.int64), np.zeros((chunks, rows, 2), np.int64),
                   np.zeros((chunks, 2), np.int64)]
         per_t = np.zeros((chunks, T), np.int64)
-        _exhaustive_kernel(N, n, L, T, *index, *dindex, per_t)
+        _exhaustive_kernel(N, n, L, T, *index, *dindex, per_t, disc, book)
         if not (index[2][:, 1].any() or dindex[2][:, 1].any()):
             break
         rows *= 4
     h, j, t, l, S, Q = _distinct(index[1], index[2], 8)
-    rows = Records(h=h, j=j, t=t, l=l, S=S, Q=Q)
+    rows = Records(h=h, j=j, t=t, l=l, S=S, Q=_decode_values(Q, book))
     h, j, t, l, pres, q = _distinct(dindex[1], dindex[2], 1)
+    if len(book):   # absent types hold 0, not an index
+        on = np.tile(((pres[:, :1] >> np.arange(4)) & 1).astype(bool), 2)
+        q = np.where(on, _decode_values(np.where(on, q, -128), book), 0)
     cells = CellRecords(h=h, j=j, t=t, present=pres[:, 0], qmin=q[:, :4], qmax=q[:, 4:])
     return rows, cells, per_t.sum(axis=0)
 

@@ -22,6 +22,7 @@ Conventions (used everywhere in ``hsa_theory``):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 from numba import njit
@@ -30,9 +31,35 @@ HAND = -1
 """Location code of a peg held by the end effector."""
 MAX_SIDE = 1 << 20
 """Largest grid side: cell indices (``m^3``, Morton) are 64-bit integers."""
+MAX_DENOMINATOR = 10_000
+"""Largest denominator of a discount ``gamma`` (exact values are integers scaled by ``denominator^tmax``)."""
+MAX_SCALED = 1 << 60
+"""Largest ``numerator * denominator^tmax * (tmax + 1)`` a discount may reach: every scaled value and every
+intermediate product of the backward induction then fits an int64 with room for the checks' sentinels."""
 
 
-@dataclass(frozen=True)
+def parse_gamma(gamma) -> Fraction:
+    """The discount as an exact fraction: a string or float by its decimal digits (``"0.9"`` and ``0.9``
+    are 9/10), an int or :class:`~fractions.Fraction` as it is; ``ValueError`` (one line) outside (0, 1].
+
+    >>> parse_gamma("0.9"), parse_gamma(0.99), parse_gamma(1)
+    (Fraction(9, 10), Fraction(99, 100), Fraction(1, 1))
+    """
+    try:
+        if isinstance(gamma, bool):
+            raise TypeError
+        g = Fraction(gamma) if isinstance(gamma, (int, Fraction, np.integer)) else Fraction(str(gamma).strip())
+    except (TypeError, ValueError, ZeroDivisionError):
+        raise ValueError(f"gamma (the discount) must be a number in (0, 1], got {gamma!r}") from None
+    if not 0 < g <= 1:
+        raise ValueError(f"gamma (the discount) must be in (0, 1], got {gamma}")
+    if g.denominator > MAX_DENOMINATOR:
+        raise ValueError(f"gamma = {gamma} is {g}; exact values take a denominator of at most {MAX_DENOMINATOR:,} "
+                         f"(write it with fewer digits)")
+    return g
+
+
+@dataclass(frozen=True, repr=False)
 class Grid:
     """Problem size of tabular pegs on disks: an ``m x m x m`` grid with ``n`` pegs and ``n`` disks."""
 
@@ -42,6 +69,9 @@ class Grid:
     """Number of pegs (and of disks); at least 1 and ``2 n <= m^3``."""
     tmax: int | None = None
     """Number of overt stages per episode; ``None`` means the paper's ``2 n`` (the counts explore others)."""
+    gamma: Fraction = Fraction(1)
+    """Discount per overt stage, in (0, 1]; 1 is the paper's (undiscounted).  Kept exact (:func:`parse_gamma`
+    reads a string or float by its digits); the sense levels between two overt stages are not discounted."""
 
     def __post_init__(self) -> None:
         m, n, tmax = self.m, self.n, self.tmax
@@ -57,6 +87,30 @@ class Grid:
             object.__setattr__(self, "tmax", 2 * n)
         elif not isinstance(tmax, (int, np.integer)) or isinstance(tmax, bool) or not 1 <= tmax <= 1_000:
             raise ValueError(f"tmax (overt stages per episode) must be an integer in 1..1000, got tmax={tmax}")
+        g = parse_gamma(self.gamma)
+        object.__setattr__(self, "gamma", g)
+        if g != 1 and g.numerator * g.denominator ** self.tmax * (self.tmax + 1) > MAX_SCALED:
+            raise ValueError(f"gamma = {g} with tmax = {self.tmax}: exact values scaled by {g.denominator}^{self.tmax} "
+                             f"would not fit 64-bit integers; use a shorter gamma (fewer digits) or a smaller tmax")
+
+    def __repr__(self) -> str:
+        g = "" if self.gamma == 1 else f", gamma={self.gamma}"
+        return f"Grid(m={self.m}, n={self.n}, tmax={self.tmax}{g})"
+
+    @property
+    def value_scale(self) -> int:
+        """``denominator(gamma)^tmax``: the exact solvers store every value times this, an integer (1 when
+        ``gamma = 1``).  Rewards are 0 or +-1 per overt stage, so ``Q*`` has at most ``tmax`` discount factors."""
+        return 1 if self.gamma == 1 else self.gamma.denominator ** self.tmax
+
+    def real(self, scaled):
+        """A scaled value (:attr:`value_scale`) in real units: the int itself when ``gamma = 1``, else the
+        nearest float of the exact fraction.
+
+        >>> Grid(2, 1, gamma="0.5").real(3)      # scale 2^2 = 4
+        0.75
+        """
+        return int(scaled) if self.gamma == 1 else float(Fraction(int(scaled), self.value_scale))
 
     @property
     def L(self) -> int:

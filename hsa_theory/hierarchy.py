@@ -208,8 +208,9 @@ def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Calla
     pi = _policy(x, codes, policy, getattr(policy, "__name__", "policy"))
     V = np.zeros(S)
     Q = np.zeros((len(live), A))
+    disc = 1.0 if grid.gamma == 1 else np.where(x.mdp.overt_rows().reshape(S, A)[live], float(grid.gamma), 1.0)
     for _ in range(x.mdp.horizon):
-        Q = x.R[live] + V[x.succ[live]]
+        Q = x.R[live] + disc * V[x.succ[live]]
         V = np.zeros(S)
         V[live] = (pi * Q).sum(axis=1)
     out = {}

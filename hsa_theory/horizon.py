@@ -28,14 +28,15 @@ estimate of the whole sweep; each grid's records are held one grid at a time and
 
 
 def plan(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | None = None,
-         method: str = "auto") -> list[tuple[Grid, str]]:
+         method: str = "auto", gamma=1) -> list[tuple[Grid, str]]:
     """The grids of a sweep with the method each is decided by, every one checked before any work:
     a bad value, a grid whose records would not fit the memory budget, or a ``tmax`` the records cannot
     hold is refused (``ValueError``, one line).  Grids that cannot hold ``2 n`` objects are skipped
-    (a sweep over ``n`` is rectangular only where it fits); ``tmaxes=None`` takes each grid's ``2 n``."""
+    (a sweep over ``n`` is rectangular only where it fits); ``tmaxes=None`` takes each grid's ``2 n``;
+    ``gamma``: every grid's discount (:class:`~hsa_theory.grid.Grid`)."""
     ms, ns = list(ms), list(ns)
     ts = None if tmaxes is None else list(tmaxes)
-    grids = [Grid(m, n, t) for m in ms for n in ns if not _too_full(m, n) for t in (ts or [None])]
+    grids = [Grid(m, n, t, gamma) for m in ms for n in ns if not _too_full(m, n) for t in (ts or [None])]
     if not grids:
         raise ValueError("no grid of the sweep holds its 2n pegs and disks; make m larger or n smaller")
     out = [(g, choose_method(g, method)) for g in grids]   # refusals (memory, tmax) before any enumeration
@@ -51,7 +52,7 @@ def _too_full(m: int, n: int) -> bool:
 
 def sweep_horizon(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | None = None,
                   sensors: Iterable[str] = ("full",), abstractions: Iterable = (), method: str = "auto",
-                  progress: Callable[[list], Iterable] | None = None) -> list[dict]:
+                  progress: Callable[[list], Iterable] | None = None, gamma=1) -> list[dict]:
     """One row per grid and abstraction: the class readings of Q*-, a*- and pi*-irrelevance, the
     observation classes, the distances (``epsilon_q``, ``epsilon_v``, ``epsilon_pi``, the share of
     reachable decision states in Q*-violating classes) and, where Q*-irrelevance fails, its smallest
@@ -61,6 +62,7 @@ def sweep_horizon(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | 
     ``sensors`` are built-in names; ``abstractions`` are a user's ``phi`` (functions of
     :class:`~hsa_theory.views.DecisionView`) or :class:`~hsa_theory.views.Abstraction` s, decided by
     :func:`~hsa_theory.verify.verify_abstraction`.  Every grid's records are computed once and shared.
+    ``gamma``: the discount of every grid (default 1, the paper's); rows then carry it.
     """
     sensors = list(dict.fromkeys(sensors))
     for s in sensors:
@@ -69,12 +71,13 @@ def sweep_horizon(ms: Iterable[int], ns: Iterable[int], tmaxes: Iterable[int] | 
     mine = [a if isinstance(a, Abstraction) else Abstraction(a) for a in abstractions]
     if not sensors and not mine:
         raise ValueError("name what to sweep: a sensor or an abstraction")
-    todo = plan(ms, ns, tmaxes, method)
+    todo = plan(ms, ns, tmaxes, method, gamma)
     rows = []
     for grid, how in (progress(todo) if progress else todo):
         records = decision_records(grid, how)
         checks: list[tuple[str, Callable[[], dict]]] = [
-            (s, lambda s=s: verify(grid.m, grid.n, s, method=how, records=records, tmax=grid.tmax)) for s in sensors]
+            (s, lambda s=s: verify(grid.m, grid.n, s, method=how, records=records, tmax=grid.tmax, gamma=grid.gamma))
+            for s in sensors]
         checks += [(a.name, lambda a=a: verify_abstraction(grid, a, method=how, records=records).to_dict()) for a in mine]
         for _, check in checks:
             rows.append(row_of(grid, check()))
@@ -85,6 +88,7 @@ def row_of(grid: Grid, v: dict) -> dict:
     """A sweep's row from one ``hsa verify --json`` record of ``grid``."""
     d = v["distance"]
     return {"sensor": v["sensor"], "m": grid.m, "n": grid.n, "tmax": grid.tmax,
+            **({} if grid.gamma == 1 else {"gamma": float(grid.gamma)}),
             "paper_horizon": grid.tmax == 2 * grid.n,
             "q_star_irrelevant": v["q_star_irrelevant"]["class"],
             "a_star_irrelevant": v["a_star_irrelevant"]["class"],

@@ -5,7 +5,9 @@ disks on distinct cells, t = 0) of the ground MDP (actions: the ``m^3`` cells) o
 augmented MDP (actions: the 8 octants of the focus; level and focus are part of the state), and
 returns the transition matrix ``P`` (``scipy.sparse``, shape ``(S*A, S)``, row ``s*A + a``), the
 rewards ``R`` (length ``S*A``), the start states and the terminal mask (``t = tmax``: absorbing,
-reward 0, so ``V = 0`` there).  It is explicit, so it refuses past :data:`EXPORT_LIMIT`
+reward 0, so ``V = 0`` there).  The matrices do not depend on a discount: a solver for ``gamma < 1``
+multiplies the next state's value by ``gamma`` on the rows of :meth:`MatrixMDP.overt_rows` only (the
+overt stages; the sense levels between them are not discounted, as in :mod:`hsa_theory.solve`).  It is explicit, so it refuses past :data:`EXPORT_LIMIT`
 state-actions, or past the memory budget, with one line.
 
 Undiscounted backward induction on the matrices gets the paper's ``V* = n`` from every start state:
@@ -27,6 +29,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -65,6 +68,12 @@ class MatrixMDP:
     @property
     def n_states(self) -> int:
         return len(self.states)
+
+    def overt_rows(self) -> np.ndarray:
+        """Bool per row of ``P``: the state-action is an overt stage (a move-effect: ``t`` advances), the
+        one step a discount ``gamma`` applies to (every live row of the ground MDP; level ``L`` of hsa)."""
+        t = np.array([s[0] for s in self.states], np.int64)
+        return t[self.P.indices] > np.repeat(t, self.n_actions)   # deterministic: one successor per row
 
     def decode(self, i: int) -> dict:
         """State ``i`` in words: ``t``, ``pegs`` (``-1``: in hand), ``disks``, ``holding`` (and ``level``, ``prefix``)."""
@@ -157,7 +166,8 @@ def greedy_loss(grid: Grid, phi) -> dict:
     to export (:func:`export_mdp`, kind ``hsa``).
 
     A class's Q* is the mean of its reachable decision states' Q* (each concrete state once); the agent
-    takes an action of greatest class Q* and ties are broken against it (worst case).  Returns the
+    takes an action of greatest class Q* and ties are broken against it (worst case).  The grid's
+    ``gamma`` discounts each overt stage; values are exact (scaled integers) and reported in real units.  Returns the
     largest ``V* - V^greedy`` over every reachable decision state and over the start states, and its
     mean over the start distribution (uniform over the start states).  ``phi`` is called on every state.
 
@@ -172,21 +182,31 @@ def greedy_loss(grid: Grid, phi) -> dict:
         raise ValueError(f"greedy_loss takes a state abstraction (a phi without action_key, not ground); {abst.name} is not")
     mdp = export_mdp(grid, "hsa")
     A, S = mdp.n_actions, mdp.n_states
-    V = np.zeros(S)
+    succ = mdp.P.indices.reshape(S, A)        # deterministic: one successor per state-action
+    R = np.rint(mdp.R).astype(np.int64).reshape(S, A)
+    overt = mdp.overt_rows().reshape(S, A)
+    # exact backward induction in scaled integers (Grid.value_scale; the solvers' own arithmetic)
+    K, p, q = grid.value_scale, grid.gamma.numerator, grid.gamma.denominator
+
+    def backup(W):
+        nxt = W[succ]
+        return np.where(overt, R * K + (p * nxt) // q, nxt) if K > 1 else R + nxt
+    V = np.zeros(S, np.int64)
     for _ in range(mdp.horizon):
-        V = np.where(mdp.terminal, 0.0, (mdp.R + mdp.P @ V).reshape(-1, A).max(axis=1))
-    Q = (mdp.R + mdp.P @ V).reshape(-1, A)
+        V = np.where(mdp.terminal, 0, backup(V).max(axis=1))
+    Q = backup(V)
     live = np.flatnonzero(~mdp.terminal)
     ids: dict = {}
     cls = np.array([ids.setdefault(abst.phi(decision_view(grid, s[3], s[4], s[0], s[1], s[2])), len(ids))
                     for s in (mdp.states[i] for i in live)], np.int64)
-    sums = np.zeros((len(ids), A))
-    np.add.at(sums, cls, np.rint(Q[live]))   # integer sums: the same count per class, so exact ties
+    # integer sums (Python ints past the scale of gamma = 1): one count per class, so exact ties
+    sums = np.zeros((len(ids), A), np.int64 if K == 1 else object)
+    np.add.at(sums, cls, Q[live] if K == 1 else Q[live].astype(object))
     greedy = np.zeros((S, A), bool)
     greedy[live] = sums[cls] == sums[cls].max(axis=1, keepdims=True)
-    W = np.zeros(S)
+    W = np.zeros(S, np.int64)
     for _ in range(mdp.horizon):
-        W = np.where(mdp.terminal, 0.0, np.where(greedy, (mdp.R + mdp.P @ W).reshape(-1, A), np.inf).min(axis=1))
+        W = np.where(mdp.terminal, 0, np.where(greedy, backup(W), np.iinfo(np.int64).max).min(axis=1))
     loss = V - W
-    return {"worst_state": float(loss[live].max()), "worst_start": float(loss[mdp.initial].max()),
-            "mean_start": float(loss[mdp.initial].mean())}
+    return {"worst_state": float(grid.real(loss[live].max())), "worst_start": float(grid.real(loss[mdp.initial].max())),
+            "mean_start": float(Fraction(sum(loss[mdp.initial].tolist()), grid.value_scale * len(mdp.initial)))}

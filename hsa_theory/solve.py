@@ -69,11 +69,24 @@ def _valid(grid: Grid, h: int, j: int) -> bool:
     return 0 <= j <= grid.n - h
 
 
+def backup(grid: Grid, r: int, v_next: int) -> int:
+    """``r + gamma * V*(next)`` in scaled units (:attr:`~hsa_theory.grid.Grid.value_scale`): one overt stage.
+
+    With ``gamma = p/q`` and scale ``K = q^tmax``, ``K V*_t`` is an integer whose denominator-free part
+    keeps ``q^t`` as a factor, so ``p * K V*_{t+1} / q`` is exact; at ``gamma = 1`` it is ``r + V``.
+    """
+    g = grid.gamma
+    if g == 1:
+        return r + v_next
+    return r * grid.value_scale + (g.numerator * v_next) // g.denominator
+
+
 def overt_values(grid: Grid) -> np.ndarray:
     """``V*[h, j, t]`` at an overt stage (level 1) by backward induction over orbits.
 
     Shape ``(2, n + 1, tmax + 1)``; ``t = tmax`` is terminal (value 0); combinations that name no
-    state hold :data:`INVALID`.
+    state hold :data:`INVALID`.  Values are scaled by :attr:`~hsa_theory.grid.Grid.value_scale` (1 at
+    ``gamma = 1``): integers, exact.
     """
     n, T = grid.n, grid.tmax
     W = np.full((2, n + 1, T + 1), INVALID, np.int64)
@@ -87,17 +100,14 @@ def overt_values(grid: Grid) -> np.ndarray:
                 if not _valid(grid, h, j):
                     continue
                 cnt = type_counts(grid, h, j)
-                best = INVALID
-                for typ in range(4):
-                    if cnt[typ] > 0:
-                        h2, j2, r = successor(h, j, typ)
-                        best = max(best, r + W[h2, j2, t + 1])
-                W[h, j, t] = best
+                W[h, j, t] = max(backup(grid, r, int(W[h2, j2, t + 1]))
+                                 for h2, j2, r in (successor(h, j, typ) for typ in range(4) if cnt[typ] > 0))
     return W
 
 
 def type_q(grid: Grid, W: np.ndarray | None = None) -> np.ndarray:
-    """``q[h, j, t, type]`` = reward + ``V*`` after move-effect at a cell of that type.
+    """``q[h, j, t, type]`` = reward + ``gamma V*`` after move-effect at a cell of that type (scaled as
+    :func:`overt_values`).
 
     Shape ``(2, n + 1, tmax, 4)``; :data:`INVALID` where no such cell exists.
     """
@@ -113,8 +123,18 @@ def type_q(grid: Grid, W: np.ndarray | None = None) -> np.ndarray:
                 for typ in range(4):
                     if cnt[typ] > 0:
                         h2, j2, r = successor(h, j, typ)
-                        q[h, j, t, typ] = r + W[h2, j2, t + 1]
+                        q[h, j, t, typ] = backup(grid, r, int(W[h2, j2, t + 1]))
     return q
+
+
+def value_book(grid: Grid) -> np.ndarray:
+    """The sorted distinct values of :func:`type_q` over every state: every ``Q*`` of a cell (and so of an
+    octant, the best of its cells) is one of them.  The exhaustive records store a value's index here
+    when ``gamma < 1`` (8 bits per octant), and nothing at ``gamma = 1`` (an empty book: the values themselves)."""
+    if grid.gamma == 1:
+        return np.zeros(0, np.int64)
+    q = type_q(grid)
+    return np.unique(q[q != INVALID])
 
 
 def reachable_orbits(grid: Grid) -> np.ndarray:
@@ -305,28 +325,35 @@ def explicit_successors(P: np.ndarray, k: int, h: int, disk: np.ndarray, B: np.n
 
 @njit(cache=True)
 def explicit_q(nh: np.ndarray, nr: np.ndarray, rew: np.ndarray, W0n: np.ndarray, W1n: np.ndarray,
-               q: np.ndarray) -> None:
-    """``q[c] = rew[c] + V*(successor, t + 1)`` from the successor arrays and ``V*`` at ``t + 1``."""
+               q: np.ndarray, disc: np.ndarray) -> None:
+    """``q[c] = rew[c] + gamma V*(successor, t + 1)`` from the successor arrays and ``V*`` at ``t + 1``;
+    ``disc = (scale, p, q)`` of ``gamma = p/q`` (:func:`backup`; ``(1, 1, 1)``: undiscounted, as it always was)."""
+    if disc[1] == disc[2]:
+        for c in range(q.shape[0]):
+            q[c] = rew[c] + (W0n[nr[c]] if nh[c] == 0 else W1n[nr[c]])
+        return
     for c in range(q.shape[0]):
-        q[c] = rew[c] + (W0n[nr[c]] if nh[c] == 0 else W1n[nr[c]])
+        q[c] = rew[c] * disc[0] + (disc[1] * (W0n[nr[c]] if nh[c] == 0 else W1n[nr[c]])) // disc[2]
 
 
 @njit(cache=True)
 def state_q(r: int, k: int, h: int, disk: np.ndarray, B: np.ndarray, W0n: np.ndarray, W1n: np.ndarray,
             P: np.ndarray, tmp: np.ndarray, nh: np.ndarray, nr: np.ndarray, rew: np.ndarray, ty: np.ndarray,
-            q: np.ndarray) -> int:
+            q: np.ndarray, disc: np.ndarray) -> int:
     """One step of the backward induction: ``q[c]`` of every cell of the explicit state of rank ``r`` (``k``
     pegs on the grid, ``h`` in hand) from ``V*`` at ``t + 1``; returns ``max q``.  ``P`` gets the pegs,
-    ``ty`` each cell's type; the rest is scratch.  :func:`explicit_dp` and the exhaustive records share it."""
+    ``ty`` each cell's type; the rest is scratch; ``disc``: :func:`discount`.  :func:`explicit_dp` and the
+    exhaustive records share it."""
     unrank_set(r, k, disk.shape[0], B, P)
     explicit_successors(P, k, h, disk, B, tmp, nh, nr, rew, ty)
-    explicit_q(nh, nr, rew, W0n, W1n, q)
+    explicit_q(nh, nr, rew, W0n, W1n, q, disc)
     return q.max()
 
 
 @njit(cache=True)
-def explicit_dp(disk: np.ndarray, n: int, tmax: int, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """V* over every explicit ground state with disk mask ``disk`` (bool per cell).
+def explicit_dp(disk: np.ndarray, n: int, tmax: int, B: np.ndarray, disc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """V* over every explicit ground state with disk mask ``disk`` (bool per cell), scaled by ``disc``
+    (:func:`discount`).
 
     Returns ``(W0, W1)``: ``W0[t, rank]`` for ``n`` pegs on the grid (empty hand) and ``W1[t, rank]``
     for ``n - 1`` pegs on the grid (one in hand), ``t = 0..tmax``.
@@ -346,7 +373,7 @@ def explicit_dp(disk: np.ndarray, n: int, tmax: int, B: np.ndarray) -> tuple[np.
             k = n - h
             Wt = W0[t] if h == 0 else W1[t]
             for r in range(Wt.shape[0]):
-                Wt[r] = state_q(r, k, h, disk, B, W0[t + 1], W1[t + 1], P, tmp, nh, nr, rew, ty, q)
+                Wt[r] = state_q(r, k, h, disk, B, W0[t + 1], W1[t + 1], P, tmp, nh, nr, rew, ty, q, disc)
     return W0, W1
 
 
@@ -360,4 +387,9 @@ def explicit_values(grid: Grid, disks) -> tuple[np.ndarray, np.ndarray]:
     """
     disk = np.zeros(grid.n_cells, np.bool_)
     disk[np.asarray(disks)] = True
-    return explicit_dp(disk, grid.n, grid.tmax, binomials(grid.n_cells, grid.n))
+    return explicit_dp(disk, grid.n, grid.tmax, binomials(grid.n_cells, grid.n), discount(grid))
+
+
+def discount(grid: Grid) -> np.ndarray:
+    """``(scale, p, q)`` of ``gamma = p/q`` for the compiled solvers (``(1, 1, 1)`` at ``gamma = 1``)."""
+    return np.array([grid.value_scale, grid.gamma.numerator, grid.gamma.denominator], np.int64)

@@ -64,18 +64,26 @@ def brute_force_size(grid: Grid) -> int:
 
 def ground_values(grid: Grid, disks: frozenset) -> list[dict]:
     """``V[t][pegs]`` over the states reachable at each ``t`` (from every start with these disks), by
-    forward reachability and then backward induction; ``V[tmax]`` is 0."""
+    forward reachability and then backward induction, discounted by the grid's ``gamma`` per stage
+    (exact ``Fraction`` values when ``gamma < 1``); ``V[tmax]`` is 0."""
     N, n, T = grid.n_cells, grid.n, grid.tmax
     free = [c for c in range(N) if c not in disks]
     reach = [set(itertools.combinations(free, n))]
     for _ in range(T - 1):
         reach.append({_move(p, disks, c)[0] for p in reach[-1] for c in range(N)})
+    g = _gamma(grid)
     V = [dict() for _ in range(T + 1)]
     V[T] = defaultdict(int)
     for t in range(T - 1, -1, -1):
         for p in reach[t]:
-            V[t][p] = max(r + V[t + 1][q] for q, r in (_move(p, disks, c) for c in range(N)))
+            V[t][p] = max(r + g * V[t + 1][q] for q, r in (_move(p, disks, c) for c in range(N)))
     return V
+
+
+def _gamma(grid: Grid):
+    """The discount as this module computes with it: the int 1, or the grid's exact ``Fraction``
+    (so that every value is an exact rational and the verdicts compare them exactly)."""
+    return 1 if grid.gamma == 1 else grid.gamma
 
 
 def _contents(cells, pegs: tuple, disks: frozenset):
@@ -94,12 +102,13 @@ def decisions(grid: Grid, ground: bool = False):
     if brute_force_size(grid) > BRUTE_LIMIT:
         raise ValueError(f"brute force at m={grid.m}, n={n}, tmax={T} would make about {brute_force_size(grid):.2g} "
                          f"moves, over {BRUTE_LIMIT:.0g}; use a smaller grid")
+    g = _gamma(grid)
     for D in itertools.combinations(range(N), n):
         disks = frozenset(D)
         V = ground_values(grid, disks)
         for t in range(T):
             for pegs in V[t]:
-                q = [r + V[t + 1][p] for p, r in (_move(pegs, disks, c) for c in range(N))]
+                q = [r + g * V[t + 1][p] for p, r in (_move(pegs, disks, c) for c in range(N))]
                 holding = _HAND in pegs
                 if ground:
                     view = GroundView(t, holding, _contents(range(N), pegs, disks))
@@ -116,7 +125,8 @@ def decisions(grid: Grid, ground: bool = False):
 def brute_force_verdict(grid: Grid, phi: Callable | Abstraction, states: list | None = None) -> dict:
     """Q*-, a*- and pi*-irrelevance (class readings; pairwise for a* and pi*), the observation classes,
     ``epsilon_q``, ``epsilon_v``, ``epsilon_pi`` and the share of decision states in violating classes,
-    from every concrete decision state (see the module docstring).  ``states`` may pass
+    from every concrete decision state (see the module docstring); at ``gamma < 1`` (the grid's) the values
+    and distances are exact ``Fraction`` s.  ``states`` may pass
     ``list(decisions(grid, ground))`` to check several abstractions from one enumeration."""
     abst = phi if isinstance(phi, Abstraction) else Abstraction(phi)
     key_of = abst.action_key or (lambda view, a: a)  # a state abstraction tells every action apart

@@ -50,6 +50,9 @@ EXHAUSTIVE_LIMIT = 2e9
 """Largest ``reachable ground states x cells`` that ``method="auto"`` enumerates explicitly."""
 MAX_TMAX = 63
 """Largest horizon the decision records hold (``t`` is packed in 6 bits)."""
+FAR = 2**62
+"""Beyond every scaled value (:attr:`~hsa_theory.grid.Grid.value_scale` keeps them under ``2^60``): the
+checks' stand-in for an action not on offer."""
 
 
 # ----------------------------------------------------------------------------- generic class checks
@@ -157,7 +160,7 @@ def _standard(grid: Grid, rows: Records, cls: np.ndarray) -> dict:
     checks["q_rows"] = _first_mismatch(cls, rows.Q, pref)
     checks["classes"] = int(cls.max() + 1) if len(cls) else 0
     spread = (_per_class(cls, rows.Q, np.maximum) - _per_class(cls, rows.Q, np.minimum)).max(axis=1)
-    checks["distance"] = _distance(cls, V, V[:, None] - rows.Q, int(spread.max(initial=0)), (spread > 0)[cls],
+    checks["distance"] = _distance(grid, cls, V, V[:, None] - rows.Q, int(spread.max(initial=0)), (spread > 0)[cls],
                                    record_weights(grid, rows))
     return checks
 
@@ -169,8 +172,10 @@ def _per_class(cls: np.ndarray, X: np.ndarray, ufunc) -> np.ndarray:
     return ufunc.reduceat(X[order], np.flatnonzero(np.r_[True, cs[1:] != cs[:-1]]))
 
 
-def _distance(cls: np.ndarray, V: np.ndarray, gap: np.ndarray, eps_q: int, q_bad: np.ndarray, w: np.ndarray) -> dict:
-    """How far the classes ``cls`` are from each irrelevance, exactly (Q* values are integers):
+def _distance(grid: Grid, cls: np.ndarray, V: np.ndarray, gap: np.ndarray, eps_q: int, q_bad: np.ndarray,
+              w: np.ndarray) -> dict:
+    """How far the classes ``cls`` are from each irrelevance, exactly (Q* values are scaled integers,
+    :attr:`~hsa_theory.grid.Grid.value_scale`; the measures are reported in real units, :meth:`Grid.real`):
 
     * ``epsilon_q``: the largest spread of one (abstract) action's Q* within a class;
     * ``epsilon_v``: the largest spread of V* within a class;
@@ -185,7 +190,8 @@ def _distance(cls: np.ndarray, V: np.ndarray, gap: np.ndarray, eps_q: int, q_bad
     eps_pi = _per_class(cls, gap, np.maximum).min(axis=1)
     wc = np.bincount(cls, weights=w)
     total = wc.sum()
-    return {"epsilon_q": int(eps_q), "epsilon_v": int(v_spread.max(initial=0)), "epsilon_pi": int(eps_pi.max(initial=0)),
+    return {"epsilon_q": grid.real(eps_q), "epsilon_v": grid.real(v_spread.max(initial=0)),
+            "epsilon_pi": grid.real(eps_pi.max(initial=0)),
             "violating_share": {"q_star": float(w[q_bad].sum() / total),
                                 "a_star": float(wc[(eps_pi > 0) | (v_spread > 0)].sum() / total),
                                 "pi_star": float(wc[eps_pi > 0].sum() / total)}}
@@ -200,8 +206,8 @@ def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax, w) -> dict:
     # Q*: one value per (state part, e) over every row and every action carrying e
     r_idx, e_idx = np.nonzero(has)
     key = _group([scls[r_idx], e_idx])
-    lo = np.full(key.max() + 1, 2**30)
-    hi = np.full(key.max() + 1, -(2**30))
+    lo = np.full(key.max() + 1, FAR)
+    hi = np.full(key.max() + 1, -FAR)
     np.minimum.at(lo, key, qmin[r_idx, e_idx])
     np.maximum.at(hi, key, qmax[r_idx, e_idx])
     q_rows = None
@@ -213,7 +219,7 @@ def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax, w) -> dict:
         else:
             pair = _first_mismatch(key, qmin[r_idx, e_idx], pref[r_idx])
             q_rows = (int(r_idx[pair[0]]), int(r_idx[pair[1]]), int(e_idx[pair[1]]))
-    V = np.where(has, qmax, -(2**30)).max(axis=1)
+    V = np.where(has, qmax, -FAR).max(axis=1)
     opt = ((has & (qmin == V[:, None])) * (1 << np.arange(width))).sum(axis=1)
     cls = _group([scls, present])
     checks = _class_checks(cls, V, opt, pref, width)
@@ -221,8 +227,8 @@ def _encoded(grid: Grid, scls, t, l, j, present, qmin, qmax, w) -> dict:
     checks["classes"] = int(cls.max() + 1) if len(cls) else 0
     q_bad = np.zeros(len(scls), bool)
     q_bad[r_idx[(hi - lo)[key] > 0]] = True
-    gap = np.where(has, V[:, None] - qmin, 2**30)
-    checks["distance"] = _distance(cls, V, gap, int((hi - lo).max(initial=0)), q_bad, w)
+    gap = np.where(has, V[:, None] - qmin, FAR)
+    checks["distance"] = _distance(grid, cls, V, gap, int((hi - lo).max(initial=0)), q_bad, w)
     return checks
 
 
@@ -230,31 +236,27 @@ def _encoding_inputs(e: np.ndarray, Q: np.ndarray, width: int):
     """Per row: the mask of encodings on offer and the least and greatest Q* of the actions carrying each,
     from each action's encoding ``e`` (rows, actions) and ``Q`` (rows, actions); 0 where not on offer."""
     present = np.zeros(len(e), np.int64)
-    qmin = np.full((len(e), width), 2**30)
-    qmax = np.full((len(e), width), -(2**30))
+    qmin = np.full((len(e), width), FAR)
+    qmax = np.full((len(e), width), -FAR)
     rows = np.arange(len(e))
     for a in range(e.shape[1]):
         present |= 1 << e[:, a]
         np.minimum.at(qmin, (rows, e[:, a]), Q[:, a])
         np.maximum.at(qmax, (rows, e[:, a]), Q[:, a])
-    return present, np.where(qmin > 2**29, 0, qmin), np.where(qmax < -(2**29), 0, qmax)
+    return present, np.where(qmin == FAR, 0, qmin), np.where(qmax == -FAR, 0, qmax)
 
 
 # ----------------------------------------------------------------------------- witnesses
-def _state_dict(grid: Grid, pegs, disks, t: int, level: int, prefix: int) -> dict:
-    q = q_values(grid, pegs, disks, t, level, prefix)
-    return {"pegs": [int(p) for p in pegs], "disks": [int(d) for d in disks], "t": int(t), "level": int(level),
-            "prefix": int(prefix), "holding": bool((np.asarray(pegs) == HAND).any()),
-            "q_star": [int(x) for x in q], "v_star": int(q.max()),
-            "picture": draw_state(grid, pegs, disks, level=level, prefix=prefix, t=int(t))}
-
-
 def _standard_state(grid: Grid, rows: Records, r: int) -> dict:
     pegs, disks, prefix = realize(grid, int(rows.h[r]), int(rows.j[r]), int(rows.l[r]), rows.S[r])
-    d = _state_dict(grid, pegs, disks, int(rows.t[r]), int(rows.l[r]), prefix)
-    if d["q_star"] != [int(x) for x in rows.Q[r]]:  # the witness is recomputed from scratch
-        raise RuntimeError(f"witness Q* {d['q_star']} disagrees with record {rows.Q[r].tolist()}")
-    return d
+    t, level = int(rows.t[r]), int(rows.l[r])
+    q = q_values(grid, pegs, disks, t, level, prefix)
+    if q.tolist() != rows.Q[r].tolist():  # the witness is recomputed from scratch
+        raise RuntimeError(f"witness Q* {q.tolist()} disagrees with record {rows.Q[r].tolist()}")
+    return {"pegs": [int(p) for p in pegs], "disks": [int(d) for d in disks], "t": t, "level": level,
+            "prefix": int(prefix), "holding": bool((np.asarray(pegs) == HAND).any()),
+            "q_star": [grid.real(x) for x in q], "v_star": grid.real(q.max()),
+            "picture": draw_state(grid, pegs, disks, level=level, prefix=prefix, t=t)}
 
 
 def _cell_state(grid: Grid, cells: CellRecords, r: int) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -266,7 +268,7 @@ def _cell_state(grid: Grid, cells: CellRecords, r: int) -> tuple[dict, np.ndarra
     pegs = np.array(pegs + ([HAND] if h else []), np.int64)
     q = q_cells(grid, pegs, disks, t)
     d = {"pegs": [int(p) for p in pegs], "disks": [int(x) for x in disks], "t": t, "level": 1, "prefix": 0,
-         "holding": bool(h), "v_star": int(q.max()), "picture": draw_state(grid, pegs, disks, t=t)}
+         "holding": bool(h), "v_star": grid.real(q.max()), "picture": draw_state(grid, pegs, disks, t=t)}
     return d, ty, q
 
 
@@ -296,9 +298,9 @@ def _counterexample(grid: Grid, enc: _Encoding, prop: str, rows, i: int, j: int,
         return {"property": prop, "encoding": enc.label(e),
                 "actions": [{"cell": a1, "xyz": list(cell_xyz(a1, grid.L))},
                             {"cell": a2, "xyz": list(cell_xyz(a2, grid.L))}],
-                "states": [s1, s2], "q_star_at_action": [int(q1[a1]), int(q2[a2])]}
+                "states": [s1, s2], "q_star_at_action": [grid.real(q1[a1]), grid.real(q2[a2])]}
     s1, s2 = _standard_state(grid, rows, i), _standard_state(grid, rows, j)
-    q1, q2 = np.array(s1["q_star"]), np.array(s2["q_star"])
+    q1, q2 = rows.Q[i], rows.Q[j]   # scaled, exact (the states' q_star are checked equal to them)
     if enc.kind == "octants":
         if e is None:
             e = int(enc.codes[i][int(np.argmax(q1))])
@@ -308,12 +310,12 @@ def _counterexample(grid: Grid, enc: _Encoding, prop: str, rows, i: int, j: int,
         a2 = int(o2[np.argmin(q2[o2])])
         return {"property": prop, "encoding": enc.label(e),
                 "actions": [{"octant": a1}, {"octant": a2}], "states": [s1, s2],
-                "q_star_at_action": [int(q1[a1]), int(q2[a2])]}
+                "q_star_at_action": [grid.real(q1[a1]), grid.real(q2[a2])]}
     if prop == "q_star_irrelevant":
         a = int(np.flatnonzero(q1 != q2)[0])
     else:
         a = int(np.argmax(q1))  # optimal in the first state
-    return {"property": prop, "action": a, "states": [s1, s2], "q_star_at_action": [int(q1[a]), int(q2[a])]}
+    return {"property": prop, "action": a, "states": [s1, s2], "q_star_at_action": [grid.real(q1[a]), grid.real(q2[a])]}
 
 
 # ----------------------------------------------------------------------------- a user's abstraction
@@ -375,15 +377,15 @@ def _user_checks_now(grid: Grid, abst: Abstraction, rows: Records, cells: CellRe
         codes, distinct = _action_codes(abst, args, (len(views), 4))
         codes = codes[inv]
         present = np.zeros(len(cells), np.int64)
-        qmin = np.full((len(cells), len(distinct)), 2**30)
-        qmax = np.full((len(cells), len(distinct)), -(2**30))
+        qmin = np.full((len(cells), len(distinct)), FAR)
+        qmax = np.full((len(cells), len(distinct)), -FAR)
         for x in range(4):
             on = np.flatnonzero((cells.present >> x) & 1)
             k = codes[on, x]
             present[on] |= 1 << k
             qmin[on, k] = np.minimum(qmin[on, k], cells.qmin[on, x])
             qmax[on, k] = np.maximum(qmax[on, k], cells.qmax[on, x])
-        qmin, qmax = np.where(qmin > 2**29, 0, qmin), np.where(qmax < -(2**29), 0, qmax)
+        qmin, qmax = np.where(qmin == FAR, 0, qmin), np.where(qmax == -FAR, 0, qmax)
         c = _encoded(grid, scls[inv], cells.t, np.ones(len(cells), np.int64), cells.j, present, qmin, qmax,
                      cell_record_weights(grid, cells))
         return c, cells, _Encoding("cells", codes, lambda e: f"cell key {distinct[e]!r}")
@@ -424,15 +426,21 @@ def decision_records(grid: Grid, method: str):
     return rows, cells, {"augmented": reps, "ground": len(cells)}
 
 
-def verify(m: int, n: int, sensor: str, method: str = "auto", records=None, *, tmax: int | None = None) -> dict:
+def verify(m: int, n: int, sensor: str, method: str = "auto", records=None, *, tmax: int | None = None,
+           gamma=1) -> dict:
     """Verdicts for one built-in abstraction (``full``, ``reduced``, ``faulty``, ``lookahead``, ``deictic``).
 
-    ``tmax``: overt stages per episode (default ``2 n``, the paper's).  ``records`` may pass
-    precomputed :func:`decision_records` for the same grid and method.
+    ``tmax``: overt stages per episode (default ``2 n``, the paper's); ``gamma``: discount per overt stage
+    in (0, 1], exact (``"0.9"`` is 9/10; default 1, the paper's).  ``records`` may pass precomputed
+    :func:`decision_records` for the same grid and method.
+
+    >>> r = verify(4, 1, "full", gamma="0.9")
+    >>> r["gamma"], r["q_star_irrelevant"]["class"], r["counterexample"]
+    (0.9, True, None)
     """
     if sensor not in ABSTRACTIONS:
         raise ValueError(f"unknown sensor {sensor!r}; choose one of {', '.join(ABSTRACTIONS)}")
-    grid = Grid(m, n, tmax)
+    grid = Grid(m, n, tmax, gamma)
     method = choose_method(grid, method)
     t0 = time.perf_counter()
     rows, cells, checked = decision_records(grid, method) if records is None else records
@@ -542,6 +550,9 @@ def _verdict(grid: Grid, method: str, name: str, c: dict, src, enc: _Encoding, c
     }
     if grid.tmax != 2 * grid.n:  # the paper's horizon is implied; another one is said
         verdict["tmax"] = grid.tmax
+    if grid.gamma != 1:  # likewise the paper's undiscounted return
+        verdict["gamma"] = float(grid.gamma)
+        verdict["gamma_exact"] = str(grid.gamma)
     cex = {}
     if not q_ok:
         i, j, *e = c["q_rows"]
@@ -567,7 +578,7 @@ def format_verdict(v: dict) -> str:
     how = ("proved by exhaustive enumeration" if v["exhaustive"] else
            "proved by symmetry reduction (exact orbit enumeration)")
     yes = {True: "yes", False: "NO"}
-    horizon = f" tmax={v['tmax']}" if "tmax" in v else ""
+    horizon = (f" tmax={v['tmax']}" if "tmax" in v else "") + (f" gamma={v['gamma_exact']}" if "gamma" in v else "")
     lines = [f"sensor {v['sensor']} on m={v['m']} n={v['n']}{horizon}: {how}",
              f"  {v['reachable_decision_states']:,} reachable decision states, {v['states_checked']:,} "
              f"{'states' if v['exhaustive'] else 'orbit representatives'} checked, "
