@@ -15,12 +15,12 @@ def blocks(text: str) -> list[str]:
 @pytest.mark.slow
 def test_the_tutorial_blocks_run_in_order(capsys):
     code = blocks(TUTORIAL.read_text())
-    assert len(code) == 5
+    assert len(code) == 6
     namespace: dict = {}
     for k, src in enumerate(code, 1):
         exec(compile(src, f"{TUTORIAL.name}, block {k}", "exec"), namespace)
     out = capsys.readouterr().out
-    assert "145,152,000 decision states in 12,459 classes" in out and "breaks at 5" in out
+    assert "145,152,000 decision states in 12,459 classes" in out and "breaks at 5" in out and "[1.629]" in out
 
 
 def test_blocks_finds_every_fence():

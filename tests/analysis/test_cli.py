@@ -133,3 +133,27 @@ def test_reproduce_refuses_a_foreign_folder(tmp_path, capsys):
     code, _, err = run(["reproduce", "--quick", "--out", str(tmp_path)], capsys)
     assert code == 2 and "not written by hsa-toolkit" in err
     assert [p.name for p in tmp_path.iterdir()] == ["theirs.txt"]
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--gamma", "0"], "in (0, 1]"), (["--gamma", "1.5"], "in (0, 1]"), (["--gamma", "abc"], "a number"),
+    (["--gamma", "nan"], "a number"), (["--gamma", "0.123456789"], "denominator"),
+    (["--tmax", "1-3", "--gamma", "2"], "in (0, 1]"),   # a sweep refuses it before any work
+])
+def test_verify_bad_gamma_one_line_exit_2_nothing_written(extra, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    out_dir = tmp_path / "sweep"
+    code, out, err = run(["verify", "--m", "2", "--n", "1", "--sensor", "full", "--out", str(out_dir)] + extra, capsys)
+    assert code == 2 and needle in err and err.count("\n") == 1 and out == ""
+    assert not any(tmp_path.iterdir())
+
+
+def test_verify_gamma_is_in_the_record_and_the_text(capsys):
+    code, out, _ = run(["verify", "--m", "2", "--n", "2", "--sensor", "reduced", "--gamma", "0.5", "--json"], capsys)
+    v = json.loads(out)
+    assert code == 0 and v["gamma"] == 0.5 and v["gamma_exact"] == "1/2"
+    assert v["distance"]["epsilon_q"] == 1.0   # grasping a placed peg: -1 at once, whatever the discount
+    code, out, _ = run(["verify", "--m", "2", "--n", "2", "--sensor", "reduced", "--json"], capsys)
+    assert code == 0 and "gamma" not in json.loads(out)   # the undiscounted record is as before
+    code, out, _ = run(["verify", "--m", "2", "--n", "2", "--sensor", "full", "--gamma", "0.5"], capsys)
+    assert code == 0 and "m=2 n=2 gamma=1/2:" in out
