@@ -13,7 +13,7 @@ LWL ask Q^pi-irrelevance for every policy; this module decides it for **one give
 the uniformly random *abstract* policy: every abstract action equally likely (each of the 8 octants;
 for a state-action abstraction, each action key on offer and then each action carrying it).  ``Q^pi``
 is exact up to float64 rounding: backward induction over the finite horizon (``t`` is part of the
-state), values equal within :data:`TOLERANCE`.  A state-action abstraction (an ``action_key``) is read
+state), values equal within :data:`TOLERANCE` (at ``gamma < 1``: in exact fractions, equal exactly).  A state-action abstraction (an ``action_key``) is read
 as :mod:`hsa_theory.verify` reads it for Q*: every action carrying one key, in every state with one
 ``phi``, must agree (reward and next class; ``Q^pi``).
 
@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Callable
 
 import numpy as np
@@ -155,6 +156,33 @@ def _witness(group: np.ndarray, values: np.ndarray, tol: float, pref: np.ndarray
     return int(k), int(i)
 
 
+def _q_pi(grid: Grid, x: _Explicit, pi: np.ndarray) -> tuple[np.ndarray, float]:
+    """``Q^pi`` of the live states by backward induction, and the tolerance its comparison takes.  At
+    ``gamma = 1`` in float64 (:data:`TOLERANCE`); at ``gamma < 1`` in exact fractions (the discount's
+    powers make distinct values closer than any fixed tolerance), so that the verdict is exact: the policy's
+    probabilities as the binary fractions they are, ``gamma`` on the overt rows only."""
+    S, A = x.mdp.n_states, x.succ.shape[1]
+    live = x.live
+    if grid.gamma == 1:
+        V = np.zeros(S)
+        Q = np.zeros((len(live), A))
+        for _ in range(x.mdp.horizon):
+            Q = x.R[live] + V[x.succ[live]]
+            V = np.zeros(S)
+            V[live] = (pi * Q).sum(axis=1)
+        return Q, TOLERANCE
+    exact = np.vectorize(Fraction, otypes=[object])
+    disc = np.where(x.mdp.overt_rows().reshape(S, A)[live], grid.gamma, Fraction(1)).astype(object)
+    R, P = exact(x.R[live]), exact(pi)
+    V = np.full(S, Fraction(0), object)
+    Q = R
+    for _ in range(x.mdp.horizon):
+        Q = R + disc * V[x.succ[live]]
+        V = np.full(S, Fraction(0), object)
+        V[live] = (P * Q).sum(axis=1)
+    return Q, 0
+
+
 def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Callable | None = None) -> dict:
     """Model- and Q^pi-irrelevance of ``phi`` (as :func:`~hsa_theory.verify_abstraction` takes it) on ``grid``.
 
@@ -206,15 +234,9 @@ def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Calla
     model = np.stack([x.R[live].ravel(), cls_of[x.succ[live]].ravel()], 1).astype(np.float64)
     # Q^pi by backward induction
     pi = _policy(x, codes, policy, getattr(policy, "__name__", "policy"))
-    V = np.zeros(S)
-    Q = np.zeros((len(live), A))
-    disc = 1.0 if grid.gamma == 1 else np.where(x.mdp.overt_rows().reshape(S, A)[live], float(grid.gamma), 1.0)
-    for _ in range(x.mdp.horizon):
-        Q = x.R[live] + disc * V[x.succ[live]]
-        V = np.zeros(S)
-        V[live] = (pi * Q).sum(axis=1)
+    Q, tol = _q_pi(grid, x, pi)
     out = {}
-    for prop, values, tol in (("model_irrelevant", model, 0.5), ("q_pi_irrelevant", Q.reshape(-1, 1), TOLERANCE)):
+    for prop, values, tol in (("model_irrelevant", model, 0.5), ("q_pi_irrelevant", Q.reshape(-1, 1), tol)):
         w = _witness(group, values, tol, pref)
         block = {"pairwise": w is None, "class": w is None, "method": "explicit"}
         if prop == "q_pi_irrelevant":
