@@ -13,7 +13,7 @@ LWL ask Q^pi-irrelevance for every policy; this module decides it for **one give
 the uniformly random *abstract* policy: every abstract action equally likely (each of the 8 octants;
 for a state-action abstraction, each action key on offer and then each action carrying it).  ``Q^pi``
 is exact up to float64 rounding: backward induction over the finite horizon (``t`` is part of the
-state), values equal within :data:`TOLERANCE`.  A state-action abstraction (an ``action_key``) is read
+state), values equal within :data:`TOLERANCE` (at ``gamma < 1``: in exact fractions, equal exactly).  A state-action abstraction (an ``action_key``) is read
 as :mod:`hsa_theory.verify` reads it for Q*: every action carrying one key, in every state with one
 ``phi``, must agree (reward and next class; ``Q^pi``).
 
@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Callable
 
 import numpy as np
@@ -139,19 +140,27 @@ class StateRecords(Records):
 
 @functools.lru_cache(maxsize=2)
 def state_records(grid: Grid) -> StateRecords:
-    """:class:`StateRecords` of ``grid``, with Q* by backward induction on the explicit MDP (integers)."""
+    """:class:`StateRecords` of ``grid``, with Q* by backward induction on the explicit MDP, in the solvers'
+    scaled integers (:attr:`~hsa_theory.grid.Grid.value_scale`; one factor ``gamma`` per overt stage)."""
     x = _explicit(grid, False)
     live = x.live
     R, succ = np.rint(x.R[live]).astype(np.int64), x.succ[live]
+    K, p, q = grid.value_scale, grid.gamma.numerator, grid.gamma.denominator
+    overt = x.t[succ] > x.t[live][:, None]   # a move-effect: t advances, the one step gamma discounts
+
+    def backup(nxt: np.ndarray) -> np.ndarray:
+        # a value after an overt stage holds at most tmax - 1 factors, so it is a multiple of q: exact
+        return np.where(overt, R * K + nxt // q * p, nxt) if K > 1 else R + nxt
+
     V = np.zeros(x.mdp.n_states, np.int64)
     for _ in range(x.mdp.horizon):
-        V[live] = (R + V[succ]).max(axis=1)
+        V[live] = backup(V[succ]).max(axis=1)
     st = [x.mdp.states[i] for i in live.tolist()]
     pegs = np.array([s[3] for s in st], np.int64).reshape(len(st), grid.n)
     disks = np.array([s[4] for s in st], np.int64).reshape(len(st), grid.n)
     placed = (pegs[:, :, None] == disks[:, None, :]).any(axis=2).sum(axis=1)
     return StateRecords(h=(pegs < 0).any(axis=1).astype(np.int64), j=placed.astype(np.int64), t=x.t[live],
-                        l=x.level[live], S=x.region[live], Q=R + V[succ], pegs=pegs, disks=disks,
+                        l=x.level[live], S=x.region[live], Q=backup(V[succ]), pegs=pegs, disks=disks,
                         prefix=np.array([s[2] for s in st], np.int64))
 
 
@@ -200,6 +209,33 @@ def _witness(group: np.ndarray, values: np.ndarray, tol: float, pref: np.ndarray
     mates = np.flatnonzero(group == group[k])
     i = mates[np.argmax(np.abs(values[mates] - values[k]).max(axis=1))]
     return int(k), int(i)
+
+
+def _q_pi(grid: Grid, x: _Explicit, pi: np.ndarray) -> tuple[np.ndarray, float]:
+    """``Q^pi`` of the live states by backward induction, and the tolerance its comparison takes.  At
+    ``gamma = 1`` in float64 (:data:`TOLERANCE`); at ``gamma < 1`` in exact fractions (the discount's
+    powers make distinct values closer than any fixed tolerance), so that the verdict is exact: the policy's
+    probabilities as the binary fractions they are, ``gamma`` on the overt rows only."""
+    S, A = x.mdp.n_states, x.succ.shape[1]
+    live = x.live
+    if grid.gamma == 1:
+        V = np.zeros(S)
+        Q = np.zeros((len(live), A))
+        for _ in range(x.mdp.horizon):
+            Q = x.R[live] + V[x.succ[live]]
+            V = np.zeros(S)
+            V[live] = (pi * Q).sum(axis=1)
+        return Q, TOLERANCE
+    exact = np.vectorize(Fraction, otypes=[object])
+    disc = np.where(x.mdp.overt_rows().reshape(S, A)[live], grid.gamma, Fraction(1)).astype(object)
+    R, P = exact(x.R[live]), exact(pi)
+    V = np.full(S, Fraction(0), object)
+    Q = R
+    for _ in range(x.mdp.horizon):
+        Q = R + disc * V[x.succ[live]]
+        V = np.full(S, Fraction(0), object)
+        V[live] = (P * Q).sum(axis=1)
+    return Q, 0
 
 
 def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Callable | None = None) -> dict:
@@ -254,14 +290,9 @@ def hierarchy_verdicts(grid: Grid, phi: Callable | Abstraction, *, policy: Calla
     model = np.stack([x.R[live].ravel(), cls_of[x.succ[live]].ravel()], 1).astype(np.float64)
     # Q^pi by backward induction
     pi = _policy(x, codes, policy, getattr(policy, "__name__", "policy"))
-    V = np.zeros(S)
-    Q = np.zeros((len(live), A))
-    for _ in range(x.mdp.horizon):
-        Q = x.R[live] + V[x.succ[live]]
-        V = np.zeros(S)
-        V[live] = (pi * Q).sum(axis=1)
+    Q, tol = _q_pi(grid, x, pi)
     out = {}
-    for prop, values, tol in (("model_irrelevant", model, 0.5), ("q_pi_irrelevant", Q.reshape(-1, 1), TOLERANCE)):
+    for prop, values, tol in (("model_irrelevant", model, 0.5), ("q_pi_irrelevant", Q.reshape(-1, 1), tol)):
         w = _witness(group, values, tol, pref)
         block = {"pairwise": w is None, "class": w is None, "method": "explicit"}
         if prop == "q_pi_irrelevant":
