@@ -149,3 +149,16 @@ def test_concrete_state_verdicts_agree_with_the_brute_force_oracle(grid):
         assert [v["distance"][k] for k in ("epsilon_q", "epsilon_v", "epsilon_pi")] == \
                [brute[k] for k in ("epsilon_q", "epsilon_v", "epsilon_pi")], name
         assert v["distance"]["violating_share"] == pytest.approx(brute["violating_share"], abs=1e-12), name
+
+
+@pytest.mark.parametrize("name", ["full", "reduced"])
+def test_a_state_view_is_decided_at_gamma_below_one_as_the_named_sensor(name):
+    """Under discount the concrete-state records carry the solvers' scaled values: the same verdicts and the same
+    distances (in real units) as the named sensor's decision records, and the oracle's verdict."""
+    grid = Grid(2, 2, gamma="0.5")
+    mine, named = verify_abstraction(grid, AS_STATE_PHI[name]).to_dict(), verify(2, 2, name, gamma="0.5")
+    for k in ("q_star_irrelevant", "a_star_irrelevant", "pi_star_irrelevant", "observation_classes"):
+        assert mine[k] == named[k], k
+    for k in ("epsilon_q", "epsilon_v", "epsilon_pi"):
+        assert mine["distance"][k] == named["distance"][k], k
+    assert brute_force_verdict(grid, AS_STATE_PHI[name])["q_star_irrelevant"] == (name == "full")
