@@ -25,6 +25,10 @@ RECORD_PREFIXES = ("tabular_", "upright_", "bottles_", "sixdof_hours", "sixdof_s
 """Sources that read run records (every other source calls an exact tool, or says it cannot)."""
 
 
+EXACT_VERIFY = Context.verify
+"""The exact tool itself, kept before the module's ``fast`` fixture shrinks every grid for the whole-report tests."""
+
+
 def _small(fn):
     def small(self, m, n, *a, **k):
         return fn(self, min(m, 4), min(n, 1), *a, **k)
@@ -359,8 +363,9 @@ def test_distance_rows_check_the_distances_against_the_verdicts():
     assert row.value is False and "greedy loss not computed here (the explicit MDP" in row.note
 
 
-def test_greedy_loss_rows_check_the_loss_against_its_bound():
+def test_greedy_loss_rows_check_the_loss_against_its_bound(monkeypatch):
     from analysis.report.context import NotHere
+    monkeypatch.setattr(Context, "verify", EXACT_VERIFY)   # m = 2, n = 2 itself, whichever fixtures ran before
     from analysis.report.sources.theory import greedy_loss
     real = greedy_loss(Context(), 2, 2, "reduced")   # not Q*-irrelevant (epsilon_q = 1), yet greedy loses nothing
     assert real.value is True and real.text.startswith("greedy loss 0 at worst") and "bound 2 epsilon_q H = 8" in real.text
