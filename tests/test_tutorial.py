@@ -15,7 +15,7 @@ def blocks(text: str) -> list[str]:
 @pytest.mark.slow
 def test_the_tutorial_blocks_run_in_order(capsys):
     code = blocks(TUTORIAL.read_text())
-    assert len(code) == 6
+    assert len(code) == 7
     namespace: dict = {}
     for k, src in enumerate(code, 1):
         exec(compile(src, f"{TUTORIAL.name}, block {k}", "exec"), namespace)
