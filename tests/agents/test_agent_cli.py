@@ -4,19 +4,10 @@ import json
 import pytest
 import torch
 
-from analysis.cli import main
+from clitools import run_main as run
 
 torch.set_num_threads(1)
 TINY = ["--preset", "tiny", "--set", "n_episodes=8", "--set", "greedy_from=8", "--device", "cpu"]
-
-
-def run(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:  # argparse errors exit from inside the parser
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize("args,needle", [

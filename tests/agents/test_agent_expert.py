@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from analysis.cli import main
 from hsa_full.agents.config import preset
 from hsa_full.agents.train import Trainer
+from clitools import run_main as run
 
 torch.set_num_threads(1)
 
@@ -88,15 +88,6 @@ def test_sixdof_lists_are_seeded_too():
     for level in tr.agent.replay:
         assert sum(len(r) for r in level) == 4 * tr.tmax
         assert sum(float(r.state()["targets"].sum()) for r in level) == pytest.approx(float(tr.expert_returns.sum()))
-
-
-def run(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 TINY = ["--preset", "tiny", "--set", "n_episodes=8", "--set", "greedy_from=8", "--device", "cpu", "--json"]

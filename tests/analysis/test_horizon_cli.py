@@ -3,16 +3,7 @@ import json
 
 import pytest
 
-from analysis.cli import main
-
-
-def run(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:   # argparse errors exit from inside the parser
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
+from clitools import run_main as run
 
 
 @pytest.mark.slow

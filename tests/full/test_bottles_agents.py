@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from analysis.cli import main
 from analysis.upright import evaluate, train_realization
 from hsa_full.agents.config import BOTTLES_CPU_CHANGES, BOTTLES_PAPER, TrainConfig, preset
 from hsa_full.agents.nets import bottles_network, macs, parameter_count
 from hsa_full.agents.train import Trainer
+from clitools import run_main as run
 
 torch.set_num_threads(1)
 TINY = preset("tiny", domain="bottles")
@@ -112,15 +112,6 @@ def test_cross_test_evaluation_replaces_the_world(tmp_path):
     assert plain["world_settings"] == ["set_size=8"] and clutter["world_settings"][-1] == "n_clutter=3"
     for r in (plain, clutter, novel):
         assert r["scenes"] == 8 and "grasped_mean" in r and 0 <= r["placed_mean"] <= 2
-
-
-def run(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize("args,needle", [

@@ -6,20 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from analysis.cli import main
 from hsa_full.agents.agent import StandardAgent
 from hsa_full.agents.config import SIXDOF_CPU_CHANGES, SIXDOF_PAPER, TrainConfig, preset
 from hsa_full.agents.train import Trainer
 from hsa_full.sixdof.world import SixdofBatch
-
-
-def run(args, capsys):
-    try:
-        code = main(args)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
+from clitools import run_main as run
 
 
 def test_cpu_changes_list_every_field_the_cpu_preset_changes():
