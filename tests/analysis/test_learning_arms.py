@@ -105,3 +105,122 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(root, tmp_path, capsys
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err and "Traceback" not in err, (args, err)
     assert not out.exists()
+
+
+# ---------------------------------------------------------------- 6-DoF: the sixdof-<task> folders, held-out tests
+from analysis.sixdof import PAPER  # noqa: E402
+from analysis.studies import learning_arms as study  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _sixdof(task: str = "blocks", **changes):
+    base = preset("cpu", domain="sixdof", **changes)
+    return type(base).from_dict({**base.to_dict(), "world_settings": [*base.world_settings, f"task={task}"]})
+
+
+def _test(variant: str, r: int, places: int, tested: str = "held-out objects", task: str = "blocks",
+          trained: int = EPISODES, grasps: int = 300) -> dict:
+    """One record as ``paper_figs.sixdof_table evaluate`` writes it, its folder on another machine."""
+    return {"task": task, "tested": tested, "realization": r, "episodes": 500, "grasp_attempts": 500,
+            "grasps": grasps, "place_attempts": grasps, "places": places, "trained_episodes": trained,
+            "grasp_tally": {"attempts": 500, "held": grasps, "no_target": 20, "approach_failed": 5,
+                            "antipodal_failed": 500 - grasps - 10, "collision_failed": 30},
+            "place_tally": {"attempts": grasps, "placed": places, "orientation_failed": grasps - places,
+                            "position_failed": 3, "collision_failed": 0},
+            "folder": f"/elsewhere/runs/{variant}/r{r:04d}"}
+
+
+def _arm(folder: Path, cfg, realizations=(0,), tests: list | None = None) -> str:
+    """Realizations of ``cfg`` in the results folder ``folder`` and, given ``tests`` (records), its evaluation."""
+    rng = np.random.default_rng(7)
+    for r in realizations:
+        d = cnn_run(folder, cfg, "cpu", r, rng, EPISODES, GREEDY)
+    if tests is not None:
+        (folder / study.EVAL).write_text(json.dumps(tests))
+    return d.parent.name
+
+
+def test_sixdof_targets_and_kept_variant_come_from_the_paper_and_the_cli():
+    for task in ("blocks", "mugs", "bottles"):
+        t = study.TARGETS[f"sixdof-{task}"]
+        assert (t.domain, t.task, t.at_least, t.budget_h) == ("sixdof", task, (PAPER[task]["task"],), 3.0)
+    assert study.TARGETS["sixdof-blocks"].at_least == (0.64,)
+    # the name `hsa train sixdof --task blocks` gives its folder: the preset's world settings, then the task
+    assert study.kept_variant("sixdof-blocks") == "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu"
+    assert study.against_preset("sixdof-mugs", _sixdof("mugs", expert_episodes=10).to_dict()) == {"expert_episodes": (0, 10)}
+
+
+def test_met_is_judged_on_held_out_objects_not_on_training_greedy(tmp_path, capsys):
+    arms = tmp_path / "arms" / "sixdof-blocks"
+    v = _arm(arms / "short", _sixdof(expert_episodes=20), tests=[_test("x", 0, 290), _test(
+        "standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-expert20-cpu", 0, 250, "training objects"),
+        _test("standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-expert20-cpu", 0, 50)])
+    _arm(arms / "reaches", _sixdof(lr=1e-4), tests=[_test("standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu", 0, 330, grasps=400)])
+    _arm(arms / "untested", _sixdof(lr=2e-4))
+    kept = tmp_path / "kept"
+    kv = _arm(kept, _sixdof(), (0, 1), [_test(study.kept_variant("sixdof-blocks"), r, p) for r, p in ((0, 5), (1, 9))])
+    out = tmp_path / "out"
+    assert la.main([str(tmp_path / "arms"), "--kept", f"sixdof-blocks={kept}", "--out", str(out), "--window",
+                    str(WINDOW)]) == 0
+    got = {a["arm"]: a for a in json.loads((out / "learning_arms.json").read_text())["arms"]}
+    short, kept_arm = got["short"], got["kept"]
+    assert short["variant"] == v and kept_arm["variant"] == kv
+    # random training episodes place ~0.84 per episode, above 0.64; the held-out test places 50 of 500
+    assert short["greedy"]["placed"]["mean"] > 0.64 and short["greedy_episodes"] == EPISODES - GREEDY
+    h = short["held_out"]
+    assert [r["task"] for r in h["per_realization"]] == [0.1] and h["grasp"]["mean"] == pytest.approx(0.6)
+    assert short["met"] is False and short["short"] == ["held-out task rate below 0.64"]
+    assert h["failures"]["place"] == {"attempts": 300, "placed": 50, "orientation_failed": 250, "position_failed": 3,
+                                      "collision_failed": 0}
+    assert got["reaches"]["met"] is True and got["reaches"]["held_out"]["task"]["mean"] == pytest.approx(0.66)
+    assert got["untested"]["met"] is None and got["untested"]["held_out"] is None
+    assert [r["task"] for r in kept_arm["held_out"]["per_realization"]] == [0.01, 0.018]
+    assert kept_arm["held_out"]["task"]["mean"] == pytest.approx(0.014) and kept_arm["met"] is False
+    md = (out / "learning_arms.md").read_text()
+    assert "| no held-out evaluation | not judged (no held-out evaluation) |" in md
+    assert "| 0.100 / 0.60 (50 / 500) | no (held-out task rate below 0.64) |" in md
+    assert "| 0.014 ± 0.006 / 0.60 ± 0.00 (14 / 1,000) |" in md
+    assert "| short | grasps held 300 of 500; " in md and "held-out task rate >= 0.64 within 180 min" in md
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("tests, words", [
+    ([_test("V", 0, 5), _test("V", 1, 5)], "tests a realization the arm does not hold (it holds [0])"),
+    ([_test("V", 0, 5, "training objects")], "holds no held-out test of realization(s) 0 of V"),
+    ([_test("V", 0, 5), _test("V", 0, 6)], "is a second held-out test of that realization"),
+    ([_test("V", 0, 5, task="mugs")], "tests the task mugs, not blocks"),
+    ([{**_test("V", 0, 5), "realization": 1}], "records realization 1, not its folder's"),
+    ([_test("V", 0, 5, trained=EPISODES // 2)], "tests weights after 200 episodes"),
+    ([{k: v for k, v in _test("V", 0, 5).items() if k != "folder"}], "names no folder"),
+    ([_test("other", 0, 5)], "holds no held-out test of realization(s) 0 of V")])
+def test_held_out_records_must_match_the_realizations(tmp_path, capsys, tests, words):
+    cfg = _sixdof(expert_episodes=20)
+    v = study.kept_variant("sixdof-blocks").replace("-cpu", "-expert20-cpu")
+    _arm(tmp_path / "arms" / "sixdof-blocks" / "a", cfg,
+         tests=[{**t, "folder": t["folder"].replace("/V/", f"/{v}/")} if "folder" in t else t for t in tests])
+    out = tmp_path / "out"
+    assert la.main([str(tmp_path / "arms"), "--out", str(out), "--window", str(WINDOW)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words.replace(" V", f" {v}") in err and "Traceback" not in err, err
+    assert not out.exists()
+
+
+def test_a_folder_of_another_task_is_refused(tmp_path, capsys):
+    _arm(tmp_path / "arms" / "sixdof-blocks" / "mugs-run", _sixdof("mugs"))
+    out = tmp_path / "out"
+    assert la.main([str(tmp_path / "arms"), "--out", str(out), "--window", str(WINDOW)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds sixdof mugs runs, not blocks (domain folder sixdof-blocks)" in err, err
+    assert not out.exists()
+
+
+def test_the_committed_sixdof_records():
+    """The expert arm's held-out test places 10 of 500 episodes; the kept runs' file also tests another blocks
+    variant, which is left out."""
+    ex = study.arm("sixdof-blocks", "expert", REPO / "paper_figs" / "data" / "arms" / "sixdof-blocks" / "expert")
+    assert ex["held_out"]["per_realization"] == [{"realization": 0, "episodes": 500, "grasps": 213, "places": 10,
+                                                  "task": 0.02, "grasp": 0.426}]
+    assert ex["met"] is False and ex["greedy_episodes"] == 500 and ex["label"] == EXPERT_NOTE
+    kept = study.arm("sixdof-blocks", "kept", REPO / "paper_figs" / "data" / "sixdof", study.kept_variant("sixdof-blocks"))
+    assert [r["places"] for r in kept["held_out"]["per_realization"]] == [4, 7, 6] and kept["precision"] == ["float32"]
