@@ -1,5 +1,6 @@
 """investigations.learning_arms compares the arms of issue 48 per domain on their own wall clocks, from records only
-(hand-written finished realizations, :func:`records.cnn_run`)."""
+(hand-written finished realizations, :func:`records.cnn_run`, and 6-DoF held-out test records written here), and
+the committed 6-DoF blocks records."""
 import json
 from pathlib import Path
 
@@ -9,6 +10,8 @@ import pytest
 from records import cnn_run
 
 from analysis.report.context import EXPERT_NOTE, SYMMETRY_NOTE
+from analysis.sixdof import PAPER
+from analysis.studies import learning_arms as study
 from hsa_full.agents.config import preset
 from investigations import learning_arms as la
 
@@ -108,9 +111,6 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(root, tmp_path, capsys
 
 
 # ---------------------------------------------------------------- 6-DoF: the sixdof-<task> folders, held-out tests
-from analysis.sixdof import PAPER  # noqa: E402
-from analysis.studies import learning_arms as study  # noqa: E402
-
 REPO = Path(__file__).resolve().parents[2]
 
 
