@@ -390,11 +390,15 @@ def _cmd_train_upright(a) -> None:
         sym = {}
         if cfg.symmetry != "none":   # which networks the group acts on, and why the others are left as they are
             from hsa_full.agents.symmetry import plan
-            sym = {"symmetry": plan(cfg.domain, cfg.symmetry, cfg.hsa_levels(), cfg.variant).summary()}
+            sym["symmetry"] = plan(cfg.domain, cfg.symmetry, cfg.hsa_levels(), cfg.variant).summary()
+        if cfg.place_symmetry != "none":
+            from hsa_full.agents.symmetry import place_plan
+            sym["place_symmetry"] = place_plan(cfg.domain, cfg.place_symmetry, cfg.hsa_levels(), cfg.variant).summary()
         _emit({"variant": todo[0].variant, "config": cfg.to_dict(), "device": device,
                "realizations": [t.realization for t in todo], "to_run": to_run, **sym}, a.json,
               lambda r: f"{r['variant']}: realizations {r['realizations']} on {r['device']} ({len(r['to_run'])} to "
-                        f"run), config {r['config']}" + (f"\n{r['symmetry']}" if "symmetry" in r else ""))
+                        f"run), config {r['config']}" + "".join(f"\n{r[k]}" for k in ("symmetry", "place_symmetry")
+                                                                if k in r))
         return
     report = run_tasks(todo, a.out, jobs=a.jobs, scheduler=a.scheduler, resume=a.resume, seed=a.seed,
                        progress=not a.json)

@@ -623,9 +623,9 @@ realization.normalise_config = normalise_config
 
 def variant_name(cfg, preset_name: str) -> str:
     """Folder label of a run:
-    ``<variant>-<levels>[-g<grid>][-<world settings>][-<network>][-expert<N>][-<symmetry>]-<preset>``, e.g.
-    ``standard-L123-cpu`` or ``standard-L123-d2-cpu``; a run with another network, seeded by expert episodes or
-    augmented by a symmetry group gets a folder of its own."""
+    ``<variant>-<levels>[-g<grid>][-<world settings>][-<network>][-expert<N>][-<symmetry>][-halfturn]-<preset>``,
+    e.g. ``standard-L123-cpu``, ``standard-L123-d2-cpu`` or ``standard-bottles-d4-halfturn-cpu``; a run with another
+    network, seeded by expert episodes or augmented by a symmetry gets a folder of its own."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
     world = "" if cfg.world == "default" else f"-{cfg.world}"
     for item in cfg.world_settings:   # e.g. n_clutter=3 -> -n_clutter3, peg_height=0.05,0.08 -> -peg_height005x008
@@ -633,6 +633,7 @@ def variant_name(cfg, preset_name: str) -> str:
     network = "" if cfg.network == "paper" else f"-{cfg.network}"
     expert = f"-expert{cfg.expert_episodes}" if cfg.expert_episodes else ""   # never pooled with the paper's protocol
     sym = "" if cfg.symmetry == "none" else f"-{cfg.symmetry}"
+    sym += "" if cfg.place_symmetry == "none" else "-" + cfg.place_symmetry.replace("_", "")
     return f"{cfg.variant}-{cfg.levels}{grid}{world}{network}{expert}{sym}-{preset_name}"
 
 

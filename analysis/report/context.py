@@ -119,9 +119,14 @@ def expert_seeded(evidence: list[str]) -> bool:
 
 
 def symmetry_augmented(evidence: list[str]) -> str | None:
-    """The symmetry group (``symmetry``, docs/symmetry.md) any run folder among the ``evidence`` files was augmented
-    by, or None where none was."""
-    return next((c["symmetry"] for c in _train_configs(evidence) if c.get("symmetry") not in (None, "none")), None)
+    """The symmetry (``symmetry``, docs/symmetry.md) any run folder among the ``evidence`` files was augmented by,
+    ``place half-turn`` added where its place networks were (``place_symmetry``), or None where neither was."""
+    for c in _train_configs(evidence):
+        parts = [c["symmetry"]] if c.get("symmetry") not in (None, "none") else []
+        parts += ["place half-turn"] if c.get("place_symmetry") not in (None, "none") else []
+        if parts:
+            return " and ".join(parts)
+    return None
 
 
 def fmt(v) -> str:

@@ -30,7 +30,7 @@ from ..core.levels import HSALevels
 from .config import TrainConfig
 from .nets import adam, bottles_network, critic, l2_penalty, parameter_count, q_network
 from .replay import Replay, replay_capacity
-from .symmetry import plan, transform_images
+from .symmetry import place_plan, plan, transform_images, turn_hands
 
 GRASP, PLACE = 0, 1
 Q_RANGE = ((-1.0, 1.0), (0.0, 1.0))
@@ -153,6 +153,8 @@ class Agent:
         self.channels = tuple(tuple(c) for c in channels)
         self.symmetry = plan(cfg.domain, cfg.symmetry, levels, cfg.variant)
         """The networks ``cfg.symmetry`` augments and their action maps (:func:`hsa_full.agents.symmetry.plan`)."""
+        self.half_turn = place_plan(cfg.domain, cfg.place_symmetry, levels, cfg.variant)
+        """The hand's half turn on the place networks, or None (:func:`hsa_full.agents.symmetry.place_plan`)."""
         P = levels.image_px
         capacity = replay_capacity(cfg.max_experiences, cfg.train_every, tmax)
         self.nets, self.opts, self.replay = [], [], []
@@ -244,6 +246,16 @@ class Agent:
             slots.append(self.replay[level][h].add(self.observations(obs, rows, h), a) if rows.size else rows)
         return slots
 
+    def mark_turnable(self, stage: list[list[np.ndarray]], hold: np.ndarray, rotations: np.ndarray) -> None:
+        """Flag the place experiences of one overt stage (``stage[level]``: :meth:`store`'s slots) that the half turn
+        may move: those whose stage placed with a rotation that has a partner (``rotations (B,)``: the orientation
+        level's actions).  Nothing to do without ``place_symmetry``."""
+        if self.half_turn is None:
+            return
+        flags = self.half_turn.turnable[rotations[hold == PLACE]]
+        for lv, slots in enumerate(stage):
+            self.replay[lv][PLACE].set_turnable(slots[PLACE], flags)
+
     # ------------------------------------------------------------------ learning
     def train_round(self, rng: np.random.Generator, timers: Timers, workers: int = 1) -> np.ndarray:
         """Prune, shuffle and fit every network (level by level, grasp then place).
@@ -257,6 +269,8 @@ class Agent:
         Under ``cfg.symmetry`` each sample of an augmented network is used under a group element drawn from
         ``rng`` right after that network's order (nothing is drawn for the others, so ``symmetry=none`` draws
         what it always drew): its image channels and its action move together (:mod:`hsa_full.agents.symmetry`).
+        Under ``cfg.place_symmetry`` each sample of a place network draws a coin after that (a half turn where it is
+        heads and the experience is turnable: :func:`hsa_full.agents.symmetry.turn_hands`).
         """
         out = np.zeros((self.levels.n_levels, 2, 3))
         bs, cap = self.cfg.batch_size, self.cfg.steps_per_round
@@ -272,11 +286,13 @@ class Agent:
                 batches = min(batches, cap) if cap else batches
                 maps = self.symmetry.maps[lv][h]
                 elements = None if maps is None else rng.integers(len(group), size=min(n, batches * bs))
-                jobs.append((lv, h, order, batches, maps, elements))
+                turns = (rng.integers(2, size=min(n, batches * bs)).astype(bool)
+                         if h == PLACE and self.half_turn is not None else None)
+                jobs.append((lv, h, order, batches, maps, elements, turns))
 
         def fit(job) -> None:
             t0 = time.perf_counter()
-            lv, h, order, batches, maps, elements = job
+            lv, h, order, batches, maps, elements, turns = job
             r, net, opt = self.replay[lv][h], self.nets[lv][h], self.opts[lv][h]
             total = 0.0
             for i in range(batches):
@@ -286,6 +302,9 @@ class Agent:
                 if maps is not None:
                     e = elements[i * bs:(i + 1) * bs]
                     x, a = transform_images(x, e, group), maps[e, a]
+                if turns is not None:
+                    x, a = turn_hands(x, a, turns[i * bs:(i + 1) * bs] & r.turnable[s], self.half_turn,
+                                      orientation=lv >= self.levels.L)
                 with self._autocast():
                     y = net(x)
                 loss = torch.mean((self._fitted(y, a) - g) ** 2)
@@ -418,7 +437,8 @@ class Agent:
                 sd["state"] = st
                 opt.load_state_dict(sd)
                 self.replay[lv][h].load({name: state[f"replay/{key}/{name}"]
-                                         for name in ("images", "actions", "targets")})
+                                         for name in ("images", "actions", "targets", "turnable")
+                                         if f"replay/{key}/{name}" in state})
 
 
 class StandardAgent(Agent):

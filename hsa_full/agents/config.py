@@ -109,6 +109,12 @@ class TrainConfig:
     random element of this group, acting on its images and its action: ``none`` (the paper's), ``d2`` (flips of x
     and y), ``c4`` (quarter turns) or ``d4`` (both); refused where the domain's rules break the group
     (:func:`hsa_full.agents.symmetry.plan`)."""
+    place_symmetry: str = "none"
+    """Exact augmentation of the bottles place networks (docs/symmetry.md, the hand's half turn): ``none`` (the
+    paper's) or ``half_turn``: each minibatch sample of a place network whose stage placed with rotation 0 or 2 is
+    used, with probability 1/2, with its hand-contents image turned 180 degrees and (at the orientation level) the
+    other of the two rotations, a half turn of the hand apart; top-down places are never moved.  Bottles only;
+    independent of ``symmetry``, which acts on the grasp networks (:func:`hsa_full.agents.symmetry.place_plan`)."""
 
     def __post_init__(self) -> None:
         if self.domain not in DOMAINS:
@@ -171,6 +177,9 @@ class TrainConfig:
         if self.symmetry != "none":
             from .symmetry import plan
             plan(self.domain, self.symmetry, lv, self.variant)   # raises on a group the domain's rules break
+        if self.place_symmetry != "none":
+            from .symmetry import place_plan
+            place_plan(self.domain, self.place_symmetry, lv, self.variant)   # raises outside bottles
         for i, level in enumerate(lv.levels):
             if self.network == "equivariant":
                 if level.z[0] != level.z[1] or level.d[0] != level.d[1]:
@@ -244,8 +253,9 @@ class TrainConfig:
         return lambda: expert_actions(world)
 
     def to_dict(self) -> dict:
-        """The fields as JSON-ready values; ``expert_episodes``, ``network`` and ``symmetry`` only where not the
-        default, so that records of the paper's protocol stay as they were written before these fields existed."""
+        """The fields as JSON-ready values; ``expert_episodes``, ``network``, ``symmetry`` and ``place_symmetry`` only
+        where not the default, so that records of the paper's protocol stay as they were written before these fields
+        existed."""
         d = dataclasses.asdict(self)
         if not self.expert_episodes:
             del d["expert_episodes"]
@@ -253,6 +263,8 @@ class TrainConfig:
             del d["network"]
         if self.symmetry == "none":
             del d["symmetry"]
+        if self.place_symmetry == "none":
+            del d["place_symmetry"]
         d["grid"] = list(self.grid)
         d["world_settings"] = list(self.world_settings)
         return d

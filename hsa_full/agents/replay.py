@@ -2,7 +2,9 @@
 
 An experience is ``(image, action, target)``: the observation the network saw (float16,
 1 or 2 channels), the action index it took (-1 for a lookahead critic, whose image already encodes
-the action) and the Monte Carlo target (the reward of the overt stage).  Storage is a ring of
+the action) and the Monte Carlo target (the reward of the overt stage), and whether a symmetry of the
+experience's own stage may move it (``turnable``: a bottles place stage that placed with a rotation that has a
+half-turn partner, set with the target; False until then and wherever no such symmetry is in use).  Storage is a ring of
 ``capacity >= max_experiences + additions between rounds`` slots, so adding never moves images;
 :meth:`Replay.prune` only advances the start.  Logical index 0 is the oldest kept experience.
 
@@ -33,6 +35,7 @@ class Replay:
         self.images = np.zeros((capacity, channels, image_px, image_px), np.float16)
         self.actions = np.zeros(capacity, np.int64)
         self.targets = np.zeros(capacity, np.float32)
+        self.turnable = np.zeros(capacity, np.bool_)
         self.start = 0
         self.count = 0
 
@@ -56,11 +59,16 @@ class Replay:
         self.images[s] = images
         self.actions[s] = actions
         self.targets[s] = 0.0
+        self.turnable[s] = False
         self.count += k
         return s
 
     def set_targets(self, slots: np.ndarray, targets) -> None:
         self.targets[slots] = targets
+
+    def set_turnable(self, slots: np.ndarray, flags) -> None:
+        """Mark the experiences at ``slots`` as ones the stage's symmetry may move (``place_symmetry``)."""
+        self.turnable[slots] = flags
 
     def prune(self) -> int:
         """Drop the oldest experiences beyond ``max_experiences``; returns the new length."""
@@ -81,9 +89,12 @@ class Replay:
     def state(self) -> dict[str, np.ndarray]:
         """The kept experiences in logical order (compact; the ring layout is not part of the state)."""
         s = self.slots(np.arange(self.count))
-        return {"images": self.images[s], "actions": self.actions[s], "targets": self.targets[s]}
+        return {"images": self.images[s], "actions": self.actions[s], "targets": self.targets[s],
+                "turnable": self.turnable[s]}
 
     def load(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`state`; a checkpoint written before ``turnable`` existed marks nothing turnable (such
+        runs had no place symmetry)."""
         k = state["images"].shape[0]
         if k > self.capacity or state["images"].shape[1:] != self.images.shape[1:]:
             raise ValueError(f"checkpointed replay of shape {state['images'].shape} does not fit {self.images.shape}")
@@ -91,3 +102,4 @@ class Replay:
         self.images[:k] = state["images"]
         self.actions[:k] = state["actions"]
         self.targets[:k] = state["targets"]
+        self.turnable[:k] = state["turnable"] if "turnable" in state else False

@@ -14,6 +14,10 @@ Groups (:data:`GROUPS`): ``c4`` the four turns, ``d4`` those and the four reflec
 and of y and the half turn (a subgroup of ``d4``: the symmetries of a hand that closes along world y).
 Which networks each domain's rules let a group act on, and why, is :func:`plan` (docs/symmetry.md).
 
+The bottles place networks have a symmetry of their own, the hand's half turn (:func:`place_plan`,
+``place_symmetry=half_turn``): place rotations 0 and 2 differ by a half turn about the approach axis, so an
+experience that placed with either is also one of the other, with the hand-contents image turned 180 degrees.
+
 >>> p = plan("bottles", "d4", level_preset("bottles"))
 >>> [m is not None for m in p.maps[3]], p.maps[3][0][1, :3].tolist()   # grasp angles turned a quarter: 30 steps
 ([True, False], [30, 31, 32])
@@ -28,7 +32,8 @@ import torch
 
 from ..core.levels import HSALevels, level_preset
 
-__all__ = ["GROUPS", "SYMMETRIES", "Plan", "plan", "compose", "cell_map", "angle_map", "transform_images"]
+__all__ = ["GROUPS", "SYMMETRIES", "PLACE_SYMMETRIES", "Plan", "plan", "HalfTurn", "place_plan", "compose", "cell_map",
+           "angle_map", "transform_images", "turn_hands"]
 
 GROUPS: dict[str, tuple[tuple[int, int], ...]] = {
     "none": ((0, 0),),
@@ -38,6 +43,8 @@ GROUPS: dict[str, tuple[tuple[int, int], ...]] = {
 }
 """Each group's elements ``(quarter turns, flip of y)``, the identity first."""
 SYMMETRIES = tuple(GROUPS)
+PLACE_SYMMETRIES = ("none", "half_turn")
+"""Values of ``place_symmetry``: ``half_turn`` augments the bottles place networks by the hand's half turn."""
 
 _UPRIGHT_HAND = ("the upright hand closes along world y, so a quarter turn changes which pegs a grasp holds and hits; "
                  "use symmetry=d2 (the flips of x and y), under which its rules are invariant")
@@ -196,3 +203,87 @@ def transform_images(x: torch.Tensor, elements: np.ndarray, group: tuple[tuple[i
             y = torch.rot90(y, k, (-2, -1))
         out[t] = y
     return out
+
+
+@dataclass(frozen=True)
+class HalfTurn:
+    """The hand's half turn on the bottles place networks: ``partner[k]`` is the place rotation that equals rotation
+    ``k`` followed by a half turn about the hand's approach axis, -1 where the set holds none (top-down); ``hand``
+    is the index of the hand-contents image among the place networks' input channels."""
+
+    partner: np.ndarray
+    hand: int
+
+    @property
+    def turnable(self) -> np.ndarray:
+        """``(rotations,)`` bool: the place rotations whose experiences the half turn may act on."""
+        return self.partner >= 0
+
+    def summary(self) -> str:
+        """One line: what the half turn acts on."""
+        pairs = ", ".join(f"{k} <-> {j}" for k, j in enumerate(self.partner) if 0 <= k < j)
+        return (f"place_symmetry half_turn augments every place network: the hand-contents image turned 180 degrees, "
+                f"place rotations {pairs}, on the experiences of stages that placed with one of them")
+
+
+def place_plan(domain: str, place_symmetry: str, levels: HSALevels, variant: str = "standard") -> HalfTurn | None:
+    """The half turn the place networks of a run are augmented by (None for ``none``); ValueError (one line) where
+    the domain has no pair of place rotations it relates.
+
+    Only bottles qualify: their place rotations are fixed hand poses, two of them a half turn apart about the
+    approach axis, and their hand-contents image is taken in the hand frame, so grasping the same bottle at yaw
+    ``theta + pi`` turns that image by 180 degrees and the grip by ``Rz(pi)`` (docs/symmetry.md, the hand's half
+    turn).  The pairs come from the world's own :data:`~hsa_full.bottles.world.PLACE_ROTATIONS`.
+
+    >>> hp = place_plan("bottles", "half_turn", level_preset("bottles"))
+    >>> hp.partner.tolist(), hp.turnable.tolist(), hp.hand
+    ([2, -1, 0], [True, False, True], 1)
+    >>> place_plan("upright", "half_turn", level_preset("L123"))
+    Traceback (most recent call last):
+    ...
+    ValueError: place_symmetry=half_turn cannot be served on upright: it pairs place rotations a half turn of the hand apart, which only the bottles place rotations are
+    """
+    if place_symmetry not in PLACE_SYMMETRIES:
+        raise ValueError(f"place_symmetry must be one of {', '.join(PLACE_SYMMETRIES)}, got {place_symmetry!r}")
+    if place_symmetry == "none":
+        return None
+    why = None
+    if domain != "bottles":
+        why = "it pairs place rotations a half turn of the hand apart, which only the bottles place rotations are"
+    elif variant != "standard":
+        why = f"variant {variant} has no place rotation level"
+    elif not math.isclose(levels.hand_crop[0], levels.hand_crop[1]):
+        why = "the hand-contents crop is not square in x, y, so a half turn does not map its image onto itself"
+    if why:
+        raise ValueError(f"place_symmetry={place_symmetry} cannot be served on {domain}: {why}")
+    from ..bottles.world import BottlesBatch, PLACE_ROTATIONS
+    turned = [R @ np.diag([-1.0, -1.0, 1.0]) for R in PLACE_ROTATIONS]
+    partner = np.array([next((j for j, Q in enumerate(PLACE_ROTATIONS) if np.array_equal(T, Q)), -1) for T in turned])
+    return HalfTurn(partner, BottlesBatch.channels[1].index(1))
+
+
+def turn_hands(x: torch.Tensor, actions: np.ndarray, turn: np.ndarray, half: HalfTurn, orientation: bool
+               ) -> tuple[torch.Tensor, np.ndarray]:
+    """A place minibatch ``x (B, C, P, P)`` and its ``actions (B,)`` with the samples where ``turn`` is set moved by the
+    half turn: their hand-contents channel turned 180 degrees (the scene channel kept) and, at the orientation level
+    (``orientation``), their rotation replaced by its partner; a position level's cell is kept.
+
+    >>> hp = place_plan("bottles", "half_turn", level_preset("bottles"))
+    >>> x = torch.arange(8.0).reshape(1, 2, 2, 2)
+    >>> y, a = turn_hands(x, np.array([0]), np.array([True]), hp, orientation=True)
+    >>> y[0, 0].tolist(), y[0, 1].tolist(), a.tolist()
+    ([[0.0, 1.0], [2.0, 3.0]], [[7.0, 6.0], [5.0, 4.0]], [2])
+    """
+    rows = np.flatnonzero(turn)
+    if not rows.size:
+        return x, actions
+    out = x.clone()
+    t = torch.from_numpy(rows).to(x.device)
+    out[t, half.hand] = torch.rot90(x[t, half.hand], 2, (-2, -1))
+    if orientation:
+        actions = actions.copy()
+        moved = half.partner[actions[rows]]
+        if (moved < 0).any():
+            raise ValueError("a sample marked for the half turn placed with a rotation that has no partner")
+        actions[rows] = moved
+    return out, actions

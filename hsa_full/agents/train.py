@@ -203,6 +203,7 @@ class Trainer:
             for lv, slots in enumerate(stage):
                 for h in (GRASP, PLACE):
                     ag.replay[lv][h].set_targets(slots[h], r[hold == h])
+            ag.mark_turnable(stage, hold, actions)   # actions: the orientation level's (the stage's last)
         return ret, step_eps, step_r, step_hold
 
     def seed_with_expert(self) -> None:

@@ -189,3 +189,139 @@ def test_an_augmented_run_resumes_bit_for_bit():
             np.testing.assert_array_equal(full.records[k], cont.records[k], err_msg=k)
     a, b = full.agent.state(), cont.agent.state()
     assert all(np.array_equal(a[k], b[k]) for k in a if k.startswith("net/"))
+
+
+# ------------------------------------------------------------------ the bottles place networks' half turn
+def _half_turn_trainer(seed=0, **changes):
+    """A tiny bottles trainer with the place half turn, its lists seeded by the expert (random grasps seldom hold,
+    so without it the place lists of a tiny run stay empty)."""
+    from hsa_full.agents.train import Trainer
+    return Trainer(preset("tiny", domain="bottles", **{"place_symmetry": "half_turn", "expert_episodes": 8, **changes}),
+                   seed)
+
+
+@pytest.mark.parametrize("changes, needle", [
+    (dict(place_symmetry="quarter"), "place_symmetry must be one of none, half_turn, got 'quarter'"),
+    (dict(place_symmetry="half_turn"),
+     "place_symmetry=half_turn cannot be served on upright: it pairs place rotations"),
+    (dict(place_symmetry="half_turn", variant="lookahead", levels="lookahead"),
+     "place_symmetry=half_turn cannot be served on upright"),
+    (dict(place_symmetry="half_turn", domain="sixdof", levels="sixdof"),
+     "place_symmetry=half_turn cannot be served on sixdof: it pairs place rotations"),
+])
+def test_config_refuses_a_place_symmetry_it_cannot_serve(changes, needle):
+    with pytest.raises(ValueError, match="^" + needle) as e:
+        TrainConfig(**changes)
+    assert "\n" not in str(e.value)
+
+
+def test_place_symmetry_is_recorded_only_where_set():
+    """Default configs are written as before; a set one is recorded, read back, and named after the group suffix;
+    it goes with any ``symmetry`` of the grasp networks."""
+    from analysis.upright import variant_name
+    assert "place_symmetry" not in preset("cpu", domain="bottles").to_dict()
+    c = preset("cpu", domain="bottles", place_symmetry="half_turn", symmetry="d4")
+    assert c.to_dict()["place_symmetry"] == "half_turn" and TrainConfig.from_dict(c.to_dict()) == c
+    assert variant_name(c, "cpu") == "standard-bottles-d4-halfturn-cpu"
+    assert variant_name(dataclasses.replace(c, symmetry="none"), "cpu") == "standard-bottles-halfturn-cpu"
+
+
+def test_place_experiences_are_flagged_by_their_stage_rotation():
+    """Every level's place experience of a stage carries the stage's flag: set where it placed with rotation 0 or 2
+    (the orientation level's action), clear for top-down places; grasp lists are never flagged; without the option
+    nothing is flagged."""
+    tr = _half_turn_trainer()
+    tr.seed_with_expert()
+    L = tr.levels.L
+    rotations = tr.agent.replay[L][1].actions_in_order()
+    want = np.isin(rotations, (0, 2))
+    assert want.any() and not want.all()
+    for lv in tr.agent.replay:
+        np.testing.assert_array_equal(lv[1].state()["turnable"], want)
+        assert not lv[0].state()["turnable"].any()
+    off = _half_turn_trainer(place_symmetry="none")
+    off.seed_with_expert()
+    assert not any(r.state()["turnable"].any() for lv in off.agent.replay for r in lv)
+
+
+def test_a_round_turns_exactly_the_flagged_samples_it_drew(monkeypatch):
+    """Replayed by hand with the same draws: each place network's coins come right after its order; the samples
+    turned are those with heads and a flag; a turned sample has its hand channel turned 180 degrees, its scene
+    channel kept and, at the orientation level only, rotation 0 <-> 2; every other sample is left as it was."""
+    from hsa_full.agents import agent as agent_module
+    tr = _half_turn_trainer()
+    tr.seed_with_expert()
+    ag, L, bs = tr.agent, tr.levels.L, tr.cfg.batch_size
+    seen = []
+    real = agent_module.turn_hands
+
+    def spy(x, a, turn, half, orientation):
+        y, b = real(x, a, turn, half, orientation)
+        seen.append((x.clone(), a.copy(), turn.copy(), orientation, y.clone(), b.copy()))
+        return y, b
+    monkeypatch.setattr(agent_module, "turn_hands", spy)
+    mine = np.random.default_rng(7)
+    want = []
+    for lv in range(tr.levels.n_levels):
+        for h in (0, 1):
+            r = ag.replay[lv][h]
+            n = r.prune()
+            if n == 0:
+                continue
+            order = r.slots(mine.permutation(n))
+            if h == 1:
+                batches = min(-(-n // bs), tr.cfg.steps_per_round)
+                coins = mine.integers(2, size=min(n, batches * bs)).astype(bool)
+                want.append((lv, order, coins))
+    ag.train_round(np.random.default_rng(7), tr.timers)
+    assert len(seen) == len(want) == tr.levels.n_levels     # one minibatch per place network in this tiny run
+    turned_any = kept_flagged = 0
+    for (x, a, turn, orientation, y, b), (lv, order, coins) in zip(seen, want):
+        s = order[:bs]
+        r = ag.replay[lv][1]
+        np.testing.assert_array_equal(turn, coins[:bs] & r.turnable[s])
+        np.testing.assert_array_equal(x.numpy(), r.images[s].astype(np.float32))
+        assert orientation == (lv == L)
+        for i in range(len(s)):
+            if turn[i]:
+                np.testing.assert_array_equal(y[i, 1].numpy(), np.rot90(x[i, 1].numpy(), 2))
+                np.testing.assert_array_equal(y[i, 0].numpy(), x[i, 0].numpy())
+                assert b[i] == ({0: 2, 2: 0}[int(a[i])] if lv == L else a[i])
+            else:
+                np.testing.assert_array_equal(y[i].numpy(), x[i].numpy())
+                assert b[i] == a[i]
+        turned_any += int(turn.sum())
+        kept_flagged += int((r.turnable[s] & ~turn).sum())
+        assert not np.array_equal(y.numpy(), x.numpy()) or not turn.any()
+    assert turned_any >= 4 and kept_flagged >= 4
+
+
+def test_a_half_turn_run_reproduces_and_resumes_bit_for_bit():
+    """Same seed, same numbers; a run resumed from a checkpoint ends where an uninterrupted one does, and one resumed
+    with the flags dropped from its checkpoint does not (the flags must be saved); the place weights differ from a
+    run without the option (it does something)."""
+    full = _half_turn_trainer(3)
+    full.run()
+    again = _half_turn_trainer(3)
+    again.run()
+    for k in full.records:
+        if not k.endswith("_time"):
+            np.testing.assert_array_equal(full.records[k], again.records[k], err_msg=k)
+    part = _half_turn_trainer(3)
+    part.run(max_rounds=2)
+    state = {k: np.array(v, copy=True) for k, v in part.state().items()}
+    a = full.agent.state()
+
+    def resumed(state):
+        cont = _half_turn_trainer(3)
+        cont.load(state)
+        cont.run()
+        return cont.agent.state()
+    b = resumed(state)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    flagless = resumed({k: v for k, v in state.items() if not k.endswith("/turnable")})
+    assert not all(np.array_equal(a[k], flagless[k]) for k in a if k.startswith("net/"))
+    off = _half_turn_trainer(3, place_symmetry="none")
+    off.run()
+    o = off.agent.state()
+    assert not all(np.array_equal(a[k], o[k]) for k in a if k.startswith("net/") and "h1/" in k)

@@ -26,15 +26,20 @@ def test_rows_of_expert_seeded_records_are_labelled(monkeypatch, tmp_path, exper
     assert labelled or "(last 1,000)" in row["reason"]
 
 
-@pytest.mark.parametrize("symmetry,labelled", [("none", False), ("d4", True)])
-def test_rows_of_symmetry_augmented_records_are_labelled(monkeypatch, tmp_path, symmetry, labelled):
+@pytest.mark.parametrize("fields,label", [
+    ({}, None), ({"symmetry": "d4"}, "d4"), ({"place_symmetry": "half_turn"}, "place half-turn"),
+    ({"symmetry": "d4", "place_symmetry": "half_turn"}, "d4 and place half-turn"),
+])
+def test_rows_of_symmetry_augmented_records_are_labelled(monkeypatch, tmp_path, fields, label):
     run = tmp_path / "standard-bottles-d4-cpu" / "r0000"
     run.mkdir(parents=True)
-    train = {"n_episodes": 8, **({"symmetry": symmetry} if symmetry != "none" else {})}
+    train = {"n_episodes": 8, **fields}
     (run / "task.json").write_text(json.dumps({"config": train}))
     (run / "summary.json").write_text("{}")
     monkeypatch.setitem(SOURCES, "synthetic_runs",
                         lambda ctx: Ours(3.5, "3.5", "hsa train ...", [str(run / "summary.json")], note="last 1,000"))
     row = judge(CLAIM, Context(tmp_path))
-    assert ("(d4-augmented, not the paper's protocol; last 1,000)" in row["reason"]) == labelled
-    assert labelled or "(last 1,000)" in row["reason"]
+    if label:
+        assert f"({label}-augmented, not the paper's protocol; last 1,000)" in row["reason"]
+    else:
+        assert "(last 1,000)" in row["reason"] and "augmented" not in row["reason"]

@@ -185,3 +185,130 @@ def test_bottles_hand_image_is_taken_in_the_hand_frame():
         want = np.rot90(w.images[s, 1], 2) if wrapped[s] else w.images[s, 1]
         _assert_same_images(c.images[s, 1][None], want[None], f"scene {s}")
         assert not np.allclose(c.images[s, 1], np.rot90(w.images[s, 1], 1)) or math.isclose(w.images[s, 1].std(), 0)
+
+
+# ------------------------------------------------------------------ bottles place networks (the hand's half turn)
+def _grasped_both_ways(seed: int, clutter: int = 0, n: int = 16):
+    """Random scenes led by the expert to its grasp cell, grasped at its angle ``theta`` in the world and at
+    ``theta + pi`` in a copy (the hand is symmetric under the half turn); the grasp rewards agree.  Returns the two
+    worlds and the scenes whose grasp held."""
+    from hsa_full.bottles.config import BottlesConfig
+    from hsa_full.bottles.expert import Expert
+    from hsa_full.bottles.world import BottlesBatch
+    lv = level_preset("bottles")
+    w = BottlesBatch(n, lv, BottlesConfig(set_size=8, n_clutter=clutter))
+    w.reset(np.random.default_rng(seed))
+    c = _bottles_copy(w, np.eye(3))
+    expert = Expert(w).actions
+    for _ in range(lv.L):
+        a = expert()
+        w.step(a), c.step(a)
+    a = expert()
+    for b in range(n):
+        theta = float(w.angles[a[b]])
+        assert w.grasp(b, theta, w.focus[b]) == c.grasp(b, theta + math.pi, c.focus[b]), f"scene {b}"
+    np.testing.assert_array_equal(c.held, w.held)
+    return w, c, np.flatnonzero(w.held >= 0)
+
+
+def _place_foci(w, b: int, rng) -> np.ndarray:
+    """Place foci of scene ``b``: at every free coaster, the focus that puts the held bottle (under rotation 0's
+    offset) over the coaster's centre, 4 mm above its top, and that focus moved by up to 3 cm across and 6 mm up and
+    down (across the rim and the height tolerance); and 16 random leaves of the place lattice."""
+    from hsa_full.bottles.world import PLACE_ROTATIONS
+    s, o, cfg = w.scenes, w.objects, w.world
+    zmin = o.bbox[s["obj"][b, int(w.held[b])], 2, 0]
+    out = []
+    for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
+        if not s["present"][b, j] or s["link"][b, j] >= 0:
+            continue
+        top = s["pos"][b, j, 2] + o.bbox[s["obj"][b, j], 2, 1]
+        centre = np.array([s["pos"][b, j, 0], s["pos"][b, j, 1], top + 0.004 - zmin])
+        target = centre - PLACE_ROTATIONS[0] @ w.grip_pos[b]
+        for dx in (-0.03, -0.01, 0.0, 0.01, 0.03):
+            for dy in (-0.02, 0.0, 0.02):
+                for dz in (-0.006, 0.0, 0.006):
+                    out.append(target + (dx, dy, dz))
+    lv = w.levels
+    for _ in range(16):
+        out.append(lv.leaf_position([rng.integers(lv.n_cells(level)) for level in range(lv.L)]))
+    return np.array(out)
+
+
+def _outcomes(w, b: int, rotation: int, foci: np.ndarray) -> list[tuple]:
+    """The world's place test at each focus: (coaster slot or -1, the tally reason, final rotation, final position)."""
+    from hsa_full.bottles.world import PLACE_ROTATIONS
+    return [w._place_test(b, PLACE_ROTATIONS[rotation], f) for f in foci]
+
+
+def _agree(a: list[tuple], b: list[tuple]) -> bool:
+    """Same coaster, same reason, same final pose (1e-9) at every focus."""
+    return all(x[0] == y[0] and x[3] == y[3] and np.allclose(x[1], y[1], atol=1e-9)
+               and np.allclose(x[2], y[2], atol=1e-9) for x, y in zip(a, b))
+
+
+@pytest.mark.parametrize("seed, clutter", [(0, 0), (1, 0), (2, 3)])
+def test_bottles_half_turn_of_the_hand_keeps_place_rewards(seed, clutter):
+    """Grasping at ``theta + pi`` instead of ``theta`` turns the hand-contents image by 180 degrees (the training's own
+    move, ``turn_hands``) and the grip by ``Rz(pi)``; then place rotation ``k`` with one grip and its partner with the
+    other give the same reward, tally reason and final pose at every focus (coaster centres, their surroundings and
+    random leaves), both ways round, lying and upright bottles, some placed and some not.  The identity map on the
+    rotations (0 <-> 0, 2 <-> 2) fails the same check, and so does rotation 1 with itself (its exclusion)."""
+    from hsa_full.agents.symmetry import place_plan, turn_hands
+    from hsa_full.core.rotations import rz
+    half = place_plan("bottles", "half_turn", level_preset("bottles"))
+    w, c, held = _grasped_both_ways(seed, clutter)
+    assert held.size >= 4
+    x = torch.from_numpy(w.images[held][:, :2].copy())
+    turned = turn_hands(x, np.zeros(held.size, np.int64), np.ones(held.size, bool), half, orientation=False)[0].numpy()
+    _assert_same_images(c.images[held][:, :2], turned, "hand-contents images")
+    assert any(not np.allclose(w.images[b, 1], np.rot90(w.images[b, 1], 2)) for b in held)   # the turn shows
+    np.testing.assert_allclose(c.grip_rot[held], rz(math.pi) @ w.grip_rot[held], atol=1e-9)
+    np.testing.assert_allclose(c.grip_pos[held], w.grip_pos[held] @ rz(math.pi).T, atol=1e-9)
+    rng = np.random.default_rng(seed)
+    placed, lying, mutant_fails, top_down_fails = 0, 0, 0, 0
+    for b in held:
+        foci = _place_foci(w, b, rng)
+        lying += int(w.grip_rot[b, 2, 2] < 0.5)
+        for k in (0, 2):
+            mine = _outcomes(w, b, k, foci)
+            assert _agree(mine, _outcomes(c, b, int(half.partner[k]), foci)), f"scene {b}, rotation {k}"
+            mutant_fails += not _agree(mine, _outcomes(c, b, k, foci))
+            placed += sum(o[0] >= 0 for o in mine)
+        top_down_fails += not _agree(_outcomes(w, b, 1, foci), _outcomes(c, b, 1, foci))
+    assert placed >= 4 and lying >= 2, (placed, lying)
+    assert mutant_fails >= 2 and top_down_fails >= 1, (mutant_fails, top_down_fails)
+    for b in held:   # the place itself, through the world's move-effect and its tally: a placing focus if any
+        k = 0 if w.grip_rot[b, 0, 2] > 0 else 2      # rotation 0 stands a bottle up whose axis points along hand +x
+        foci = _place_foci(w, b, rng)
+        f = next((f for f, o in zip(foci, _outcomes(w, b, k, foci)) if o[0] >= 0), foci[0])
+        assert w.place(b, k, f) == c.place(b, int(half.partner[k]), f)
+    assert w.tally["place"] == c.tally["place"] and w.tally["place"]["placed"] >= 2, w.tally["place"]
+
+
+def test_bottles_top_down_place_is_not_half_turn_invariant():
+    """Why rotation 1 (top-down) is never moved: an upright bottle's grip keeps its offset along hand x, and the half
+    turn moves the released bottle by twice that offset, so a place just inside a coaster's rim with one grip lands
+    outside it with the other."""
+    from hsa_full.bottles.world import PLACE_ROTATIONS
+    w, c, held = _grasped_both_ways(0)
+    s, o, cfg = w.scenes, w.objects, w.world
+    found = 0
+    for b in held:
+        g = w.grip_pos[b]
+        if w.grip_rot[b, 2, 2] < 0.99 or math.hypot(g[0], g[1]) < 1e-4:
+            continue
+        u = g[:2] / math.hypot(g[0], g[1])
+        for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
+            if not s["present"][b, j] or s["link"][b, j] >= 0:
+                continue
+            cj = s["obj"][b, j]
+            rim = o.dims[cj, 0] - cfg.place_margin
+            top = s["pos"][b, j, 2] + o.bbox[cj, 2, 1]
+            p = np.append(s["pos"][b, j, :2] - (rim - math.hypot(g[0], g[1])) * u,
+                          top + 0.004 - o.bbox[s["obj"][b, int(w.held[b])], 2, 0])
+            f = p - PLACE_ROTATIONS[1] @ g
+            mine, other = w.place_check(b, PLACE_ROTATIONS[1], f)[0], c.place_check(b, PLACE_ROTATIONS[1], f)[0]
+            assert mine == j and other < 0, (b, j, mine, other)
+            found += 1
+    assert found >= 1
