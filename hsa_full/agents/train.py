@@ -50,10 +50,10 @@ LATER_RECORDS = {"step_reward": np.nan, "step_holding": -1}
 
 def memory_needed(cfg: TrainConfig) -> tuple[float, str]:
     """Bytes one realization of ``cfg`` holds for the whole run, from the config alone (nothing allocated), and
-    what they are: the experience lists at their ring capacity (float16 images), the networks with their
-    gradients and Adam moments (float32), the batch's world images and observations, one minibatch and the
-    episode records.  A lower
-    bound: a checkpoint adds transient copies of the kept experiences.
+    what they are: the experience lists at their ring capacity (float16 images, 13 bytes of action, target and
+    flag per slot), the networks with their gradients and Adam moments (float32), the batch's world images and
+    observations, one minibatch and the episode records.  A lower bound: a checkpoint adds transient copies of the
+    kept experiences.
 
     >>> from hsa_full.agents.config import preset
     >>> small, _ = memory_needed(preset("tiny", domain="bottles"))
@@ -66,7 +66,7 @@ def memory_needed(cfg: TrainConfig) -> tuple[float, str]:
     P, L = levels.image_px, levels.n_levels
     cap = replay_capacity(cfg.max_experiences, cfg.train_every, cfg.world_config().tmax)
     inputs = [len(c) for c in world.channels]
-    lists = L * sum(cap * (c * P * P * 2 + 12) for c in inputs)
+    lists = L * sum(cap * (c * P * P * 2 + 13) for c in inputs)
     nets = 16.0 * network_parameters(cfg, levels, world.channels)
     planes = max(max(c) for c in world.channels) + 1
     images = 4.0 * P * P * (2 * cfg.n_scenes * planes + cfg.batch_size * max(inputs))
