@@ -2,9 +2,9 @@
 
 An experience is ``(image, action, target)``: the observation the network saw (float16,
 1 or 2 channels), the action index it took (-1 for a lookahead critic, whose image already encodes
-the action) and the Monte Carlo target (the reward of the overt stage), and whether a symmetry of the
-experience's own stage may move it (``turnable``: a bottles place stage that placed with a rotation that has a
-half-turn partner, set with the target; False until then and wherever no such symmetry is in use).  Storage is a ring of
+the action) and the Monte Carlo target (the reward of the overt stage); with it a flag ``turnable``:
+whether the place symmetry may move it (a bottles place stage whose rotation has a half-turn partner,
+``place_symmetry``; set with the target, False wherever the option is off).  Storage is a ring of
 ``capacity >= max_experiences + additions between rounds`` slots, so adding never moves images;
 :meth:`Replay.prune` only advances the start.  Logical index 0 is the oldest kept experience.
 
