@@ -149,7 +149,7 @@ def _figure(arms: list[dict], out: Path) -> None:
             ax.set(xlabel="wall-clock hours (this machine, as recorded)" if x == "hours" else "episodes",
                    ylabel=f"{what} per episode", title=f"{domain}: training policy against {x}; {marks}")
             ax.title.set_fontsize(9)
-            ax.legend(fontsize=6, frameon=False, loc="best" if t.task else "lower right")
+            ax.legend(fontsize=6, frameon=False, loc="best")
     fig.suptitle(f"learning arms at equal wall time (issue 48): windows of the training policy, mean over realizations",
                  fontsize=10)
     fig.tight_layout()
