@@ -79,10 +79,7 @@ class Expert(PlanningExpert):
         s, o = w.scenes, w.objects
         k = int(w.held[b])
         zmin = o.bbox[s["obj"][b, k], 2, 0]
-        for j in range(w.world.n_bottles, w.world.n_bottles + w.world.n_coasters):
-            if not s["present"][b, j] or s["link"][b, j] >= 0:
-                continue
-            top = s["pos"][b, j, 2] + o.bbox[s["obj"][b, j], 2, 1]
+        for j, _, top in w.free_coasters(b):
             target = np.array([s["pos"][b, j, 0], s["pos"][b, j, 1], top + 0.004 - zmin])
             for r, Rp in enumerate(PLACE_ROTATIONS):
                 if (Rp @ w.grip_rot[b])[2, 2] < math.cos(math.radians(w.world.place_angle_deg)):

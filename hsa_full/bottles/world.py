@@ -283,6 +283,17 @@ class BottlesBatch(BatchBase):
         """Coaster slot that accepts the held bottle released at hand pose ``(Rp, c)`` (or -1), and its pose there."""
         return self._place_test(b, Rp, c)[:3]
 
+    def free_coasters(self, b: int) -> list[tuple[int, float, float]]:
+        """``(slot, rim, top)`` of each coaster of scene ``b`` that is present and holds no bottle: the radius a
+        released bottle's centre must fall within (the coaster's less ``place_margin``) and the height of its top."""
+        cfg, s, o = self.world, self.scenes, self.objects
+        out = []
+        for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
+            if s["present"][b, j] and s["link"][b, j] < 0:
+                cj = s["obj"][b, j]
+                out.append((j, float(o.dims[cj, 0] - cfg.place_margin), float(s["pos"][b, j, 2] + o.bbox[cj, 2, 1])))
+        return out
+
     def _place_test(self, b: int, Rp: np.ndarray, c: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, str]:
         """:meth:`place_check` and the first test that failed (or ``"placed"``), as :data:`PLACE_TALLY` names them."""
         cfg, s, o = self.world, self.scenes, self.objects
@@ -293,12 +304,7 @@ class BottlesBatch(BatchBase):
             return -1, R, p, "tilted"
         bottom = p[2] + o.bbox[s["obj"][b, k], 2, 0]
         why = "off_coaster"
-        for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
-            if not s["present"][b, j] or s["link"][b, j] >= 0:
-                continue
-            cj = s["obj"][b, j]
-            rim = o.dims[cj, 0] - cfg.place_margin
-            top = s["pos"][b, j, 2] + o.bbox[cj, 2, 1]
+        for j, rim, top in self.free_coasters(b):
             d2 = (p[0] - s["pos"][b, j, 0]) ** 2 + (p[1] - s["pos"][b, j, 1]) ** 2
             if rim > 0 and d2 < rim * rim:
                 if abs(bottom - top) > cfg.place_height_tol:

@@ -216,13 +216,10 @@ def _place_foci(w, b: int, rng) -> np.ndarray:
     offset) over the coaster's centre, 4 mm above its top, and that focus moved by up to 3 cm across and 6 mm up and
     down (across the rim and the height tolerance); and 16 random leaves of the place lattice."""
     from hsa_full.bottles.world import PLACE_ROTATIONS
-    s, o, cfg = w.scenes, w.objects, w.world
+    s, o = w.scenes, w.objects
     zmin = o.bbox[s["obj"][b, int(w.held[b])], 2, 0]
     out = []
-    for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
-        if not s["present"][b, j] or s["link"][b, j] >= 0:
-            continue
-        top = s["pos"][b, j, 2] + o.bbox[s["obj"][b, j], 2, 1]
+    for j, _, top in w.free_coasters(b):
         centre = np.array([s["pos"][b, j, 0], s["pos"][b, j, 1], top + 0.004 - zmin])
         target = centre - PLACE_ROTATIONS[0] @ w.grip_pos[b]
         for dx in (-0.03, -0.01, 0.0, 0.01, 0.03):
@@ -292,19 +289,14 @@ def test_bottles_top_down_place_is_not_half_turn_invariant():
     outside it with the other."""
     from hsa_full.bottles.world import PLACE_ROTATIONS
     w, c, held = _grasped_both_ways(0)
-    s, o, cfg = w.scenes, w.objects, w.world
+    s, o = w.scenes, w.objects
     found = 0
     for b in held:
         g = w.grip_pos[b]
         if w.grip_rot[b, 2, 2] < 0.99 or math.hypot(g[0], g[1]) < 1e-4:
             continue
         u = g[:2] / math.hypot(g[0], g[1])
-        for j in range(cfg.n_bottles, cfg.n_bottles + cfg.n_coasters):
-            if not s["present"][b, j] or s["link"][b, j] >= 0:
-                continue
-            cj = s["obj"][b, j]
-            rim = o.dims[cj, 0] - cfg.place_margin
-            top = s["pos"][b, j, 2] + o.bbox[cj, 2, 1]
+        for j, rim, top in w.free_coasters(b):
             p = np.append(s["pos"][b, j, :2] - (rim - math.hypot(g[0], g[1])) * u,
                           top + 0.004 - o.bbox[s["obj"][b, int(w.held[b])], 2, 0])
             f = p - PLACE_ROTATIONS[1] @ g
