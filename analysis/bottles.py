@@ -265,7 +265,10 @@ def realization_ids(realizations: list[int]) -> str:
 
 
 def read_cross(path: Path) -> list[dict]:
-    """The cross-test records of ``path``, checked; ``ValueError`` naming the file and record otherwise."""
+    """The cross-test records of ``path``, checked; ``ValueError`` naming the file and record otherwise.  Each keeps
+    its ``tally``, and its ``folder`` (the realization tested, a path on the machine that ran it) and
+    ``trained_episodes`` where it has them (else None); one file may test several variants' realizations, so a
+    repeat is the same folder (or, without folders, the same realization) tested twice the same way."""
     recs = read_json(path)
     if not isinstance(recs, list):
         raise ValueError(f"{path}: expected a JSON list of cross-test records, got {type(recs).__name__}")
@@ -284,16 +287,23 @@ def read_cross(path: Path) -> list[dict]:
                              f"{', '.join(TESTED)}; got {r['trained']!r}, {r['tested']!r}")
         if r["episodes"] < 1:
             raise ValueError(f"{path}: record {i}: episodes must be >= 1, got {r['episodes']}")
-        key = (r["trained"], r["tested"], r["realization"])
+        folder, trained = r.get("folder"), r.get("trained_episodes")
+        if folder is not None and not isinstance(folder, str) or trained is not None and (
+                not isinstance(trained, int) or isinstance(trained, bool) or trained < 1):
+            raise ValueError(f"{path}: record {i}: folder must be a path and trained_episodes a count >= 1, got "
+                             f"{folder!r}, {trained!r}")
+        key = (r["trained"], r["tested"], r["realization"], folder)
         if key in seen:
-            raise ValueError(f"{path}: record {i} repeats trained {key[0]!r}, tested {key[1]!r}, realization {key[2]}")
+            raise ValueError(f"{path}: record {i} repeats trained {key[0]!r}, tested {key[1]!r}, realization {key[2]}"
+                             + (f" of {folder}" if folder else ""))
         seen.add(key)
         tally = r.get("tally")
         if tally is not None and not (isinstance(tally, dict) and all(
                 isinstance(tally.get(h), dict) and all(isinstance(v, int) and v >= 0 for v in tally[h].values())
                 for h in ("grasp", "place"))):
             raise ValueError(f"{path}: record {i}: tally must map grasp and place to counts >= 0, got {tally!r}")
-        out.append({**{k: float(r[k]) if _FIELDS[k] is float else r[k] for k in _FIELDS}, "tally": tally})
+        out.append({**{k: float(r[k]) if _FIELDS[k] is float else r[k] for k in _FIELDS}, "tally": tally,
+                    "folder": folder, "trained_episodes": trained})
     return out
 
 

@@ -1,11 +1,13 @@
 """The learning arms of issue 48 at equal wall time on this machine: paper networks in bfloat16 or float32, expert
 seeding, D4 augmentation (and any other arm run), per domain, against the issue's targets.
 
-ROOT holds one folder per domain (``bottles``: no clutter; ``upright``: L123; ``sixdof-blocks``, ``sixdof-mugs``,
-``sixdof-bottles``: 6-DoF pick-place of that task), and in it one folder per arm, each a results folder of one
-variant (``ROOT/<domain>/<arm>/<variant>/r0000/...``), as ``hsa train --out`` writes them.  The kept cpu-preset runs
-of a domain join as the arm ``kept``: ``--kept DOMAIN=FOLDER`` names a results folder, and the variant read from it
-is the one the domain's cpu preset names (``standard-bottles-cpu``, ``standard-L123-cpu``,
+ROOT holds one folder per domain (``bottles``: no clutter; ``bottles-clutter``: trained in 3 clutter blocks,
+``--clutter 3``; ``upright``: L123; ``sixdof-blocks``, ``sixdof-mugs``, ``sixdof-bottles``: 6-DoF pick-place of that
+task), and in it one folder per arm, each a results folder of one variant (``ROOT/<domain>/<arm>/<variant>/r0000/...``),
+as ``hsa train --out`` writes them; runs of another world than the domain folder's (a clutter run among the runs
+without clutter, a mugs run among the blocks) are refused.  The kept cpu-preset runs of a domain join as the arm
+``kept``: ``--kept DOMAIN=FOLDER`` names a results folder, and the variant read from it is the one the domain's cpu
+preset names (``standard-bottles-cpu``, ``standard-bottles-n_clutter3-cpu``, ``standard-L123-cpu``,
 ``standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu``).  Every realization is put on its own wall
 clock (:func:`analysis.realizations.wall_hours`: the records' play and round seconds scaled to the recorded wall
 time), so the hours carry the load they ran under (the table gives it).
@@ -16,11 +18,15 @@ phase (``--last N``: its last N episodes; bottles: placed / grasped / return; up
 grasped / return) beside the target and whether every realization met it, and the hours (and episodes) at which the
 training policy's mean over realizations, in windows of ``--window`` episodes, first reached a few levels (bottles
 placed 0.25 / 0.5 / 1; upright return 1 / 2 / 3; 6-DoF placed 0.05 / 0.1 / 0.25).  The targets: bottles placed >= 1.6
-and grasped >= 1.9 within 2 h; upright L123 return >= 3.85 within 20 min; 6-DoF the UR5's task rate of the paper
+and grasped >= 1.9 within 2 h; bottles trained in clutter placed >= 1.5 within 2 h; upright L123 return >= 3.85
+within 20 min; 6-DoF the UR5's task rate of the paper
 (blocks 0.64, mugs 0.76, bottles 0.57) within 3 h, judged on held-out objects: a 6-DoF arm folder (or kept folder)
 holding ``sixdof_eval.json`` (``python -m paper_figs.sixdof_table evaluate``'s records) gets its held-out task and
 grasp rates and failure tally, matched to its realizations by variant and realization; without one its row says
-"no held-out evaluation" and the target is not judged.  The figure draws those curves per domain against wall hours
+"no held-out evaluation" and the target is not judged.  A bottles arm (or kept folder) without clutter holding
+``bottles_cross.json`` (``python -m investigations.bottles_cross``'s records, or any list of ``read_cross`` records
+with folders) gets its clutter cross-test: its networks played greedily in clutter, placed per episode against the
+paper's 1.24, judged in a column of its own; without one the column says "not run".  The figure draws those curves per domain against wall hours
 (top) and episodes (bottom; load differences do not hide sample efficiency there), the greedy result as a marker
 (6-DoF: the held-out task rate as a star), the target and the budget.  Expert-seeded and symmetry-augmented arms
 carry the report's labels.
@@ -59,6 +65,10 @@ def _spread(v: list[float], f: str = ".2f") -> str:
     return format(v[0], f) if len(v) == 1 else f"{sum(v) / len(v):{f}} ({min(v):{f}}-{max(v):{f}})"
 
 
+NO_CROSS = "not run"
+"""What a bottles row's cross-test column says where its folder holds no cross-test of its variant."""
+
+
 NO_TEST = "no held-out evaluation"
 """What a 6-DoF row says where its folder holds no evaluation records (its target is then not judged)."""
 
@@ -86,6 +96,12 @@ def _row(a: dict) -> dict:
         row["held-out task / grasp rate (places / episodes)"] = NO_TEST if h is None else (
             f"{_pm(h['task'], '.3f')} / {_pm(h['grasp'])} ({sum(r['places'] for r in h['per_realization'])} / "
             f"{h['n_grasps']:,})")
+    if t.cross is not None:
+        c = a["cross"]
+        n = sorted({p["scenes"] for p in c["per_realization"]}) if c else []
+        row[f"cross-test: trained without clutter, placed in clutter (target {t.cross:g})"] = NO_CROSS if c is None else (
+            f"{_pm(c['placed'])} ({'-'.join(f'{x:,}' for x in n[::max(len(n) - 1, 1)])} scenes each): "
+            + ("met" if c["met"] else "not met"))
     row["met"] = f"not judged ({NO_TEST})" if a["met"] is None else "yes" if a["met"] else f"no ({', '.join(a['short'])})"
     return {**row, **{f"{k} (h, episodes)": reach(v) for k, v in a["first_reached"].items()}}
 
@@ -159,7 +175,8 @@ def _figure(arms: list[dict], out: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("investigations.learning_arms", __doc__)
-    p.add_argument("root", type=Path, help="folder of domain folders (bottles, upright, sixdof-<task>), each of arm results folders")
+    p.add_argument("root", type=Path, help="folder of domain folders (bottles, bottles-clutter, upright, sixdof-<task>), "
+                   "each of arm results folders")
     p.add_argument("--kept", action="append", default=[], metavar="DOMAIN=FOLDER",
                    help="results folder of a domain's kept cpu-preset runs (arm 'kept'); may be repeated")
     p.add_argument("--out", type=Path, default=OUT, help="where to write the figure and table (default: investigations/out/)")

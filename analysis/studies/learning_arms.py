@@ -1,8 +1,9 @@
 """The learning arms of issue 48 at equal wall time on this machine: per domain folder (bottles without clutter,
-upright L123, 6-DoF ``sixdof-<task>``), each arm's realizations on one wall clock
+bottles in clutter, upright L123, 6-DoF ``sixdof-<task>``), each arm's realizations on one wall clock
 (:func:`analysis.realizations.wall_hours`), their greedy result against the issue's target (6-DoF: the held-out task
-rate of the arm's evaluation records, :func:`held_out`), and the hours and episodes at which the training policy
-first reached a few levels (:func:`compare`).  Its script: ``python -m investigations.learning_arms``."""
+rate of the arm's evaluation records, :func:`held_out`; bottles without clutter also the clutter cross-test of its
+fresh-scene records, :func:`cross_test`), and the hours and episodes at which the training policy first reached a
+few levels (:func:`compare`).  Its script: ``python -m investigations.learning_arms``."""
 from __future__ import annotations
 
 import dataclasses
@@ -12,8 +13,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.bottles import read_cross
 from analysis.curves import check_units, pooled, read_table
-from analysis.realizations import change, summary, train_config, wall_hours
+from analysis.realizations import across, change, summary, train_config, wall_hours
 from analysis.report.context import EXPERT_NOTE, SYMMETRY_NOTE, expert_seeded, symmetry_augmented
 from analysis.sixdof import PAPER, TASKS, failures, rates, read_eval
 from analysis.upright import variant_name
@@ -27,8 +29,11 @@ class Target:
     """What an arm of a domain folder must reach (issue 48, "What it must reach"): greedy means of ``metrics`` at
     least ``at_least`` within ``budget_h`` wall-clock hours per realization; ``levels`` of the training policy's first
     metric whose first crossing the table dates; ``also``: metrics shown beside them, without a target; ``drawn``:
-    those of ``also`` the figure draws beside the target's.  ``domain``: the runs' ``domain``; ``task``: the 6-DoF
-    task they must train, whose target is judged on the held-out task rate instead (:func:`held_out`)."""
+    those of ``also`` the figure draws beside the target's.  ``domain``: the runs' ``domain``; ``settings``: the
+    world settings its runs add to the cpu preset's (``hsa train``'s ``--task``, ``--clutter``), which the runs must
+    match; ``task``: the 6-DoF task they must train, whose target is judged on the held-out task rate instead
+    (:func:`held_out`); ``cross``: placed per episode the networks must reach when tested in clutter
+    (:func:`cross_test`)."""
 
     domain: str
     metrics: tuple[str, ...]
@@ -38,19 +43,35 @@ class Target:
     also: tuple[str, ...] = ()
     drawn: tuple[str, ...] = ()
     task: str | None = None
+    settings: tuple[str, ...] = ()
+    cross: float | None = None
 
 
 def _sixdof(task: str) -> Target:
     return Target("sixdof", ("placed",), (PAPER[task]["task"],), 3.0, (0.05, 0.1, 0.25), ("grasped", "return"),
-                  ("grasped",), task)
+                  ("grasped",), task, (f"task={task}",))
 
 
-TARGETS = {"bottles": Target("bottles", ("placed", "grasped"), (BOTTLES_PLACED, 1.9), 2.0, (0.25, 0.5, 1.0), ("return",)),
+CROSS_PLACED = 1.24
+"""The paper's bottles placed per episode by networks trained without clutter and tested in clutter (Bottles on
+Coasters, Simulation Results; ``paper_figs.bottles_table.PAPER``): the issue's cross-test target."""
+
+
+TARGETS = {"bottles": Target("bottles", ("placed", "grasped"), (BOTTLES_PLACED, 1.9), 2.0, (0.25, 0.5, 1.0), ("return",),
+                             cross=CROSS_PLACED),
+           "bottles-clutter": Target("bottles", ("placed",), (1.5,), 2.0, (0.25, 0.5, 1.0), ("grasped", "return"),
+                                     ("grasped",), settings=("n_clutter=3",)),
            "upright": Target("upright", ("return",), (3.85,), 20 / 60, (1.0, 2.0, 3.0)),
            **{f"sixdof-{t}": _sixdof(t) for t in TASKS}}
-"""Per domain folder: bottles without clutter (placed >= 1.6 and grasped >= 1.9 within 2 h), upright L123
-(return >= 3.85 within 20 min) and 6-DoF ``sixdof-<task>`` (the task rate on held-out objects at least the UR5's of
-the paper's Table pickPlace, :data:`analysis.sixdof.PAPER`, within 3 h; placed per episode is the task success)."""
+"""Per domain folder: bottles without clutter (placed >= 1.6 and grasped >= 1.9 within 2 h; tested in clutter,
+placed >= 1.24), bottles trained in 3 clutter blocks (placed >= 1.5 within 2 h), upright L123 (return >= 3.85 within
+20 min) and 6-DoF ``sixdof-<task>`` (the task rate on held-out objects at least the UR5's of the paper's Table
+pickPlace, :data:`analysis.sixdof.PAPER`, within 3 h; placed per episode is the task success)."""
+
+
+CROSS = "bottles_cross.json"
+"""The fresh-scene greedy tests (:func:`analysis.bottles.read_cross`) a bottles arm's results folder may hold beside
+its variant folder: the name ``python -m investigations.bottles_cross`` writes."""
 
 
 EVAL = "sixdof_eval.json"
@@ -63,11 +84,11 @@ KEPT = "kept"
 
 
 def cpu_preset(domain: str) -> TrainConfig:
-    """The cpu preset of a domain folder, as ``hsa train`` sets it up (6-DoF: with the task's ``task=...`` after the
-    preset's world settings, as ``--task`` appends it)."""
+    """The cpu preset of a domain folder, as ``hsa train`` sets it up: the domain's ``settings`` after the preset's
+    world settings, as ``--task`` and ``--clutter`` append them."""
     t = _domain(domain)
     base = preset("cpu", domain=t.domain)
-    return base if t.task is None else dataclasses.replace(base, world_settings=(*base.world_settings, f"task={t.task}"))
+    return dataclasses.replace(base, world_settings=(*base.world_settings, *t.settings)) if t.settings else base
 
 
 def against_preset(domain: str, cfg: dict) -> dict:
@@ -82,8 +103,8 @@ def against_preset(domain: str, cfg: dict) -> dict:
 def kept_variant(domain: str) -> str:
     """The variant folder the domain folder's cpu preset names: the kept runs read from a ``--kept`` results folder.
 
-    >>> kept_variant("upright"), kept_variant("sixdof-blocks")
-    ('standard-L123-cpu', 'standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu')
+    >>> kept_variant("upright"), kept_variant("bottles-clutter"), kept_variant("sixdof-blocks")
+    ('standard-L123-cpu', 'standard-bottles-n_clutter3-cpu', 'standard-sixdof-rewardsshaped-level1_on_pointstrue-taskblocks-cpu')
     """
     return variant_name(cpu_preset(domain), "cpu")
 
@@ -92,6 +113,19 @@ def _domain(domain: str) -> Target:
     if domain not in TARGETS:
         raise ValueError(f"no target for the domain folder {domain!r}; the arms are compared in {', '.join(TARGETS)}")
     return TARGETS[domain]
+
+
+def check_world(domain: str, where: Path, cfg: dict) -> None:
+    """Refuse (``ValueError``) runs whose world differs from the domain folder's in a field that a domain folder's
+    ``settings`` sets (bottles: ``n_clutter``; 6-DoF: ``task``): a clutter run among the runs without clutter would
+    be judged against the wrong target."""
+    t = _domain(domain)
+    keys = sorted({s.partition("=")[0] for u in TARGETS.values() if u.domain == t.domain for s in u.settings})
+    got, want = TrainConfig.from_dict(cfg).world_config(), cpu_preset(domain).world_config()
+    for k in keys:
+        if getattr(got, k) != getattr(want, k):
+            raise ValueError(f"{where} holds {t.domain} runs with {k} {getattr(got, k)}, not {getattr(want, k)} "
+                             f"(domain folder {domain})")
 
 
 def variant_of(folder: Path) -> str:
@@ -133,36 +167,45 @@ def realization(d: Path, rec: dict, metrics: tuple[str, ...], last: int | None) 
             "greedy": {m: float(ep[m].iloc[-last:].astype(np.float64).mean()) for m in metrics}, "frame": frame}
 
 
+def _matched(path: Path, i: int, rec: dict, variant: str, held: dict[int, dict]) -> str | None:
+    """Whose test record ``i`` of ``path`` is: None for another variant's; for one of ``variant``'s realizations
+    (``held``, by realization), a phrase naming it, once its folder's name is checked against its realization, the
+    arm found to hold that realization and its weights (``trained_episodes``, where recorded) found to be the
+    realization's final ones; ``ValueError`` otherwise.  A record's ``folder`` is a path on the machine that ran the
+    test: its parent names the variant, its name the realization."""
+    if rec.get("folder") is None:
+        raise ValueError(f"{path}: record {i} names no folder, so it cannot be matched to a realization")
+    folder = Path(rec["folder"])
+    if folder.parent.name != variant:
+        return None
+    where = f"{path}: record {i} ({folder.name} of {variant})"
+    if folder.name != f"r{rec['realization']:04d}":
+        raise ValueError(f"{where} records realization {rec['realization']}, not its folder's")
+    if rec["realization"] not in held:
+        raise ValueError(f"{where} tests a realization the arm does not hold (it holds {sorted(held)})")
+    trained, final = rec.get("trained_episodes"), held[rec["realization"]]["episodes"]
+    if trained is not None and trained != final:
+        raise ValueError(f"{where} tests weights after {trained:,} episodes, not the realization's final {final:,}")
+    return where
+
+
 def held_out(path: Path, variant: str, task: str, runs: list[dict]) -> dict:
     """The held-out test of each realization of ``runs`` (of ``variant``, a 6-DoF ``task``) in the evaluation
     records ``path`` (:func:`analysis.sixdof.read_eval`): per realization its counts and rates, their mean and std
     across realizations (:func:`analysis.sixdof.rates`) and the pooled failure tally
     (:func:`analysis.sixdof.failures`).
 
-    A record's ``folder`` is a path on the machine that ran the test, so a record belongs to the variant its
-    folder's parent names and to the realization its folder names.  Records of other variants are left out (a
-    results folder's file may test several); a record without a folder, of another task, of a realization the arm
-    does not hold, of other weights (``trained_episodes``) or a second one of a realization, and a realization
+    Records are matched to realizations by their folder (:func:`_matched`); records of other variants are left out
+    (a results folder's file may test several); a record without a folder, of another task, of a realization the
+    arm does not hold, of other weights (``trained_episodes``) or a second one of a realization, and a realization
     without one, are a ``ValueError``."""
     held = {r["realization"]: r for r in runs}
     found: dict[int, dict] = {}
     for i, rec in enumerate(read_eval(path)):
-        if "folder" not in rec:
-            raise ValueError(f"{path}: record {i} names no folder, so it cannot be matched to a realization")
-        folder = Path(rec["folder"])
-        if folder.parent.name != variant:
+        if (where := _matched(path, i, rec, variant, held)) is None:
             continue
-        where = f"{path}: record {i} ({folder.name} of {variant})"
-        if folder.name != f"r{rec['realization']:04d}":
-            raise ValueError(f"{where} records realization {rec['realization']}, not its folder's")
         if rec["task"] != task:
             raise ValueError(f"{where} tests the task {rec['task']}, not {task}")
-        if rec["realization"] not in held:
-            raise ValueError(f"{where} tests a realization the arm does not hold (it holds {sorted(held)})")
-        trained = rec.get("trained_episodes", held[rec["realization"]]["episodes"])
-        if trained != held[rec["realization"]]["episodes"]:
-            raise ValueError(f"{where} tests weights after {trained:,} episodes, not the realization's final "
-                             f"{held[rec['realization']]['episodes']:,}")
         if rec["tested"] == "held-out objects":
             if rec["grasp_attempts"] < 1:
                 raise ValueError(f"{where} tests no episode")
@@ -177,6 +220,33 @@ def held_out(path: Path, variant: str, task: str, runs: list[dict]) -> dict:
             "places": r["places"], "task": r["places"] / r["grasp_attempts"], "grasp": r["grasps"] / r["grasp_attempts"]}
            for r in recs]
     return {"file": str(path), "per_realization": per, **rates(recs), "failures": failures(recs)}
+
+
+def cross_test(path: Path, variant: str, runs: list[dict], at_least: float) -> dict | None:
+    """The clutter cross-test of each realization of ``runs`` (of ``variant``, trained without clutter) in the
+    fresh-scene records ``path`` (:func:`analysis.bottles.read_cross`): per realization the placed and grasped per
+    episode of its networks played greedily in clutter, their mean and std across realizations, and ``met``: every
+    realization placed at least ``at_least``.  None where ``path`` holds no such test of ``variant``.
+
+    Records are matched to realizations by their folder (:func:`_matched`); other variants' records and other tests
+    are left out, and a record without a folder, of a realization the arm does not hold or of other weights
+    (``trained_episodes``), and a realization without one, are a ``ValueError`` (:func:`analysis.bottles.read_cross`
+    refuses a realization tested twice the same way)."""
+    held = {r["realization"]: r for r in runs}
+    found: dict[int, dict] = {}
+    for i, rec in enumerate(read_cross(path)):
+        if (rec["trained"], rec["tested"]) == ("no clutter", "clutter") and _matched(path, i, rec, variant, held):
+            found[rec["realization"]] = rec
+    if not found:
+        return None
+    missing = sorted(set(held) - set(found))
+    if missing:
+        raise ValueError(f"{path} holds no clutter cross-test of realization(s) {', '.join(map(str, missing))} of {variant}")
+    per = [{"realization": r, "scenes": found[r]["episodes"], "placed": found[r]["placed_mean"],
+            "grasped": found[r]["grasped_mean"]} for r in sorted(found)]
+    return {"file": str(path), "per_realization": per, "placed": across([p["placed"] for p in per]),
+            "grasped": across([p["grasped"] for p in per]), "target": at_least,
+            "met": all(p["placed"] >= at_least for p in per)}
 
 
 def curve(runs: list[dict], metrics: tuple[str, ...], window: int) -> pd.DataFrame:
@@ -207,19 +277,21 @@ def arm(domain: str, name: str, folder: Path, variant: str | None = None, window
     (precision aside: a column of its own), its label, greedy means across realizations, its curve, and whether
     every realization reached the target within the budget (``met``; ``short``: where some did not).  A 6-DoF
     arm's target is judged on its held-out test (:func:`held_out`) when its folder holds :data:`EVAL`;
-    without one its ``held_out`` and ``met`` are None: not judged."""
+    without one its ``held_out`` and ``met`` are None: not judged.  A bottles arm without clutter has its clutter
+    cross-test (:func:`cross_test`) as ``cross`` where its folder holds :data:`CROSS` with one (else None), judged
+    on its own: ``met`` is the greedy target's."""
     t = _domain(domain)
     variant = variant or variant_of(folder)
     runs = [realization(d, rec, t.metrics + t.also, last) for d, rec in pooled(folder, variant)]
     cfg = runs[0]["config"]
     if cfg.get("domain", "upright") != t.domain:
         raise ValueError(f"{Path(folder) / variant} holds {cfg.get('domain')} runs, not {t.domain}")
-    if t.task is not None and (task := TrainConfig.from_dict(cfg).world_config().task) != t.task:
-        raise ValueError(f"{Path(folder) / variant} holds sixdof {task} runs, not {t.task} (domain folder {domain})")
+    check_world(domain, Path(folder) / variant, cfg)
     diff = against_preset(domain, cfg)
     c = curve(runs, t.metrics + t.drawn, window)
     greedy = {m: [r["greedy"][m] for r in runs] for m in t.metrics + t.also}
     test = held_out(Path(folder) / EVAL, variant, t.task, runs) if t.task and (Path(folder) / EVAL).exists() else None
+    cross = cross_test(Path(folder) / CROSS, variant, runs, t.cross) if t.cross and (Path(folder) / CROSS).exists() else None
     if t.task is None:
         target = dict(zip(t.metrics, t.at_least))
         below = [m for m, a in target.items() if any(r["greedy"][m] < a for r in runs)]
@@ -236,7 +308,7 @@ def arm(domain: str, name: str, folder: Path, variant: str | None = None, window
             "load_max": [r["load_max"] for r in runs],
             "greedy": {m: {"per_realization": v, "mean": float(np.mean(v)), "std": float(np.std(v, ddof=1)) if len(v) > 1 else None}
                        for m, v in greedy.items()},
-            "target": target, "budget_h": t.budget_h, "held_out": test,
+            "target": target, "budget_h": t.budget_h, "held_out": test, "cross": cross,
             "met": None if t.task is not None and test is None else not short, "short": short,
             "first_reached": {f"{t.metrics[0]} {lv:g}": first_reached(c, t.metrics[0], lv) for lv in t.levels},
             "curve": c.to_dict(orient="list"),

@@ -211,7 +211,7 @@ def test_a_folder_of_another_task_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     assert la.main([str(tmp_path / "arms"), "--out", str(out), "--window", str(WINDOW)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "holds sixdof mugs runs, not blocks (domain folder sixdof-blocks)" in err, err
+    assert err.count("\n") == 1 and "holds sixdof runs with task mugs, not blocks (domain folder sixdof-blocks)" in err, err
     assert not out.exists()
 
 
@@ -224,3 +224,84 @@ def test_the_committed_sixdof_records():
     assert ex["met"] is False and ex["greedy_episodes"] == 500 and ex["label"] == EXPERT_NOTE
     kept = study.arm("sixdof-blocks", "kept", REPO / "paper_figs" / "data" / "sixdof", study.kept_variant("sixdof-blocks"))
     assert [r["places"] for r in kept["held_out"]["per_realization"]] == [4, 7, 6] and kept["precision"] == ["float32"]
+
+
+# ---------------------------------------------------------------- bottles: in clutter, and the clutter cross-test
+def _bottles(clutter: int = 0, **changes):
+    base = preset("cpu", domain="bottles", precision="bfloat16", **changes)
+    return type(base).from_dict({**base.to_dict(), "world_settings": [*base.world_settings, f"n_clutter={clutter}"]}) \
+        if clutter else base
+
+
+def _cross(variant: str, r: int, placed: float, trained: str = "no clutter", tested: str = "clutter",
+           episodes: int | None = EPISODES) -> dict:
+    """One record as ``investigations.bottles_cross`` writes it, its folder on another machine."""
+    return {"trained": trained, "tested": tested, "realization": r, "placed_mean": placed, "grasped_mean": 1.5,
+            "return_mean": placed + 1.5, "episodes": 500, "world_settings": ["n_clutter=3"],
+            "folder": f"/elsewhere/{variant}/r{r:04d}", "weights": "weights.npz", "trained_episodes": episodes}
+
+
+def test_bottles_in_clutter_have_their_own_folder_and_target(tmp_path, capsys):
+    assert study.kept_variant("bottles-clutter") == "standard-bottles-n_clutter3-cpu"
+    t = study.TARGETS["bottles-clutter"]
+    assert (t.domain, t.metrics, t.at_least, t.budget_h, t.cross) == ("bottles", ("placed",), (1.5,), 2.0, None)
+    _arm(tmp_path / "arms" / "bottles-clutter" / "e", _bottles(3, expert_episodes=20))
+    out = tmp_path / "out"
+    assert la.main([str(tmp_path / "arms"), "--out", str(out), "--window", str(WINDOW)]) == 0
+    (a,) = json.loads((out / "learning_arms.json").read_text())["arms"]
+    assert a["change"] == {"expert_episodes": [0, 20]} and a["target"] == {"placed": 1.5} and a["cross"] is None
+    # random episodes place ~0.84 per episode
+    assert a["met"] is False and "placed below 1.5" in a["short"] and a["greedy"]["placed"]["mean"] < 1.5
+    md = (out / "learning_arms.md").read_text()
+    assert "## bottles-clutter" in md and "placed >= 1.5 within 120 min" in md and "cross-test" not in md
+    capsys.readouterr()
+    # a run trained without clutter in the clutter folder, and one in clutter among the runs without: refused
+    for domain, cfg, words in (("bottles-clutter", _bottles(), "with n_clutter 0, not 3 (domain folder bottles-clutter)"),
+                               ("bottles", _bottles(3), "with n_clutter 3, not 0 (domain folder bottles)")):
+        _arm(tmp_path / domain / domain / "x", cfg)
+        assert la.main([str(tmp_path / domain), "--out", str(out / domain), "--window", str(WINDOW)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err, err
+        assert not (out / domain).exists()
+
+
+def test_the_clutter_cross_test_is_judged_per_realization(tmp_path, capsys):
+    arms = tmp_path / "arms" / "bottles"
+    v = _arm(arms / "short", _bottles(expert_episodes=20), (0, 1))
+    other = _arm(arms / "reaches", _bottles(lr=1e-4), (0, 1))
+    _arm(arms / "untested", _bottles(lr=2e-4))
+    (arms / "short" / study.CROSS).write_text(json.dumps([
+        _cross(v, 0, 1.4), _cross(v, 1, 1.0), _cross(v, 0, 1.9, tested="no clutter"), _cross(other, 0, 0.1)]))
+    (arms / "reaches" / study.CROSS).write_text(json.dumps([_cross(other, 0, 1.3), _cross(other, 1, 1.24, episodes=None)]))
+    out = tmp_path / "out"
+    assert la.main([str(tmp_path / "arms"), "--out", str(out), "--window", str(WINDOW)]) == 0
+    got = {a["arm"]: a for a in json.loads((out / "learning_arms.json").read_text())["arms"]}
+    c = got["short"]["cross"]
+    assert [(p["realization"], p["placed"], p["scenes"]) for p in c["per_realization"]] == [(0, 1.4, 500), (1, 1.0, 500)]
+    assert c["placed"]["mean"] == pytest.approx(1.2) and c["met"] is False and c["target"] == 1.24
+    assert got["reaches"]["cross"]["met"] is True and got["untested"]["cross"] is None
+    assert got["short"]["met"] is False   # the greedy target, judged on its own
+    md = (out / "learning_arms.md").read_text()
+    assert "| cross-test: trained without clutter, placed in clutter (target 1.24) |" in md
+    assert "| 1.20 ± 0.28 (500 scenes each): not met |" in md and "| 1.27 ± 0.04 (500 scenes each): met |" in md
+    assert "| not run |" in md
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("recs, words", [
+    ([_cross("V", 0, 1.0)], "holds no clutter cross-test of realization(s) 1 of V"),
+    ([_cross("V", 0, 1.0), _cross("V", 1, 1.0, episodes=EPISODES // 2)], "tests weights after 200 episodes"),
+    ([_cross("V", 0, 1.0), _cross("V", 2, 1.0)], "tests a realization the arm does not hold (it holds [0, 1])"),
+    ([_cross("V", 0, 1.0), {**_cross("V", 1, 1.0), "realization": 0}], "records realization 0, not its folder's"),
+    ([{k: v for k, v in _cross("V", 0, 1.0).items() if k != "folder"}], "names no folder"),
+    ([_cross("V", 0, 1.0), _cross("V", 0, 1.1)], "repeats trained 'no clutter', tested 'clutter', realization 0 of")])
+def test_cross_test_records_must_match_the_realizations(tmp_path, capsys, recs, words):
+    folder = tmp_path / "arms" / "bottles" / "a"
+    v = _arm(folder, _bottles(expert_episodes=20), (0, 1))
+    (folder / study.CROSS).write_text(json.dumps([{**r, "folder": r["folder"].replace("/V/", f"/{v}/")} if "folder" in r
+                                                  else r for r in recs]))
+    out = tmp_path / "out"
+    assert la.main([str(tmp_path / "arms"), "--out", str(out), "--window", str(WINDOW)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words.replace(" V", f" {v}") in err and "Traceback" not in err, err
+    assert not out.exists()
