@@ -2,6 +2,7 @@
 as ``hsa train bottles`` writes them, stand in for training."""
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -188,6 +189,13 @@ def test_cross_test_records_feed_the_table(tmp_path):
     assert recs[1]["world_settings"] == ["set_size=8", "n_clutter=3"]
     assert recs[2]["world_settings"] == ["set_size=8", "families=flask"]
     assert all(r["episodes"] == 4 and r["trained"] == "no clutter" for r in recs)
+    # --variant names the folder (an arm's) instead of the preset; the world it was trained in, from its settings
+    assert bottles_cross.cross(tmp_path / "runs", preset="cpu", scenes=4, variant=runs.name) == recs
+    with pytest.raises(ValueError, match="is not a variant folder of realizations"):
+        bottles_cross.cross(tmp_path / "runs", preset="tiny", scenes=4, variant="none")
+    data = Path(__file__).resolve().parents[2] / "paper_figs" / "data" / "bottles"
+    assert [bottles_cross.trained_in(data / v) for v in ("standard-bottles-cpu", "standard-bottles-n_clutter3-cpu")] == [
+        "no clutter", "clutter"]
     path = tmp_path / "cross.json"
     path.write_text(json.dumps(recs))
     assert read_cross(path)[0]["placed_mean"] == recs[0]["placed_mean"]
