@@ -135,7 +135,7 @@ def _figure(arms: list[dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     domains = sorted({a["domain"] for a in arms})
-    fig, axes = plt.subplots(2, len(domains), figsize=(6.5 * len(domains), 8.5), squeeze=False)
+    fig, axes = plt.subplots(2, len(domains), figsize=(6.5 * len(domains), 10.5), squeeze=False)
     names = sorted({a["arm"] for a in arms})
     colour = {n: plt.get_cmap("tab10")(i % 10) for i, n in enumerate(names)}
     for j, domain in enumerate(domains):
@@ -163,9 +163,11 @@ def _figure(arms: list[dict], out: Path) -> None:
             what = " (solid) and ".join(drawn) + (" (dashed)" if len(drawn) > 1 else "")
             marks = "greedy result as markers" + ("; held-out task rate as stars" if t.task else "")
             ax.set(xlabel="wall-clock hours (this machine, as recorded)" if x == "hours" else "episodes",
-                   ylabel=f"{what} per episode", title=f"{domain}: training policy against {x}; {marks}")
+                   ylabel=f"{what} per episode", title=f"{domain}: training policy against {x}; {marks}"
+                   + (f"; budget {t.budget_h * 60:g} min dashed" if x == "hours" else ""))
             ax.title.set_fontsize(9)
-            ax.legend(fontsize=6, frameon=False, loc="best")
+            if i == 1:   # one legend per domain, under its lower panel, where it hides no curve
+                ax.legend(fontsize=6, frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
     fig.suptitle(f"learning arms at equal wall time (issue 48): windows of the training policy, mean over realizations",
                  fontsize=10)
     fig.tight_layout()
