@@ -100,7 +100,7 @@ def _row(a: dict) -> dict:
         c = a["cross"]
         n = sorted({p["scenes"] for p in c["per_realization"]}) if c else []
         row[f"cross-test: trained without clutter, placed in clutter (target {t.cross:g})"] = NO_CROSS if c is None else (
-            f"{_pm(c['placed'])} ({'-'.join(f'{x:,}' for x in n[::max(len(n) - 1, 1)])} scenes each): "
+            f"{_pm(c['placed'])} ({n[0]:,}{f'-{n[-1]:,}' if len(n) > 1 else ''} scenes each): "
             + ("met" if c["met"] else "not met"))
     row["met"] = f"not judged ({NO_TEST})" if a["met"] is None else "yes" if a["met"] else f"no ({', '.join(a['short'])})"
     return {**row, **{f"{k} (h, episodes)": reach(v) for k, v in a["first_reached"].items()}}

@@ -31,8 +31,8 @@ class Target:
     metric whose first crossing the table dates; ``also``: metrics shown beside them, without a target; ``drawn``:
     those of ``also`` the figure draws beside the target's.  ``domain``: the runs' ``domain``; ``settings``: the
     world settings its runs add to the cpu preset's (``hsa train``'s ``--task``, ``--clutter``), which the runs must
-    match; ``task``: the 6-DoF task they must train, whose target is judged on the held-out task rate instead
-    (:func:`held_out`); ``cross``: placed per episode the networks must reach when tested in clutter
+    match; a ``task=<name>`` among them (:attr:`task`) is the 6-DoF task, whose target is judged on the held-out
+    task rate instead (:func:`held_out`); ``cross``: placed per episode the networks must reach when tested in clutter
     (:func:`cross_test`)."""
 
     domain: str
@@ -42,14 +42,18 @@ class Target:
     levels: tuple[float, ...]
     also: tuple[str, ...] = ()
     drawn: tuple[str, ...] = ()
-    task: str | None = None
     settings: tuple[str, ...] = ()
     cross: float | None = None
+
+    @property
+    def task(self) -> str | None:
+        """The 6-DoF task named in ``settings`` (``task=<name>``), or None."""
+        return next((s.partition("=")[2] for s in self.settings if s.startswith("task=")), None)
 
 
 def _sixdof(task: str) -> Target:
     return Target("sixdof", ("placed",), (PAPER[task]["task"],), 3.0, (0.05, 0.1, 0.25), ("grasped", "return"),
-                  ("grasped",), task, (f"task={task}",))
+                  ("grasped",), (f"task={task}",))
 
 
 CROSS_PLACED = 1.24
