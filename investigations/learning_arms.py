@@ -136,10 +136,10 @@ def _figure(arms: list[dict], out: Path) -> None:
     import matplotlib.pyplot as plt
     domains = sorted({a["domain"] for a in arms})
     fig, axes = plt.subplots(2, len(domains), figsize=(6.5 * len(domains), 10.5), squeeze=False)
-    names = sorted({a["arm"] for a in arms})
-    colour = {n: plt.get_cmap("tab10")(i % 10) for i, n in enumerate(names)}
     for j, domain in enumerate(domains):
         t = TARGETS[domain]
+        names = sorted({a["arm"] for a in arms if a["domain"] == domain})   # colours distinct within a domain
+        colour = {n: plt.get_cmap("tab10" if len(names) <= 10 else "tab20")(i) for i, n in enumerate(names)}
         drawn = t.metrics + t.drawn
         for a in (a for a in arms if a["domain"] == domain):
             c, p = a["curve"], a["greedy_point"]
@@ -163,7 +163,7 @@ def _figure(arms: list[dict], out: Path) -> None:
             what = " (solid) and ".join(drawn) + (" (dashed)" if len(drawn) > 1 else "")
             marks = "greedy result as markers" + ("; held-out task rate as stars" if t.task else "")
             ax.set(xlabel="wall-clock hours (this machine, as recorded)" if x == "hours" else "episodes",
-                   ylabel=f"{what} per episode", title=f"{domain}: training policy against {x}; {marks}"
+                   ylabel=f"{what} per episode", title=f"{domain}: training policy against {x}\n{marks}"
                    + (f"; budget {t.budget_h * 60:g} min dashed" if x == "hours" else ""))
             ax.title.set_fontsize(9)
             if i == 1:   # one legend per domain, under its lower panel, where it hides no curve
