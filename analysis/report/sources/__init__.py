@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..context import SOURCES
 # isort: off  (each module registers its sources on import, in the claims file's order of domains)
-from . import design, theory, tabular, upright, bottles, sixdof  # noqa: F401
+from . import design, theory, tabular, upright, bottles, sixdof, arms  # noqa: F401
 # isort: on
 
 __all__ = ["SOURCES"]
