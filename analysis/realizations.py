@@ -264,6 +264,15 @@ def across(values: list[float | None]) -> dict:
             "std": float(v.std(ddof=1)) if v.size > 1 else None}
 
 
+def plus_minus(s: dict, f: str = ".2f") -> str:
+    """``mean ± std`` of :func:`across`, the std left out for one realization.
+
+    >>> plus_minus(across([1.0, 1.2])), plus_minus(across([0.5]), ".3f")
+    ('1.10 ± 0.14', '0.500')
+    """
+    return format(s["mean"], f) + (f" ± {s['std']:{f}}" if s["std"] is not None else "")
+
+
 def run_config(folder: Path) -> dict:
     """The protocol (``task.json``'s ``config``) of one realization folder."""
     return results.read_json(folder / "task.json", ("config",), recover=f"delete {folder} to run that realization again")["config"]

@@ -41,7 +41,7 @@ import sys
 from pathlib import Path
 
 from analysis.figures import save
-from analysis.realizations import change_label
+from analysis.realizations import change_label, plus_minus
 from analysis.results import markdown_table
 from analysis.scripts import exit_code, parser
 from analysis.studies.learning_arms import TARGETS, compare
@@ -73,15 +73,10 @@ NO_TEST = "no held-out evaluation"
 """What a 6-DoF row says where its folder holds no evaluation records (its target is then not judged)."""
 
 
-def _pm(s: dict, f: str = ".2f") -> str:
-    """``mean ± std`` of :func:`analysis.realizations.across` (the std left out for one realization)."""
-    return format(s["mean"], f) + (f" ± {s['std']:{f}}" if s["std"] is not None else "")
-
-
 def _row(a: dict) -> dict:
     t = TARGETS[a["domain"]]
     g = a["greedy"]
-    greedy = " / ".join(_pm(g[m]) for m in t.metrics + t.also)
+    greedy = " / ".join(plus_minus(g[m]) for m in t.metrics + t.also)
     target = " and ".join(f"{m} >= {v:g}" for m, v in a["target"].items()) + f" within {t.budget_h * 60:g} min"
     diff = {k: tuple(v) for k, v in a["change"].items()}
     loads = [x for x in a["load_mean"] if x is not None]
@@ -94,13 +89,13 @@ def _row(a: dict) -> dict:
     if t.task is not None:
         h = a["held_out"]
         row["held-out task / grasp rate (places / episodes)"] = NO_TEST if h is None else (
-            f"{_pm(h['task'], '.3f')} / {_pm(h['grasp'])} ({sum(r['places'] for r in h['per_realization'])} / "
+            f"{plus_minus(h['task'], '.3f')} / {plus_minus(h['grasp'])} ({sum(r['places'] for r in h['per_realization'])} / "
             f"{h['n_grasps']:,})")
     if t.cross is not None:
         c = a["cross"]
         n = sorted({p["scenes"] for p in c["per_realization"]}) if c else []
         row[f"cross-test: trained without clutter, placed in clutter (target {t.cross:g})"] = NO_CROSS if c is None else (
-            f"{_pm(c['placed'])} ({n[0]:,}{f'-{n[-1]:,}' if len(n) > 1 else ''} scenes each): "
+            f"{plus_minus(c['placed'])} ({n[0]:,}{f'-{n[-1]:,}' if len(n) > 1 else ''} scenes each): "
             + ("met" if c["met"] else "not met"))
     row["met"] = f"not judged ({NO_TEST})" if a["met"] is None else "yes" if a["met"] else f"no ({', '.join(a['short'])})"
     return {**row, **{f"{k} (h, episodes)": reach(v) for k, v in a["first_reached"].items()}}

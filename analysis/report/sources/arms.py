@@ -3,6 +3,10 @@ whether an arm met its domain's target within the wall-time budget of this 2-cor
 the targets come from."""
 from __future__ import annotations
 
+from pathlib import Path
+
+from analysis.realizations import plus_minus
+
 from ..context import Context, Missing, Ours, _files, source
 
 
@@ -17,26 +21,22 @@ def _arm(ctx: Context, domain: str, arm: str) -> dict:
             "files": _files(ctx, sorted(p for p in (folder / a["variant"]).iterdir() if p.is_dir()))}
 
 
-def _pm(v: dict, f: str = ".2f") -> str:
-    return f"{v['mean']:{f}}" + (f" ± {v['std']:{f}}" if v["std"] is not None else "")
-
-
 @source
 def arm_target(ctx: Context, domain: str, arm: str) -> Ours:
     """Whether every realization of ``arm`` met its domain's greedy target within the budget
     (:func:`analysis.studies.learning_arms.arm`); 6-DoF: on its held-out test."""
     a = _arm(ctx, domain, arm)
+    if a["met"] is None:
+        raise Missing(f"the {arm} arm has no held-out evaluation (sixdof_eval.json) yet",
+                      f"python -m paper_figs.sixdof_table evaluate RUNS   # RUNS: the {arm} arm's weights")
     n = len(a["realizations"])
     minutes = a["budget_h"] < 1
     hours = " / ".join(f"{h * 60:.1f}" if minutes else f"{h:.2f}" for h in a["wall_h"]) + (" min" if minutes else " h")
     each = lambda v: "" if len(v) < 2 else f" ({' / '.join(f'{x:.2f}' for x in v)})"
     if a["held_out"] is not None:
-        got = f"held-out task rate {_pm(a['held_out']['task'], '.3f')}"
+        got = f"held-out task rate {plus_minus(a['held_out']['task'], '.3f')}"
     else:
-        got = ", ".join(f"{m} {_pm(a['greedy'][m])}{each(a['greedy'][m]['per_realization'])}" for m in a["target"])
-    if a["met"] is None:
-        raise Missing(f"the {arm} arm has no held-out evaluation (sixdof_eval.json) yet",
-                      f"python -m paper_figs.sixdof_table evaluate RUNS   # RUNS: the {arm} arm's weights")
+        got = ", ".join(f"{m} {plus_minus(a['greedy'][m])}{each(a['greedy'][m]['per_realization'])}" for m in a["target"])
     why = "" if a["met"] else f" ({', '.join(a['short'])})"
     budget = f"{a['budget_h'] * 60:g} min"
     return Ours(bool(a["met"]), f"{'yes' if a['met'] else 'no'}{why}: {got} in {hours}, {n} realization{'s' * (n > 1)}",
@@ -53,7 +53,6 @@ def arm_cross(ctx: Context, arm: str) -> Ours:
     if c is None:
         raise Missing(f"the {arm} arm has no clutter cross-test (bottles_cross.json) yet",
                       f"python -m investigations.bottles_cross RUNS   # RUNS: the {arm} arm's weights")
-    path = ctx.runs("arms") / "bottles" / arm / "bottles_cross.json"
-    return Ours(c["placed"]["mean"], f"{_pm(c['placed'])}", a["command"], a["files"] + [ctx.rel(path)],
+    return Ours(c["placed"]["mean"], plus_minus(c["placed"]), a["command"], a["files"] + [ctx.rel(Path(c["file"]))],
                 f"the {arm} arm, {len(c['per_realization'])} realization{'s' * (len(c['per_realization']) > 1)}, greedy in clutter "
                 f"on fresh scenes")
