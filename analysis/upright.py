@@ -623,7 +623,7 @@ realization.normalise_config = normalise_config
 
 def variant_name(cfg, preset_name: str) -> str:
     """Folder label of a run:
-    ``<variant>-<levels>[-g<grid>][-<world settings>][-<network>][-expert<N>][-<symmetry>][-halfturn]-<preset>``,
+    ``<variant>-<levels>[-g<grid>][-<world settings>][-<network>][-expert<N>][-margin<m>][-<symmetry>][-halfturn]-<preset>``,
     e.g. ``standard-L123-cpu``, ``standard-L123-d2-cpu`` or ``standard-bottles-d4-halfturn-cpu``; a run with another
     network, seeded by expert episodes or augmented by a symmetry gets a folder of its own."""
     grid = f"-g{'x'.join(map(str, cfg.grid))}" if cfg.grid else ""
@@ -632,6 +632,7 @@ def variant_name(cfg, preset_name: str) -> str:
         world += "-" + "".join(ch if ch.isalnum() or ch == "_" else ("x" if ch == "," else "") for ch in item)
     network = "" if cfg.network == "paper" else f"-{cfg.network}"
     expert = f"-expert{cfg.expert_episodes}" if cfg.expert_episodes else ""   # never pooled with the paper's protocol
+    expert += f"-margin{cfg.expert_margin:g}".replace(".", "") if cfg.expert_margin else ""
     sym = "" if cfg.symmetry == "none" else f"-{cfg.symmetry}"
     sym += "" if cfg.place_symmetry == "none" else "-" + cfg.place_symmetry.replace("_", "")
     return f"{cfg.variant}-{cfg.levels}{grid}{world}{network}{expert}{sym}-{preset_name}"

@@ -270,10 +270,12 @@ class Agent:
         ``rng`` right after that network's order (nothing is drawn for the others, so ``symmetry=none`` draws
         what it always drew): its image channels and its action move together (:mod:`hsa_full.agents.symmetry`).
         Under ``cfg.place_symmetry`` each sample of a place network draws a coin after that (a half turn where it is
-        heads and the experience is turnable: :func:`hsa_full.agents.symmetry.turn_hands`).
+        heads and the experience is turnable: :func:`hsa_full.agents.symmetry.turn_hands`).  Under
+        ``cfg.expert_margin`` the expert's samples with credit add the large-margin term (:meth:`_margin_loss`); it
+        draws nothing, and the reported MSE then includes it.
         """
         out = np.zeros((self.levels.n_levels, 2, 3))
-        bs, cap = self.cfg.batch_size, self.cfg.steps_per_round
+        bs, cap, margin = self.cfg.batch_size, self.cfg.steps_per_round, self.cfg.expert_margin
         group = self.symmetry.group
         jobs = []
         for lv in range(self.levels.n_levels):
@@ -308,6 +310,8 @@ class Agent:
                 with self._autocast():
                     y = net(x)
                 loss = torch.mean((self._fitted(y, a) - g) ** 2)
+                if margin:
+                    loss = loss + self._margin_loss(y, a, r.expert[s] & (r.targets[s] > 0), margin)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
@@ -323,6 +327,20 @@ class Agent:
             for job in jobs:
                 fit(job)
         return out
+
+    def _margin_loss(self, y: torch.Tensor, actions: np.ndarray, expert: np.ndarray, margin: float) -> torch.Tensor:
+        """DQfD's large-margin term (``cfg.expert_margin``): the sum over the minibatch's rows marked ``expert`` of
+        ``max_a [Q(s, a) + margin (a != a_E)] - Q(s, a_E)``, divided by the minibatch size so that each such sample
+        weighs as much as its squared error; zero where no row is marked.  ``y``: the network's raw outputs,
+        ``actions``: the stored (expert's) actions."""
+        rows = np.flatnonzero(expert)
+        if not rows.size:
+            return y.new_zeros((), dtype=torch.float32)
+        q = self._flat(y)[torch.from_numpy(rows).to(self.device)].float()
+        a = torch.from_numpy(actions[rows]).to(self.device)[:, None]
+        qa = q.gather(1, a)
+        lifted = (q + margin).scatter(1, a, qa)   # the expert's own action gets no margin
+        return (lifted.max(dim=1).values - qa[:, 0]).sum() / y.shape[0]
 
     # ------------------------------------------------------------------ top-n sampling
     def _focus_inputs(self, world, scene: int, foci: np.ndarray, z, h: int) -> np.ndarray:
@@ -437,7 +455,7 @@ class Agent:
                 sd["state"] = st
                 opt.load_state_dict(sd)
                 self.replay[lv][h].load({name: state[f"replay/{key}/{name}"]
-                                         for name in ("images", "actions", "targets", "turnable")
+                                         for name in ("images", "actions", "targets", "turnable", "expert")
                                          if f"replay/{key}/{name}" in state})
 
 

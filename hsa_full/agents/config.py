@@ -104,6 +104,12 @@ class TrainConfig:
     expert_episodes: int = 0
     """Episodes of the domain's scripted expert whose experiences fill the lists before learning (DQfD-style; not
     the paper's protocol, so such runs form their own variant); 0 = none, the paper's."""
+    expert_margin: float = 0.0
+    """Large-margin loss on the expert's experiences that earned credit (DQfD, Hester et al. 2018): each such sample
+    of a minibatch adds ``max_a [Q(s, a) + m (a != a_E)] - Q(s, a_E)`` to its squared error, with ``m`` this margin
+    and ``a_E`` the expert's action, so that the expert's cell is pushed above every other by ``m``, not only
+    towards its target; 0 = off (plain regression of every experience, the paper's loss).  Needs
+    ``expert_episodes`` and standard HSA (a Q-map holds the other actions; a lookahead critic scores one image)."""
     symmetry: str = "none"
     """Exact symmetry augmentation (docs/symmetry.md): each minibatch sample of a training round is used under a
     random element of this group, acting on its images and its action: ``none`` (the paper's), ``d2`` (flips of x
@@ -170,6 +176,14 @@ class TrainConfig:
                 raise ValueError(f"{name} = {getattr(self, name)} must be a multiple of n_scenes = {self.n_scenes}")
         if self.expert_episodes and self.domain not in EXPERT_DOMAINS:
             raise ValueError(f"expert_episodes needs a scripted expert; the {self.domain} domain has none")
+        if not (isinstance(self.expert_margin, (int, float)) and not isinstance(self.expert_margin, bool)
+                and math.isfinite(self.expert_margin) and self.expert_margin >= 0):
+            raise ValueError(f"expert_margin must be a number >= 0, got {self.expert_margin!r}")
+        if self.expert_margin and not self.expert_episodes:
+            raise ValueError("expert_margin needs expert_episodes > 0: the margin acts on the expert's experiences")
+        if self.expert_margin and self.variant != "standard":
+            raise ValueError(f"expert_margin needs standard HSA's Q-maps; the {self.variant} variant's critic scores "
+                             f"one image, with no other actions to push below the expert's")
         if self.greedy_from > self.n_episodes:
             raise ValueError(f"greedy_from = {self.greedy_from} lies beyond n_episodes = {self.n_episodes}")
         self.world_config()  # raises on a bad world setting
@@ -253,12 +267,14 @@ class TrainConfig:
         return lambda: expert_actions(world)
 
     def to_dict(self) -> dict:
-        """The fields as JSON-ready values; ``expert_episodes``, ``network``, ``symmetry`` and ``place_symmetry`` only
-        where not the default, so that records of the paper's protocol stay as they were written before these fields
-        existed."""
+        """The fields as JSON-ready values; ``expert_episodes``, ``expert_margin``, ``network``, ``symmetry`` and
+        ``place_symmetry`` only where not the default, so that records of the paper's protocol stay as they were
+        written before these fields existed."""
         d = dataclasses.asdict(self)
         if not self.expert_episodes:
             del d["expert_episodes"]
+        if not self.expert_margin:
+            del d["expert_margin"]
         if self.network == "paper":
             del d["network"]
         if self.symmetry == "none":

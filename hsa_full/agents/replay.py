@@ -4,7 +4,9 @@ An experience is ``(image, action, target)``: the observation the network saw (f
 1 or 2 channels), the action index it took (-1 for a lookahead critic, whose image already encodes
 the action) and the Monte Carlo target (the reward of the overt stage); with it a flag ``turnable``:
 whether the place symmetry may move it (a bottles place stage whose rotation has a half-turn partner,
-``place_symmetry``; set with the target, False wherever the option is off).  Storage is a ring of
+``place_symmetry``; set with the target, False wherever the option is off), and a flag ``expert``: whether the
+domain's scripted expert took the action (``expert_episodes``), which the large-margin loss reads
+(``expert_margin``).  Storage is a ring of
 ``capacity >= max_experiences + additions between rounds`` slots, so adding never moves images;
 :meth:`Replay.prune` only advances the start.  Logical index 0 is the oldest kept experience.
 
@@ -36,6 +38,7 @@ class Replay:
         self.actions = np.zeros(capacity, np.int64)
         self.targets = np.zeros(capacity, np.float32)
         self.turnable = np.zeros(capacity, np.bool_)
+        self.expert = np.zeros(capacity, np.bool_)
         self.start = 0
         self.count = 0
 
@@ -60,6 +63,7 @@ class Replay:
         self.actions[s] = actions
         self.targets[s] = 0.0
         self.turnable[s] = False
+        self.expert[s] = False
         self.count += k
         return s
 
@@ -69,6 +73,10 @@ class Replay:
     def set_turnable(self, slots: np.ndarray, flags) -> None:
         """Mark the experiences at ``slots`` as ones the stage's symmetry may move (``place_symmetry``)."""
         self.turnable[slots] = flags
+
+    def set_expert(self, slots: np.ndarray) -> None:
+        """Mark the experiences at ``slots`` as the scripted expert's (``expert_episodes``)."""
+        self.expert[slots] = True
 
     def prune(self) -> int:
         """Drop the oldest experiences beyond ``max_experiences``; returns the new length."""
@@ -90,11 +98,11 @@ class Replay:
         """The kept experiences in logical order (compact; the ring layout is not part of the state)."""
         s = self.slots(np.arange(self.count))
         return {"images": self.images[s], "actions": self.actions[s], "targets": self.targets[s],
-                "turnable": self.turnable[s]}
+                "turnable": self.turnable[s], "expert": self.expert[s]}
 
     def load(self, state: dict[str, np.ndarray]) -> None:
-        """Continue from :meth:`state`; a checkpoint written before ``turnable`` existed marks nothing turnable (such
-        runs had no place symmetry)."""
+        """Continue from :meth:`state`; a checkpoint written before ``turnable`` or ``expert`` existed marks nothing
+        turnable or the expert's (no run read them then)."""
         k = state["images"].shape[0]
         if k > self.capacity or state["images"].shape[1:] != self.images.shape[1:]:
             raise ValueError(f"checkpointed replay of shape {state['images'].shape} does not fit {self.images.shape}")
@@ -103,3 +111,4 @@ class Replay:
         self.actions[:k] = state["actions"]
         self.targets[:k] = state["targets"]
         self.turnable[:k] = state["turnable"] if "turnable" in state else False
+        self.expert[:k] = state["expert"] if "expert" in state else False

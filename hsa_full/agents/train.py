@@ -50,8 +50,8 @@ LATER_RECORDS = {"step_reward": np.nan, "step_holding": -1}
 
 def memory_needed(cfg: TrainConfig) -> tuple[float, str]:
     """Bytes one realization of ``cfg`` holds for the whole run, from the config alone (nothing allocated), and
-    what they are: the experience lists at their ring capacity (float16 images, 13 bytes of action, target and
-    flag per slot), the networks with their gradients and Adam moments (float32), the batch's world images and
+    what they are: the experience lists at their ring capacity (float16 images, 14 bytes of action, target and
+    flags per slot), the networks with their gradients and Adam moments (float32), the batch's world images and
     observations, one minibatch and the episode records.  A lower bound: a checkpoint adds transient copies of the
     kept experiences.
 
@@ -66,7 +66,7 @@ def memory_needed(cfg: TrainConfig) -> tuple[float, str]:
     P, L = levels.image_px, levels.n_levels
     cap = replay_capacity(cfg.max_experiences, cfg.train_every, cfg.world_config().tmax)
     inputs = [len(c) for c in world.channels]
-    lists = L * sum(cap * (c * P * P * 2 + 13) for c in inputs)
+    lists = L * sum(cap * (c * P * P * 2 + 14) for c in inputs)
     nets = 16.0 * network_parameters(cfg, levels, world.channels)
     planes = max(max(c) for c in world.channels) + 1
     images = 4.0 * P * P * (2 * cfg.n_scenes * planes + cfg.batch_size * max(inputs))
@@ -189,6 +189,9 @@ class Trainer:
                 actions, obs = ag.decide(w, explore, random_actions, tm)
                 t0 = time.perf_counter()
                 stage.append(ag.store(lv, hold, obs, actions))
+                if expert is not None:
+                    for h in (GRASP, PLACE):
+                        ag.replay[lv][h].set_expert(stage[-1][h])
                 t0 = tm.add("replay", t0)
                 w.advance(actions)
                 t0 = tm.add("world", t0)

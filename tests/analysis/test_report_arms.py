@@ -19,7 +19,7 @@ def rows():
 def test_the_budget_rows_of_the_committed_arms(rows):
     assert set(rows) == {"budget-upright", "budget-bottles", "budget-bottles-cross", "budget-bottles-clutter",
                          "budget-sixdof-blocks"}
-    up = study.arm("upright", "up-expert-d2-lr3-10k", DATA / "arms" / "upright" / "up-expert-d2-lr3-10k")
+    up = study.arm("upright", "up-expert-d2-lr3-b48-12k", DATA / "arms" / "upright" / "up-expert-d2-lr3-b48-12k")
     r = rows["budget-upright"]
     per = " / ".join(f"{x:.2f}" for x in up["greedy"]["return"]["per_realization"])
     walls = " / ".join(f"{h * 60:.1f}" for h in up["wall_h"])
