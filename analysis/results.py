@@ -70,12 +70,24 @@ def prepare_results_dir(path: Path) -> Path:
 
 def write_bytes(path: Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    return _write_atomic(path, lambda f: f.write(data))
+
+
+def write_npz(path: Path, arrays: dict) -> Path:
+    """Write named arrays as an uncompressed ``.npz`` at ``path`` atomically, streamed into the temporary file
+    (numpy writes each array in chunks), so a checkpoint of many GB needs no second copy of itself in memory."""
+    import numpy as np
+    return _write_atomic(path, lambda f: np.savez(f, **arrays))
+
+
+def _write_atomic(path: Path, write) -> Path:
+    """Call ``write(f)`` on a temporary file beside ``path``, sync it, then rename it to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600 files; give the usual permissions

@@ -41,7 +41,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
-import io
 import json
 import os
 import time
@@ -53,7 +52,7 @@ from typing import Callable
 import numpy as np
 
 from .curves import episode_stats, final_performance, finished_realizations, load_episodes, segment_stats
-from .results import prepare_results_dir, read_json, versions, write_bytes, write_json, write_parquet
+from .results import prepare_results_dir, read_json, versions, write_json, write_npz, write_parquet
 
 TASK_FN = "analysis.upright:realization"
 CHECK_FN = "analysis.upright:check_folder"
@@ -65,12 +64,6 @@ def _seed_record(seed) -> dict | int | list:
     if isinstance(seed, np.random.SeedSequence):
         return {"entropy": int(seed.entropy), "spawn_key": [int(k) for k in seed.spawn_key]}
     return json.loads(json.dumps(seed, default=int))
-
-
-def _npz(arrays: dict[str, np.ndarray]) -> bytes:
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    return buf.getvalue()
 
 
 def tables(records: dict, episodes: int, rounds: int, train_every: int):
@@ -315,12 +308,12 @@ def train_realization(cfg, seed, folder, *, device: str = "cpu", threads: int = 
         mark = now
         load.append(os.getloadavg()[0])
         if t.done:
-            write_bytes(d / "weights.npz", _npz({k: v for k, v in t.agent.state().items() if k.startswith("net/")}))
+            write_npz(d / "weights.npz", {k: v for k, v in t.agent.state().items() if k.startswith("net/")})
         ep, rd = tables(t.records, t.episode, t.round, cfg.train_every)
         write_parquet(d / "episodes.parquet", ep)
         write_parquet(d / "rounds.parquet", rd)
         if not t.done:   # the checkpoint carries its task, so that a resume can tell whose run it continues
-            write_bytes(ck, _npz({**t.state(), "task": np.array(json.dumps(task))}))
+            write_npz(ck, {**t.state(), "task": np.array(json.dumps(task))})
         s = {"complete": t.done, **t.summary(), "wall_s": round(t.timers["wall"], 1),
              "levels": cfg.levels, "variant": cfg.variant, "device": dev.type,
              "torch_threads": torch.get_num_threads(), "fit_threads": t.workers, "load_average_1min": [round(x, 2) for x in load]}

@@ -94,11 +94,22 @@ class Replay:
         return self.actions[self.slots(np.arange(self.count))]
 
     # ------------------------------------------------------------------ checkpoints
+    def compact(self) -> None:
+        """Rotate the ring so that the oldest kept experience sits in slot 0 (logical order, and so every result,
+        unchanged).  It costs one temporary copy of one field at a time."""
+        if self.start:
+            for a in (self.images, self.actions, self.targets, self.turnable, self.expert):
+                a[:] = np.roll(a, -self.start, axis=0)
+            self.start = 0
+
     def state(self) -> dict[str, np.ndarray]:
-        """The kept experiences in logical order (compact; the ring layout is not part of the state)."""
-        s = self.slots(np.arange(self.count))
-        return {"images": self.images[s], "actions": self.actions[s], "targets": self.targets[s],
-                "turnable": self.turnable[s], "expert": self.expert[s]}
+        """The kept experiences in logical order: views of the ring after :meth:`compact`, not copies, so that a
+        checkpoint of large lists does not double them in memory (copy them before adding more; the ring layout is
+        not part of the state)."""
+        self.compact()
+        k = self.count
+        return {"images": self.images[:k], "actions": self.actions[:k], "targets": self.targets[:k],
+                "turnable": self.turnable[:k], "expert": self.expert[:k]}
 
     def load(self, state: dict[str, np.ndarray]) -> None:
         """Continue from :meth:`state`; a checkpoint written before ``turnable`` or ``expert`` existed marks nothing

@@ -52,8 +52,8 @@ def memory_needed(cfg: TrainConfig) -> tuple[float, str]:
     """Bytes one realization of ``cfg`` holds for the whole run, from the config alone (nothing allocated), and
     what they are: the experience lists at their ring capacity (float16 images, 14 bytes of action, target and
     flags per slot), the networks with their gradients and Adam moments (float32), the batch's world images and
-    observations, one minibatch and the episode records.  A lower bound: a checkpoint adds transient copies of the
-    kept experiences.
+    observations, one minibatch and the episode records.  A checkpoint adds one field of one list at a time (the ring
+    is compacted in place and streamed to the file, :meth:`~hsa_full.agents.replay.Replay.state`).
 
     >>> from hsa_full.agents.config import preset
     >>> small, _ = memory_needed(preset("tiny", domain="bottles"))

@@ -95,3 +95,17 @@ def test_replay_is_fifo_pruned_only_when_asked():
     q = Replay(capacity=6, max_experiences=4, channels=2, image_px=3)
     q.load(st)
     assert all(np.array_equal(q.state()[k], st[k]) for k in st)
+
+
+def test_replay_state_is_views_of_the_compacted_ring_in_logical_order():
+    r = Replay(capacity=5, max_experiences=3, channels=1, image_px=2)
+    for k in range(3):   # slots 0-1, 2-3, 4-0: after the prunes the kept three wrap (slots 3, 4, 0)
+        s = r.add(np.full((2, 1, 2, 2), k, np.float32), np.array([2 * k, 2 * k + 1]))
+        r.set_targets(s, [k, k])
+        r.prune()
+    assert r.start == 3 and r.actions_in_order().tolist() == [3, 4, 5]
+    st = r.state()
+    assert r.start == 0 and st["actions"].tolist() == [3, 4, 5] and st["images"][:, 0, 0, 0].tolist() == [1, 2, 2]
+    assert all(np.shares_memory(st[k], getattr(r, k)) for k in st)   # no copy of the lists for a checkpoint
+    s = r.add(np.full((2, 1, 2, 2), 9, np.float32), np.array([6, 7]))   # the compacted ring goes on as before
+    assert s.tolist() == [3, 4] and r.prune() == 3 and r.actions_in_order().tolist() == [5, 6, 7]

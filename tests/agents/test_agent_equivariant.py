@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 import torch
 
+from analysis.results import write_npz
 from analysis.upright import variant_name
 from hsa_full.agents.config import TrainConfig, equivariant_pools, preset
 from hsa_full.agents.nets import adam, bottles_network, parameter_count, q_network
 from hsa_full.agents.equivariant import equivariant_network
 from hsa_full.agents.train import Trainer
+from resume import assert_same_run, resumed
 
 torch.set_num_threads(1)
 
@@ -144,18 +146,12 @@ def test_a_tiny_run_trains_and_is_reproducible_from_its_seed(domain):
 @pytest.mark.slow
 def test_resume_from_a_saved_checkpoint_is_bit_for_bit(tmp_path):
     cfg = preset("tiny", domain="bottles", network="equivariant", width=0.1)
-    full = Trainer(cfg, 3)
-    full.run()
-    part = Trainer(cfg, 3)
-    part.run(max_rounds=2)
-    np.savez(tmp_path / "state.npz", **part.state())      # the e2cnn basis buffers' names survive a file
-    cont = Trainer(cfg, 3)
-    with np.load(tmp_path / "state.npz") as f:
-        cont.load({k: f[k] for k in f.files})
-    cont.run()
-    sa, sb = full.agent.state(), cont.agent.state()
-    assert sa.keys() == sb.keys() and all(np.array_equal(sa[k], sb[k]) for k in sa)
-    assert np.array_equal(full.records["loss"], cont.records["loss"])
+
+    def through_a_file(state):   # the e2cnn basis buffers' names survive a file, as the runner writes it
+        write_npz(tmp_path / "state.npz", state)
+        with np.load(tmp_path / "state.npz") as f:
+            return {k: f[k] for k in f.files}
+    assert_same_run(*resumed(lambda: Trainer(cfg, 3), rounds=2, through=through_a_file))
 
 
 @pytest.mark.parametrize("domain, args, needle", [

@@ -8,6 +8,7 @@ import torch
 from hsa_full.agents.config import preset
 from hsa_full.agents.train import Trainer
 from clitools import run_main as run
+from resume import assert_same_run, resumed
 
 torch.set_num_threads(1)
 
@@ -71,15 +72,9 @@ def test_a_round_with_the_margin_raises_the_experts_cells_above_the_rest():
 
 def test_margin_runs_resume_bit_for_bit_and_get_a_folder_of_their_own(capsys, tmp_path):
     cfg = preset("tiny", expert_episodes=4, expert_margin=0.8)
-    full = Trainer(cfg, 2)
-    full.run()
-    part = Trainer(cfg, 2)
-    part.run(max_rounds=1)
-    cont = Trainer(cfg, 2)
-    cont.load({k: np.array(v, copy=True) for k, v in part.state().items()})
-    cont.run()
-    a, b = full.agent.state(), cont.agent.state()
-    assert all(np.array_equal(a[k], b[k]) for k in a if k.startswith(("net/", "replay/")))
+    full, cont = resumed(lambda: Trainer(cfg, 2), rounds=1)
+    assert_same_run(full, cont)
+    a = full.agent.state()
     plain = Trainer(preset("tiny", expert_episodes=4), 2)
     plain.run()
     assert not all(np.array_equal(a[k], v) for k, v in plain.agent.state().items() if k.startswith("net/"))

@@ -175,20 +175,9 @@ def test_an_augmented_run_resumes_bit_for_bit():
     """The elements come from the checkpointed shuffle stream: a resumed d4 bottles run ends where an
     uninterrupted one does."""
     from hsa_full.agents.train import Trainer
+    from resume import assert_same_run, resumed
     cfg = preset("tiny", domain="bottles", symmetry="d4")
-    full = Trainer(cfg, 3)
-    full.run()
-    part = Trainer(cfg, 3)
-    part.run(max_rounds=2)
-    state = {k: np.array(v, copy=True) for k, v in part.state().items()}
-    cont = Trainer(cfg, 3)
-    cont.load(state)
-    cont.run()
-    for k in full.records:
-        if not k.endswith("_time"):
-            np.testing.assert_array_equal(full.records[k], cont.records[k], err_msg=k)
-    a, b = full.agent.state(), cont.agent.state()
-    assert all(np.array_equal(a[k], b[k]) for k in a if k.startswith("net/"))
+    assert_same_run(*resumed(lambda: Trainer(cfg, 3), rounds=2))
 
 
 # ------------------------------------------------------------------ the bottles place networks' half turn

@@ -17,6 +17,7 @@ from analysis.upright import train_realization
 from hsa_full.agents.agent import Timers
 from hsa_full.agents.config import preset
 from hsa_full.agents.train import Trainer
+from resume import assert_same_run, resumed
 
 torch.set_num_threads(1)
 TINY = preset("tiny")
@@ -137,30 +138,12 @@ def test_greedy_episodes_have_zero_epsilon():
 
 
 def test_resume_from_a_checkpoint_is_bit_for_bit():
-    full = Trainer(TINY, 3)
-    full.run()
-    part = Trainer(TINY, 3)
-    part.run(max_rounds=2)
-    state = {k: np.array(v, copy=True) for k, v in part.state().items()}
-    cont = Trainer(TINY, 3)
-    cont.load(state)
-    assert (cont.episode, cont.round) == (16, 2)
-    cont.run()
-    _same_records(full.records, cont.records)
-    _same_weights(full, cont)
+    assert_same_run(*resumed(lambda: Trainer(TINY, 3), rounds=2))
 
 
 def test_lookahead_resume_is_bit_for_bit():
     cfg = preset("tiny", variant="lookahead", n_episodes=16, greedy_from=12)
-    full = Trainer(cfg, 4)
-    full.run()
-    part = Trainer(cfg, 4)
-    part.run(max_rounds=1)
-    cont = Trainer(cfg, 4)
-    cont.load(part.state())
-    cont.run()
-    _same_records(full.records, cont.records)
-    _same_weights(full, cont)
+    assert_same_run(*resumed(lambda: Trainer(cfg, 4), rounds=1))
 
 
 @pytest.mark.slow

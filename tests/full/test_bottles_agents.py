@@ -11,6 +11,7 @@ from hsa_full.agents.config import BOTTLES_CPU_CHANGES, BOTTLES_PAPER, TrainConf
 from hsa_full.agents.nets import bottles_network, macs, parameter_count
 from hsa_full.agents.train import Trainer
 from clitools import run_main as run
+from resume import assert_same_run, resumed
 
 torch.set_num_threads(1)
 TINY = preset("tiny", domain="bottles")
@@ -84,18 +85,7 @@ def test_agent_inputs_and_random_actions_per_status():
 
 
 def test_bottles_resume_is_bit_for_bit():
-    full = Trainer(TINY, 5)
-    full.run()
-    part = Trainer(TINY, 5)
-    part.run(max_rounds=2)
-    cont = Trainer(TINY, 5)
-    cont.load({k: np.array(v, copy=True) for k, v in part.state().items()})
-    cont.run()
-    for k in full.records:
-        if k not in ("episode_time", "round_time"):
-            assert np.array_equal(full.records[k], cont.records[k]), k
-    sa, sb = full.agent.state(), cont.agent.state()
-    assert all(np.array_equal(sa[k], sb[k]) for k in sa)
+    assert_same_run(*resumed(lambda: Trainer(TINY, 5), rounds=2))
 
 
 def test_min_experiences_skips_thin_networks():
