@@ -34,8 +34,10 @@ def test_the_budget_rows_of_the_committed_arms(rows):
     assert any(e.endswith("expert-d4-55k/bottles_cross.json") for e in cross["evidence"])
     six = rows["budget-sixdof-blocks"]
     margin = study.arm("sixdof-blocks", "expert10k-margin", DATA / "arms" / "sixdof-blocks" / "expert10k-margin")
-    assert margin["held_out"]["task"]["mean"] == pytest.approx(145 / 500)   # its sixdof_eval.json: 145 of 500 placed
-    assert "held-out task rate 0.290" in six["ours_text"] and six["status"] == "fails beyond the paper"
+    # its sixdof_eval.json: 145, 110 and 99 of 500 placed by realizations 0, 1 and 2
+    assert margin["held_out"]["task"]["mean"] == pytest.approx((145 + 110 + 99) / 1500)
+    assert "held-out task rate 0.236" in six["ours_text"] and "3 realizations" in six["ours_text"]
+    assert six["status"] == "fails beyond the paper"
     assert EXPERT_NOTE in six["reason"] and "augmented" not in six["reason"]   # the 6-DoF expert arm has no symmetry
 
 
