@@ -32,7 +32,7 @@ paper's 1.24, judged in a column of its own; without one the column says "not ru
 carry the report's labels.
 
 Run: ``python -m investigations.learning_arms paper_figs/data/arms --kept bottles=paper_figs/data/bottles
---kept upright=paper_figs/data/upright --kept sixdof-blocks=paper_figs/data/sixdof [--out DIR] [--window 1000]
+--kept upright=paper_figs/data/upright --kept sixdof-blocks=paper_figs/data/sixdof --kept sixdof-mugs=paper_figs/data/sixdof [--out DIR] [--window 1000]
 [--last N]``.  Writes ``learning_arms.png/.pdf/.md/.json`` into ``--out`` (default ``investigations/out/``).
 """
 from __future__ import annotations
