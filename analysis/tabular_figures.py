@@ -25,7 +25,8 @@ def faulty(runs: Path, out: Path) -> dict:
         rows.append(summary(runs, variant, seg))
     best = optimum(runs, FAULTY[0][0])
     ceiling(ax, best)
-    ax.set(xlabel="episode", ylabel="pegs placed", ylim=(0, best + 0.5), xlim=(0, max(1, seg["episode"].iloc[-1])))   # a run of one window still gets an axis
+    last = max(1, seg["episode"].iloc[-1])   # a run of one window still gets an axis of some width
+    ax.set(xlabel="episode", ylabel="pegs placed", ylim=(0, best + 0.5), xlim=(0, last))
     ax.legend(loc="lower right", fontsize=8)
     return finish(fig, out, "tabular_faulty", rows, best)
 

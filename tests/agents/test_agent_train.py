@@ -23,13 +23,6 @@ torch.set_num_threads(1)
 TINY = preset("tiny")
 
 
-def _same_records(a: dict, b: dict) -> None:
-    for k in a:
-        if k in ("episode_time", "round_time"):
-            continue
-        assert np.array_equal(a[k], b[k]), k
-
-
 def _same_tables(a: Path, b: Path) -> None:
     for name in ("episodes.parquet", "rounds.parquet"):
         fa, fb = pd.read_parquet(a / name), pd.read_parquet(b / name)
@@ -37,19 +30,11 @@ def _same_tables(a: Path, b: Path) -> None:
         pd.testing.assert_frame_equal(fa, fb, check_exact=True)
 
 
-def _same_weights(a: Trainer, b: Trainer) -> None:
-    sa, sb = a.agent.state(), b.agent.state()
-    assert sa.keys() == sb.keys()
-    for k in sa:
-        assert np.array_equal(sa[k], sb[k]), k
-
-
 def test_same_seed_same_numbers_other_seed_other_numbers():
     a, b, c = Trainer(TINY, 5), Trainer(TINY, 5), Trainer(TINY, 6)
     for t in (a, b, c):
         t.run()
-    _same_records(a.records, b.records)
-    _same_weights(a, b)
+    assert_same_run(a, b)
     assert not np.array_equal(a.records["loss"], c.records["loss"])
 
 
